@@ -1,0 +1,109 @@
+//! Command-line front end: argument parsing, dispatch and error rendering.
+
+pub mod check;
+pub mod eval;
+pub mod graph;
+pub mod run;
+pub mod scene;
+pub mod schema;
+pub mod sim;
+
+use std::error::Error as StdError;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// reel: behaviour trees for autonomous suture-needle pickup on the dVRK.
+#[derive(Debug, Parser)]
+#[command(name = "reel", version, about, long_about = None)]
+pub struct Cli {
+    /// More log output (-v info, -vv debug, -vvv trace). RUST_LOG overrides.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Check tree files: node types, ports, types, subtrees, includes.
+    Check(check::CheckArgs),
+    /// Print a JSON Schema of the tree format built from the node registry.
+    Schema(schema::SchemaArgs),
+    /// Run a tree (on the simulated dVRK by default).
+    Run(run::RunArgs),
+    /// Write a tree as Graphviz dot (and SVG where `dot` exists).
+    Graph(graph::GraphArgs),
+    /// Simulated scenes: generate the paper's setups.
+    #[command(subcommand)]
+    Scene(scene::SceneCommand),
+    /// The simulated dVRK: render scenes, step scripted moves.
+    #[command(subcommand)]
+    Sim(sim::SimCommand),
+    /// Evaluations against datasets.
+    #[command(subcommand)]
+    Eval(eval::EvalCommand),
+}
+
+/// What a subcommand returns.
+pub type CmdResult = Result<ExitCode, CliError>;
+
+/// Errors of the command line; each names what it was working on.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error("{0}")]
+    Message(String),
+    #[error("cannot read `{path}`")]
+    Read { path: String, #[source] source: std::io::Error },
+    #[error("cannot write `{path}`")]
+    Write { path: String, #[source] source: std::io::Error },
+    /// Already-rendered diagnostics (printed as they are).
+    #[error("{0}")]
+    Rendered(String),
+    #[error(transparent)]
+    Other(#[from] Box<dyn StdError + Send + Sync>),
+}
+
+impl CliError {
+    pub fn msg(s: impl Into<String>) -> Self {
+        CliError::Message(s.into())
+    }
+}
+
+/// `error: …` with the chain of causes, one per line.
+pub fn render_error(err: &CliError) -> String {
+    if let CliError::Rendered(s) = err {
+        return s.clone();
+    }
+    let mut out = format!("error: {err}");
+    let mut src = err.source();
+    while let Some(s) = src {
+        out.push_str(&format!("\n  caused by: {s}"));
+        src = s.source();
+    }
+    out
+}
+
+pub fn init_logging(verbose: u8) {
+    let level = match verbose {
+        0 => "warn",
+        1 => "info",
+        2 => "debug",
+        _ => "trace",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
+}
+
+pub fn dispatch(cmd: Command) -> CmdResult {
+    match cmd {
+        Command::Check(a) => check::run(a),
+        Command::Schema(a) => schema::run(a),
+        Command::Run(a) => run::run(a),
+        Command::Graph(a) => graph::run(a),
+        Command::Scene(c) => scene::run(c),
+        Command::Sim(c) => sim::run(c),
+        Command::Eval(c) => eval::run(c),
+    }
+}

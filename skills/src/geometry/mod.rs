@@ -1,1 +1,4 @@
-//! geometry (under construction).
+//! Geometry shared by every room: frames and poses (nalgebra), splines.
+
+pub mod frames;
+pub mod spline;

@@ -1,0 +1,1 @@
+//! Cubic B-splines: evaluation, derivatives, arc length, sampling (owned by the perception work).

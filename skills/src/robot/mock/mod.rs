@@ -1,0 +1,1 @@
+//! Scriptable mock robot (owned by the robot/sim work).

@@ -1,0 +1,1 @@
+//! Simulated dVRK (owned by the robot/sim work).

@@ -1,0 +1,61 @@
+//! Errors of a running tree. Every variant names the node path it happened at.
+
+use std::time::Duration;
+
+/// A node could not read or write its ports.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NodeError {
+    #[error("{node}: no port `{port}`")]
+    UnknownPort { node: String, port: String },
+    #[error("{node}: input `{port}` is not set{}", key.as_ref().map(|k| format!(" (key `{k}` has no value)")).unwrap_or_default())]
+    MissingInput { node: String, port: String, key: Option<String> },
+    #[error("{node}: port `{port}`{}: expected {expected}, found {actual}", key.as_ref().map(|k| format!(" (key `{k}`)")).unwrap_or_default())]
+    TypeMismatch { node: String, port: String, key: Option<String>, expected: String, actual: String },
+    #[error("{node}: port `{port}` (key `{key}`): {message}")]
+    Conversion { node: String, port: String, key: String, message: String },
+    #[error("{node}: port `{port}` is not an output")]
+    NotAnOutput { node: String, port: String },
+    #[error("{node}: {message}")]
+    Invalid { node: String, message: String },
+}
+
+/// Why a tree run stopped with an error rather than a status.
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    #[error(transparent)]
+    Node(#[from] NodeError),
+    #[error("{node}: {message}")]
+    ActionFatal { node: String, message: String },
+    #[error("{node}: halt did not finish within {timeout:?} (cleanup overran its deadline)")]
+    HaltOverrun { node: String, timeout: Duration },
+    #[error("{node}: action future returned `{status}`; actions must finish with success or failure")]
+    BadActionStatus { node: String, status: crate::Status },
+    #[error("tree was interrupted")]
+    Interrupted,
+}
+
+/// What an action's future or a condition returns instead of a status when things go wrong.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct ActionError {
+    /// A fatal error stops the whole tree; otherwise the node fails (and a tree may recover).
+    pub fatal: bool,
+    pub message: String,
+}
+
+impl ActionError {
+    /// The node fails with this reason (recorded in the trace).
+    pub fn failure(message: impl std::fmt::Display) -> Self {
+        ActionError { fatal: false, message: message.to_string() }
+    }
+    /// The tree stops with this error.
+    pub fn fatal(message: impl std::fmt::Display) -> Self {
+        ActionError { fatal: true, message: message.to_string() }
+    }
+}
+
+impl From<NodeError> for ActionError {
+    fn from(e: NodeError) -> Self {
+        ActionError::fatal(e)
+    }
+}

@@ -1,0 +1,236 @@
+//! Reading tree files: the top-level format, `include:` of other files, and the library of
+//! named trees they define.
+//!
+//! ```yaml
+//! main: pickup                 # the tree `reel run` starts (optional with one tree)
+//! include: [grasp.yaml]        # paths relative to this file
+//! blackboard:                  # initial values of the main tree's keys (optional)
+//!   max_attempts: 3
+//! trees:
+//!   pickup:
+//!     sequence: [ ... ]
+//! ```
+//! See docs/tree-format.md for the node syntax.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use crate::diagnostic::{Diagnostic, FileId, Severity, Sources, render_all};
+use crate::registry::suggest;
+use crate::yaml::{self, Node, Span};
+
+/// A named tree as written in a file.
+#[derive(Clone, Debug)]
+pub struct TreeDef {
+    pub name: String,
+    pub file: FileId,
+    /// Span of the tree's name in `trees:`.
+    pub name_span: Span,
+    pub root: Node,
+}
+
+/// Every tree of a set of files, with their sources and the problems found so far.
+#[derive(Clone, Debug, Default)]
+pub struct Library {
+    pub sources: Sources,
+    pub trees: BTreeMap<String, TreeDef>,
+    /// The `main:` of the first file that names one.
+    pub main: Option<(String, FileId, Span)>,
+    /// `blackboard:` initial values of the first file (for its main tree).
+    pub initial: Vec<(String, FileId, Node)>,
+    pub diagnostics: Vec<Diagnostic>,
+    /// Files given on the command line (not through `include:`).
+    pub roots: Vec<FileId>,
+    canonical: Vec<(PathBuf, FileId)>,
+}
+
+/// Loading or building failed; holds everything needed to render the errors.
+#[derive(Clone, Debug)]
+pub struct LoadError {
+    pub diagnostics: Vec<Diagnostic>,
+    pub sources: Sources,
+}
+
+impl fmt::Display for LoadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(render_all(&self.diagnostics, &self.sources).trim_end())
+    }
+}
+
+impl std::error::Error for LoadError {}
+
+const TOP_KEYS: &[&str] = &["main", "include", "blackboard", "trees"];
+
+impl Library {
+    /// Reads files (and everything they include).
+    pub fn load_files<P: AsRef<Path>>(paths: &[P]) -> Library {
+        let mut lib = Library::default();
+        for p in paths {
+            let mut stack = Vec::new();
+            if let Some(id) = lib.load_file(p.as_ref(), &mut stack, None) {
+                lib.roots.push(id);
+            }
+        }
+        lib
+    }
+
+    /// Reads a tree file given as text (for tests and embedded trees); includes resolve
+    /// relative to the current directory.
+    pub fn load_str(name: &str, text: &str) -> Library {
+        let mut lib = Library::default();
+        let id = lib.sources.add(PathBuf::from(name), text.to_string());
+        lib.roots.push(id);
+        let mut stack = vec![PathBuf::from(name)];
+        lib.parse_file(id, Path::new("."), &mut stack);
+        lib
+    }
+
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics.iter().any(|d| d.severity == Severity::Error)
+    }
+
+    fn load_file(&mut self, path: &Path, stack: &mut Vec<PathBuf>, from: Option<(FileId, Span)>) -> Option<FileId> {
+        let canon = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+        if let Some(pos) = stack.iter().position(|p| *p == canon) {
+            let cycle: Vec<String> = stack[pos..].iter().chain(std::iter::once(&canon)).map(|p| p.display().to_string()).collect();
+            let d = match from {
+                Some((f, s)) => Diagnostic::error(f, s, format!("include cycle: {}", cycle.join(" -> "))),
+                None => Diagnostic::global(format!("include cycle: {}", cycle.join(" -> "))),
+            };
+            self.diagnostics.push(d);
+            return None;
+        }
+        if let Some((_, id)) = self.canonical.iter().find(|(p, _)| *p == canon) {
+            return Some(*id); // already loaded (a diamond include)
+        }
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) => {
+                let msg = format!("cannot read `{}`: {e}", path.display());
+                self.diagnostics.push(match from {
+                    Some((f, s)) => Diagnostic::error(f, s, msg),
+                    None => Diagnostic::global(msg),
+                });
+                return None;
+            }
+        };
+        let display = if from.is_none() { path.to_path_buf() } else { canon.clone() };
+        let id = self.sources.add(display, text);
+        self.canonical.push((canon.clone(), id));
+        stack.push(canon);
+        let dir = path.parent().map(|p| p.to_path_buf()).unwrap_or_else(|| PathBuf::from("."));
+        self.parse_file(id, &dir, stack);
+        stack.pop();
+        Some(id)
+    }
+
+    fn parse_file(&mut self, id: FileId, dir: &Path, stack: &mut Vec<PathBuf>) {
+        let doc = match yaml::parse(self.sources.text(id)) {
+            Ok(d) => d,
+            Err(e) => {
+                self.diagnostics.push(Diagnostic::error(id, e.span, format!("invalid YAML: {}", e.message)));
+                return;
+            }
+        };
+        let Some(entries) = doc.as_map() else {
+            if doc.is_null() {
+                self.diagnostics.push(Diagnostic::error(id, doc.span, "empty tree file: expected a mapping with `trees:`"));
+            } else {
+                self.diagnostics.push(Diagnostic::error(id, doc.span, format!("a tree file is a mapping with `trees:`, found {}", doc.shape())));
+            }
+            return;
+        };
+        for (k, _) in entries {
+            if !TOP_KEYS.contains(&k.name.as_str()) {
+                self.diagnostics.push(
+                    Diagnostic::error(id, k.span, format!("unknown top-level key `{}` (expected main, include, blackboard, trees)", k.name))
+                        .with_suggestion(suggest(&k.name, TOP_KEYS.iter().copied())),
+                );
+            }
+        }
+        if let Some(inc) = doc.get("include") {
+            let items: Vec<&Node> = match &inc.kind {
+                yaml::NodeKind::Seq(s) => s.iter().collect(),
+                yaml::NodeKind::Scalar(..) if !inc.is_null() => vec![inc],
+                _ => {
+                    self.diagnostics.push(Diagnostic::error(id, inc.span, "`include` must be a file path or a list of paths"));
+                    vec![]
+                }
+            };
+            for item in items {
+                match item.as_str() {
+                    Some(p) => {
+                        let path = dir.join(p);
+                        self.load_file(&path, stack, Some((id, item.span)));
+                    }
+                    None => self.diagnostics.push(Diagnostic::error(id, item.span, "an include entry must be a file path")),
+                }
+            }
+        }
+        let is_root = stack.len() <= 1;
+        if let Some(m) = doc.get("main") {
+            match m.as_str() {
+                Some(name) if self.main.is_none() && is_root => self.main = Some((name.to_string(), id, m.span)),
+                Some(_) => {}
+                None => self.diagnostics.push(Diagnostic::error(id, m.span, "`main` must be a tree name")),
+            }
+        }
+        if let Some(bb) = doc.get("blackboard") {
+            match bb.as_map() {
+                Some(entries) if stack.len() <= 1 => {
+                    for (k, v) in entries {
+                        self.initial.push((k.name.clone(), id, v.clone()));
+                    }
+                }
+                Some(_) => {}
+                None => self.diagnostics.push(Diagnostic::error(id, bb.span, "`blackboard` must map keys to values")),
+            }
+        }
+        match doc.get("trees") {
+            None => self.diagnostics.push(Diagnostic::error(id, doc.span, "missing `trees:` (a mapping of tree names to root nodes)")),
+            Some(t) => match t.as_map() {
+                None => self.diagnostics.push(Diagnostic::error(id, t.span, format!("`trees` must map names to nodes, found {}", t.shape()))),
+                Some(entries) => {
+                    for (k, v) in entries {
+                        if let Some(prev) = self.trees.get(&k.name) {
+                            let d = Diagnostic::error(id, k.span, format!("duplicate tree name `{}`", k.name))
+                                .with_related(prev.file, prev.name_span, "first defined here");
+                            self.diagnostics.push(d);
+                            continue;
+                        }
+                        self.trees.insert(k.name.clone(), TreeDef { name: k.name.clone(), file: id, name_span: k.span, root: v.clone() });
+                    }
+                }
+            },
+        }
+    }
+
+    /// The tree to run: `--tree`, else `main:`, else the only tree of the first file.
+    pub fn main_tree(&self, requested: Option<&str>) -> Result<String, Diagnostic> {
+        if let Some(r) = requested {
+            if self.trees.contains_key(r) {
+                return Ok(r.to_string());
+            }
+            return Err(Diagnostic::global(format!("no tree named `{r}`")).with_suggestion(suggest(r, self.trees.keys().map(|s| s.as_str()))));
+        }
+        if let Some((name, file, span)) = &self.main {
+            if self.trees.contains_key(name) {
+                return Ok(name.clone());
+            }
+            return Err(Diagnostic::error(*file, *span, format!("`main` names an unknown tree `{name}`"))
+                .with_suggestion(suggest(name, self.trees.keys().map(|s| s.as_str()))));
+        }
+        let first = self.roots.first().copied();
+        let own: Vec<&String> = self.trees.values().filter(|t| Some(t.file) == first).map(|t| &t.name).collect();
+        match own.as_slice() {
+            [one] => Ok((*one).clone()),
+            [] => Err(Diagnostic::global("the file defines no tree")),
+            many => Err(Diagnostic::global(format!(
+                "the file defines {} trees and no `main:`; choose one with --tree ({})",
+                many.len(),
+                many.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
+            ))),
+        }
+    }
+}

@@ -1,0 +1,223 @@
+//! Port declarations (what a node reads and writes) and the bound ports a node instance uses.
+//!
+//! A [`PortSpec`] is declared once per node type in the registry; when a tree is loaded each
+//! port of each node instance is bound to a blackboard slot (`{key}`), a literal parsed into the
+//! port's type, or the declared default. [`Ports`] is what a running node reads and writes
+//! through; errors name the node path, the key and the expected and actual types.
+
+use std::sync::Arc;
+
+use crate::blackboard::{Blackboard, SlotId};
+use crate::error::NodeError;
+use crate::value::{PortType, PortValue, Value};
+
+/// Data direction of a port.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    In,
+    Out,
+    InOut,
+}
+
+impl Direction {
+    pub fn reads(self) -> bool {
+        matches!(self, Direction::In | Direction::InOut)
+    }
+    pub fn writes(self) -> bool {
+        matches!(self, Direction::Out | Direction::InOut)
+    }
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Direction::In => "in",
+            Direction::Out => "out",
+            Direction::InOut => "inout",
+        }
+    }
+}
+
+/// One declared port of a node type.
+#[derive(Clone, Debug)]
+pub struct PortSpec {
+    pub name: String,
+    pub direction: Direction,
+    pub ty: PortType,
+    /// A default literal (as written in YAML), used when the port is not given.
+    pub default: Option<String>,
+    /// Required ports without a default must be given.
+    pub required: bool,
+    pub doc: String,
+}
+
+impl PortSpec {
+    fn new(name: &str, direction: Direction, ty: PortType) -> Self {
+        PortSpec { name: name.into(), direction, ty, default: None, required: true, doc: String::new() }
+    }
+    /// An input port of Rust type `T`.
+    pub fn input<T: PortValue>(name: &str) -> Self {
+        Self::new(name, Direction::In, T::port_type())
+    }
+    /// An output port of Rust type `T` (optional: unbound outputs are discarded).
+    pub fn output<T: PortValue>(name: &str) -> Self {
+        PortSpec { required: false, ..Self::new(name, Direction::Out, T::port_type()) }
+    }
+    pub fn inout<T: PortValue>(name: &str) -> Self {
+        Self::new(name, Direction::InOut, T::port_type())
+    }
+    /// A port of an explicit type (lengths, angles: `PortType::Length` for an `f64`).
+    pub fn typed(name: &str, direction: Direction, ty: PortType) -> Self {
+        PortSpec { required: direction.reads(), ..Self::new(name, direction, ty) }
+    }
+    pub fn default(mut self, literal: &str) -> Self {
+        self.default = Some(literal.into());
+        self.required = false;
+        self
+    }
+    pub fn optional(mut self) -> Self {
+        self.required = false;
+        self
+    }
+    pub fn doc(mut self, doc: &str) -> Self {
+        self.doc = doc.into();
+        self
+    }
+}
+
+/// How a node instance's port was bound at load time.
+#[derive(Clone, Debug)]
+pub enum Binding {
+    Key(SlotId),
+    Literal(Value),
+    Unbound,
+}
+
+/// A port of a node instance.
+#[derive(Clone, Debug)]
+pub struct BoundPort {
+    pub name: String,
+    pub direction: Direction,
+    pub ty: PortType,
+    pub binding: Binding,
+}
+
+/// The ports of one node instance with access to the blackboard. Cheap to clone (three
+/// reference counts); actions keep a clone in their future to write outputs as they progress.
+#[derive(Clone)]
+pub struct Ports {
+    pub(crate) path: Arc<str>,
+    pub(crate) ports: Arc<[BoundPort]>,
+    pub(crate) bb: Blackboard,
+}
+
+impl Ports {
+    /// The node's path in the tree (for messages).
+    pub fn node_path(&self) -> &str {
+        &self.path
+    }
+
+    fn port(&self, name: &str) -> Result<&BoundPort, NodeError> {
+        self.ports.iter().find(|p| p.name == name).ok_or_else(|| NodeError::UnknownPort {
+            node: self.path.to_string(),
+            port: name.to_string(),
+        })
+    }
+
+    /// The raw value of an input port, `None` if unbound or the key is not yet set.
+    pub fn get_value(&self, name: &str) -> Result<Option<Value>, NodeError> {
+        let p = self.port(name)?;
+        match &p.binding {
+            Binding::Literal(v) => Ok(Some(v.clone())),
+            Binding::Unbound => Ok(None),
+            Binding::Key(slot) => {
+                let v = self.bb.get(*slot);
+                // Scalars written by an untyped `set` (or of a neighbouring type) are converted
+                // through their text by the reading port's type: "20mm" → a length, 3 → 3 s.
+                match v {
+                    Some(v) if needs_conversion(&v, &p.ty) => p.ty.parse_text(&v.display(), false).map(Some).map_err(|e| {
+                        NodeError::Conversion {
+                            node: self.path.to_string(),
+                            port: name.to_string(),
+                            key: self.bb.key_name(*slot),
+                            message: e,
+                        }
+                    }),
+                    v => Ok(v),
+                }
+            }
+        }
+    }
+
+    /// Reads an input port; an error names the node, port, key and types when absent or wrong.
+    pub fn get<T: PortValue>(&self, name: &str) -> Result<T, NodeError> {
+        match self.get_opt(name)? {
+            Some(v) => Ok(v),
+            None => {
+                let p = self.port(name)?;
+                Err(NodeError::MissingInput {
+                    node: self.path.to_string(),
+                    port: name.to_string(),
+                    key: match p.binding {
+                        Binding::Key(s) => Some(self.bb.key_name(s)),
+                        _ => None,
+                    },
+                })
+            }
+        }
+    }
+
+    /// Reads an input port that may be unset.
+    pub fn get_opt<T: PortValue>(&self, name: &str) -> Result<Option<T>, NodeError> {
+        let Some(v) = self.get_value(name)? else { return Ok(None) };
+        match T::from_value(&v) {
+            Some(t) => Ok(Some(t)),
+            None => {
+                let p = self.port(name)?;
+                Err(NodeError::TypeMismatch {
+                    node: self.path.to_string(),
+                    port: name.to_string(),
+                    key: match p.binding {
+                        Binding::Key(s) => Some(self.bb.key_name(s)),
+                        _ => None,
+                    },
+                    expected: T::port_type().to_string(),
+                    actual: v.port_type().to_string(),
+                })
+            }
+        }
+    }
+
+    /// Writes an output port (a no-op when the port is not bound to a key).
+    pub fn set<T: PortValue>(&self, name: &str, value: T) -> Result<(), NodeError> {
+        self.set_value(name, value.into_value())
+    }
+
+    pub fn set_value(&self, name: &str, value: Value) -> Result<(), NodeError> {
+        let p = self.port(name)?;
+        if !p.direction.writes() {
+            return Err(NodeError::NotAnOutput { node: self.path.to_string(), port: name.to_string() });
+        }
+        if let Binding::Key(slot) = p.binding {
+            let actual = value.port_type();
+            if !actual.compatible(&p.ty) {
+                return Err(NodeError::TypeMismatch {
+                    node: self.path.to_string(),
+                    port: name.to_string(),
+                    key: Some(self.bb.key_name(slot)),
+                    expected: p.ty.to_string(),
+                    actual: actual.to_string(),
+                });
+            }
+            self.bb.set(slot, value);
+        }
+        Ok(())
+    }
+
+    /// True when the port is bound to a key or literal (given in the tree or by default).
+    pub fn is_bound(&self, name: &str) -> bool {
+        self.port(name).map(|p| !matches!(p.binding, Binding::Unbound)).unwrap_or(false)
+    }
+}
+
+fn needs_conversion(v: &Value, ty: &PortType) -> bool {
+    matches!(v, Value::Str(_) | Value::Int(_) | Value::Float(_) | Value::Bool(_)) && !v.port_type().compatible(ty)
+}

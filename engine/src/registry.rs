@@ -1,0 +1,166 @@
+//! The node registry: every node type a tree may use, with its ports and documentation.
+//!
+//! Controls and decorators are built in; leaves (actions and conditions) are registered by
+//! name with their ports and resources, and a factory that makes one instance per tree node.
+//! `reel check` and `reel schema` read the registry, so a registered skill is checked and
+//! completed in editors like the built-ins.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use crate::action::{Action, Condition};
+use crate::ports::PortSpec;
+use crate::tree::ResourceRef;
+
+/// What kind of node a type is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Category {
+    /// Children: at least `min`, at most `max`.
+    Control { min: usize, max: Option<usize> },
+    Decorator,
+    Action,
+    Condition,
+    Subtree,
+}
+
+impl Category {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Category::Control { .. } => "control",
+            Category::Decorator => "decorator",
+            Category::Action => "action",
+            Category::Condition => "condition",
+            Category::Subtree => "subtree",
+        }
+    }
+}
+
+/// Facts available to a factory when a node is instantiated.
+pub struct NodeConfig<'a> {
+    pub path: &'a str,
+    pub name: Option<&'a str>,
+}
+
+pub type ActionFactory = Arc<dyn Fn(&NodeConfig) -> Result<Box<dyn Action>, String> + Send + Sync>;
+pub type ConditionFactory = Arc<dyn Fn(&NodeConfig) -> Result<Box<dyn Condition>, String> + Send + Sync>;
+
+#[derive(Clone)]
+pub(crate) enum Factory {
+    Builtin,
+    Action(ActionFactory),
+    Condition(ConditionFactory),
+}
+
+/// A node type.
+#[derive(Clone)]
+pub struct NodeSpec {
+    pub name: String,
+    pub category: Category,
+    pub ports: Vec<PortSpec>,
+    pub doc: String,
+    pub resources: Vec<ResourceRef>,
+    pub(crate) factory: Factory,
+}
+
+impl NodeSpec {
+    fn new(name: &str, category: Category, doc: &str) -> Self {
+        NodeSpec { name: name.into(), category, ports: Vec::new(), doc: doc.into(), resources: Vec::new(), factory: Factory::Builtin }
+    }
+    /// An action type; finish with [`Registry::add_action`].
+    pub fn action(name: &str, doc: &str) -> Self {
+        Self::new(name, Category::Action, doc)
+    }
+    /// A condition type; finish with [`Registry::add_condition`].
+    pub fn condition(name: &str, doc: &str) -> Self {
+        Self::new(name, Category::Condition, doc)
+    }
+    pub fn port(mut self, p: PortSpec) -> Self {
+        self.ports.push(p);
+        self
+    }
+    /// A resource this action always holds while running.
+    pub fn resource(mut self, name: &str) -> Self {
+        self.resources.push(ResourceRef::Fixed(name.into()));
+        self
+    }
+    /// A resource named by the value of a string input port (e.g. `arm`).
+    pub fn resource_from_port(mut self, port: &str) -> Self {
+        self.resources.push(ResourceRef::Port(port.into()));
+        self
+    }
+    pub fn find_port(&self, name: &str) -> Option<&PortSpec> {
+        self.ports.iter().find(|p| p.name == name)
+    }
+}
+
+/// All node types known to a loader.
+#[derive(Clone)]
+pub struct Registry {
+    pub(crate) specs: BTreeMap<String, NodeSpec>,
+}
+
+impl Default for Registry {
+    /// The built-in controls, decorators and leaves.
+    fn default() -> Self {
+        let mut r = Registry { specs: BTreeMap::new() };
+        crate::builtins::register(&mut r);
+        r
+    }
+}
+
+impl Registry {
+    /// Registers an action type.
+    pub fn add_action<F>(&mut self, mut spec: NodeSpec, factory: F) -> &mut Self
+    where
+        F: Fn(&NodeConfig) -> Result<Box<dyn Action>, String> + Send + Sync + 'static,
+    {
+        spec.category = Category::Action;
+        spec.factory = Factory::Action(Arc::new(factory));
+        self.specs.insert(spec.name.clone(), spec);
+        self
+    }
+
+    /// Registers a condition type.
+    pub fn add_condition<F>(&mut self, mut spec: NodeSpec, factory: F) -> &mut Self
+    where
+        F: Fn(&NodeConfig) -> Result<Box<dyn Condition>, String> + Send + Sync + 'static,
+    {
+        spec.category = Category::Condition;
+        spec.factory = Factory::Condition(Arc::new(factory));
+        self.specs.insert(spec.name.clone(), spec);
+        self
+    }
+
+    pub(crate) fn add_builtin(&mut self, name: &str, category: Category, doc: &str, ports: Vec<PortSpec>) {
+        let mut s = NodeSpec::new(name, category, doc);
+        s.ports = ports;
+        self.specs.insert(name.into(), s);
+    }
+
+    pub fn get(&self, name: &str) -> Option<&NodeSpec> {
+        self.specs.get(name)
+    }
+
+    pub fn specs(&self) -> impl Iterator<Item = &NodeSpec> {
+        self.specs.values()
+    }
+
+    /// The closest known type names, for "did you mean".
+    pub fn suggest(&self, name: &str) -> Option<String> {
+        suggest(name, self.specs.keys().map(|s| s.as_str()))
+    }
+}
+
+/// The closest candidate by edit distance, if close enough to be a plausible typo.
+pub fn suggest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<String> {
+    let mut best: Option<(f64, &str)> = None;
+    for c in candidates {
+        let score = strsim::jaro_winkler(name, c);
+        let lev = strsim::levenshtein(name, c);
+        let ok = score > 0.85 || lev <= (name.len().max(3) / 3).max(1);
+        if ok && best.is_none_or(|(b, _)| score > b) {
+            best = Some((score, c));
+        }
+    }
+    best.map(|(_, c)| c.to_string())
+}

@@ -106,11 +106,11 @@ pub fn build(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Result<(Tree
 pub fn check(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Vec<Diagnostic> {
     let mut diags = lib.diagnostics.clone();
     let mut names: Vec<String> = Vec::new();
-    if let Ok(main) = lib.main_tree(opts.tree.as_deref()) {
-        names.push(main);
-    } else if let Some((_, _, _)) = &lib.main {
-        if let Err(d) = lib.main_tree(None) {
-            diags.push(d);
+    if !lib.trees.is_empty() {
+        match lib.main_tree(opts.tree.as_deref()) {
+            Ok(main) => names.push(main),
+            Err(d) if lib.main.is_some() || opts.tree.is_some() => diags.push(d),
+            Err(_) => {} // several trees and no `main:` is fine for a library file
         }
     }
     for n in lib.trees.keys() {
@@ -125,7 +125,8 @@ pub fn check(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Vec<Diagnost
         diags.append(&mut d);
     }
     let mut seen = HashSet::new();
-    diags.retain(|d| seen.insert((d.file.map(|f| f.0), d.span.start, d.message.clone())));
+    // The same problem found from several roots (a recursion seen from each tree in it) once.
+    diags.retain(|d| seen.insert((d.file.map(|f| f.0), d.span.start, d.message.split(':').next().unwrap_or("").to_string())));
     diags.sort_by_key(|d| (d.file.map(|f| f.0), d.span.start));
     diags
 }

@@ -108,8 +108,17 @@ impl Diagnostic {
 }
 
 fn snippet(out: &mut String, sources: &Sources, file: FileId, span: Span, note: Option<&str>) {
-    let _ = writeln!(out, "  --> {}", sources.location(file, span));
     let text = sources.text(file);
+    // A position at the end of the file (an unclosed bracket) shows the last line.
+    let line_count = text.lines().count().max(1);
+    let mut span = span;
+    if span.line as usize > line_count {
+        span.line = line_count as u32;
+        span.col = text.lines().last().map(|l| l.chars().count() as u32 + 1).unwrap_or(1);
+        span.start = text.trim_end_matches('\n').len();
+        span.end = span.start;
+    }
+    let _ = writeln!(out, "  --> {}", sources.location(file, span));
     let Some(line) = text.lines().nth(span.line.saturating_sub(1) as usize) else { return };
     let num = span.line.to_string();
     let pad = " ".repeat(num.len());

@@ -93,7 +93,12 @@ impl Library {
     fn load_file(&mut self, path: &Path, stack: &mut Vec<PathBuf>, from: Option<(FileId, Span)>) -> Option<FileId> {
         let canon = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
         if let Some(pos) = stack.iter().position(|p| *p == canon) {
-            let cycle: Vec<String> = stack[pos..].iter().chain(std::iter::once(&canon)).map(|p| p.display().to_string()).collect();
+            let cwd = std::env::current_dir().unwrap_or_default();
+            let cycle: Vec<String> = stack[pos..]
+                .iter()
+                .chain(std::iter::once(&canon))
+                .map(|p| p.strip_prefix(&cwd).unwrap_or(p).display().to_string())
+                .collect();
             let d = match from {
                 Some((f, s)) => Diagnostic::error(f, s, format!("include cycle: {}", cycle.join(" -> "))),
                 None => Diagnostic::global(format!("include cycle: {}", cycle.join(" -> "))),
@@ -115,8 +120,7 @@ impl Library {
                 return None;
             }
         };
-        let display = if from.is_none() { path.to_path_buf() } else { canon.clone() };
-        let id = self.sources.add(display, text);
+        let id = self.sources.add(path.to_path_buf(), text);
         self.canonical.push((canon.clone(), id));
         stack.push(canon);
         let dir = path.parent().map(|p| p.to_path_buf()).unwrap_or_else(|| PathBuf::from("."));
@@ -188,7 +192,7 @@ impl Library {
             }
         }
         match doc.get("trees") {
-            None => self.diagnostics.push(Diagnostic::error(id, doc.span, "missing `trees:` (a mapping of tree names to root nodes)")),
+            None => self.diagnostics.push(Diagnostic::error(id, Span::new(0, 0, 1, 1), "missing `trees:` (a mapping of tree names to root nodes)")),
             Some(t) => match t.as_map() {
                 None => self.diagnostics.push(Diagnostic::error(id, t.span, format!("`trees` must map names to nodes, found {}", t.shape()))),
                 Some(entries) => {

@@ -1,13 +1,169 @@
 //! `reel eval …`: evaluations against datasets (owned by the perception work).
+//!
+//! `reel eval reconstruct --dataset DIR [--json OUT] [--config FILE]` runs the thread
+//! reconstruction on every image of the thread-reconstruction dataset layout and prints a
+//! table beside the published figures, then a summary line (metrics: dataset README).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use reel_skills::perception::ReconstructConfig;
+use reel_skills::perception::dataset::{DatasetReport, ImageResult, evaluate_dataset};
 
 use super::{CliError, CmdResult};
 
 #[derive(Debug, clap::Subcommand)]
 pub enum EvalCommand {
     /// Thread reconstruction against the published dataset.
-    Reconstruct {},
+    Reconstruct {
+        /// Dataset directory (layout of shared/datasets/thread-reconstruction).
+        #[arg(long)]
+        dataset: PathBuf,
+        /// Write one JSON object per image plus a summary to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// A YAML or JSON reconstruction configuration (defaults otherwise).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
 }
 
-pub fn run(_cmd: EvalCommand) -> CmdResult {
-    Err(CliError::msg("`reel eval` is being built"))
+fn f(v: Option<f64>, w: usize, p: usize) -> String {
+    match v {
+        Some(x) => format!("{x:>w$.p$}"),
+        None => format!("{:>w$}", "-"),
+    }
+}
+
+fn fs(v: Option<f64>, w: usize, p: usize) -> String {
+    match v {
+        Some(x) => format!("{x:>+w$.p$}"),
+        None => format!("{:>w$}", "-"),
+    }
+}
+
+fn print_report(r: &DatasetReport) {
+    let sim: Vec<&ImageResult> = r.images.iter().filter(|i| i.kind == "simulated").collect();
+    let real: Vec<&ImageResult> = r.images.iter().filter(|i| i.kind == "real").collect();
+    if !sim.is_empty() {
+        println!("simulated (units of the calibration; published in brackets)");
+        println!("{:<10} {:>8} {:>8} {:>17} {:>17} {:>17} {:>9}  status", "image", "length", "true", "length err", "mean err", "max err", "ms");
+        for i in &sim {
+            let p = i.published;
+            let pl = p.and_then(|p| p.length_error);
+            let pm = p.and_then(|p| p.mean_curve_error);
+            let px = p.and_then(|p| p.max_curve_error);
+            let pub_failed = p.is_some_and(|p| p.failed);
+            let status = match (&i.failure, pub_failed) {
+                (Some(e), _) => format!("FAILED: {e}"),
+                (None, true) => "ok (published: failed)".to_string(),
+                (None, false) => "ok".to_string(),
+            };
+            println!(
+                "{:<10} {} {} {} [{}] {} [{}] {} [{}] {}  {}",
+                i.name,
+                f(i.length, 8, 3),
+                f(i.true_length, 8, 3),
+                fs(i.length_error, 7, 3),
+                fs(pl, 7, 3),
+                f(i.mean_curve_error, 7, 4),
+                f(pm, 7, 3),
+                f(i.max_curve_error, 7, 4),
+                f(px, 7, 3),
+                f(Some(i.times.thread_total_ms()), 9, 1),
+                status
+            );
+        }
+    }
+    if !real.is_empty() {
+        println!("\nreal (reprojection error, px; published in brackets)");
+        println!("{:<10} {:>17} {:>17} {:>17} {:>17} {:>9}  status", "pair", "left mean", "left max", "right mean", "right max", "ms");
+        for i in &real {
+            let p = i.published;
+            let status = i.failure.as_ref().map(|e| format!("FAILED: {e}")).unwrap_or_else(|| "ok".into());
+            println!(
+                "{:<10} {} [{}] {} [{}] {} [{}] {} [{}] {}  {}",
+                i.name,
+                f(i.reproj_left_mean, 7, 3),
+                f(p.and_then(|p| p.reproj_left_mean), 7, 3),
+                f(i.reproj_left_max, 7, 3),
+                f(p.and_then(|p| p.reproj_left_max), 7, 3),
+                f(i.reproj_right_mean, 7, 3),
+                f(p.and_then(|p| p.reproj_right_mean), 7, 3),
+                f(i.reproj_right_max, 7, 3),
+                f(p.and_then(|p| p.reproj_right_max), 7, 3),
+                f(Some(i.times.thread_total_ms()), 9, 1),
+                status
+            );
+        }
+    }
+    println!("\nstage times (ms, mean over images): {}", stage_line(r));
+    let s = &r.summary;
+    println!(
+        "summary: {} simulated, {} real, {} failed; mean curve error {} (published {}, target ≤ {}), median {}, mean max {}, median |length err| {}; worse than published: max {:?}, length {:?}, reprojection {:?}; thread {:.1} ms mean, {:.1} ms max; targets {}",
+        s.simulated_images,
+        s.real_pairs,
+        s.failures,
+        f(s.mean_curve_error, 0, 4),
+        f(s.published_mean_curve_error, 0, 4),
+        f(s.target_mean_curve_error, 0, 4),
+        f(s.median_curve_error, 0, 4),
+        f(s.mean_max_curve_error, 0, 4),
+        f(s.median_abs_length_error, 0, 4),
+        s.worse_max_error_than_published,
+        s.worse_length_error_than_published,
+        s.worse_reprojection_than_published,
+        s.mean_thread_ms,
+        s.max_thread_ms,
+        if s.targets_met { "MET" } else { "NOT MET" }
+    );
+}
+
+fn stage_line(r: &DatasetReport) -> String {
+    let ok: Vec<&ImageResult> = r.images.iter().filter(|i| i.ok).collect();
+    let n = ok.len().max(1) as f64;
+    let m = |g: fn(&ImageResult) -> f64| ok.iter().map(|i| g(i)).sum::<f64>() / n;
+    format!(
+        "rectify {:.2}, segmentation {:.2}, ordering {:.2}, matching {:.2}, regions {:.2}, fit {:.2}, sampling {:.2}",
+        m(|i| i.times.rectify_ms),
+        m(|i| i.times.segmentation_ms),
+        m(|i| i.times.ordering_ms),
+        m(|i| i.times.matching_ms),
+        m(|i| i.times.regions_ms),
+        m(|i| i.times.fit_ms),
+        m(|i| i.times.sampling_ms)
+    )
+}
+
+fn load_config(path: &PathBuf) -> Result<ReconstructConfig, CliError> {
+    ReconstructConfig::from_file(path).map_err(|e| CliError::Other(Box::new(e)))
+}
+
+pub fn run(cmd: EvalCommand) -> CmdResult {
+    match cmd {
+        EvalCommand::Reconstruct { dataset, json, config, quiet } => {
+            let cfg = match &config {
+                Some(p) => load_config(p)?,
+                None => ReconstructConfig::default(),
+            };
+            let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(0) };
+            bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+            let report = evaluate_dataset(&dataset, &cfg, |i, n, r| {
+                bar.set_length(n as u64);
+                bar.set_position(i as u64);
+                bar.set_message(r.name.clone());
+            })
+            .map_err(|e| CliError::Other(Box::new(e)))?;
+            bar.finish_and_clear();
+            print_report(&report);
+            if let Some(out) = json {
+                let text = serde_json::to_string_pretty(&report).map_err(|e| CliError::msg(format!("JSON: {e}")))?;
+                std::fs::write(&out, text).map_err(|source| CliError::Write { path: out.display().to_string(), source })?;
+            }
+            Ok(if report.summary.failures == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
+        }
+    }
 }

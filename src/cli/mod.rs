@@ -7,6 +7,7 @@ pub mod run;
 pub mod scene;
 pub mod schema;
 pub mod sim;
+pub mod watch;
 
 use std::error::Error as StdError;
 use std::process::ExitCode;
@@ -53,8 +54,6 @@ pub type CmdResult = Result<ExitCode, CliError>;
 pub enum CliError {
     #[error("{0}")]
     Message(String),
-    #[error("cannot read `{path}`")]
-    Read { path: String, #[source] source: std::io::Error },
     #[error("cannot write `{path}`")]
     Write { path: String, #[source] source: std::io::Error },
     /// Already-rendered diagnostics (printed as they are).
@@ -86,14 +85,14 @@ pub fn render_error(err: &CliError) -> String {
 
 pub fn init_logging(verbose: u8) {
     let level = match verbose {
-        0 => "warn",
+        0 => "warn,reel::log=info",
         1 => "info",
         2 => "debug",
         _ => "trace",
     };
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).without_time().with_target(false).try_init();
 }
 
 pub fn dispatch(cmd: Command) -> CmdResult {
@@ -106,4 +105,9 @@ pub fn dispatch(cmd: Command) -> CmdResult {
         Command::Sim(c) => sim::run(c),
         Command::Eval(c) => eval::run(c),
     }
+}
+
+/// Every node type the command line knows: the engine's built-ins and the suturing skills.
+pub fn registry() -> reel_engine::Registry {
+    reel_engine::Registry::default()
 }

@@ -1,0 +1,678 @@
+//! Ordering of thread pixels from the needle end to the tail (METHOD §1.3).
+//!
+//! The paper orders keypoints by hand; here the mask is thinned (Zhang–Suen, OpenCV
+//! ximgproc) into a one-pixel skeleton, turned into a graph (end points, junction clusters,
+//! branches), cleaned (short spurs pruned, junction pairs joined by a short branch merged into
+//! one crossing), and walked from the needle end: at every crossing the walk continues on the
+//! branch with the best direction continuity (largest cosine between the incoming and the
+//! outgoing tangent), with the depth of the branches (when known) as a tie-breaker, so that a
+//! loop is run through and a crossing is passed straight. Gaps (occlusions, broken masks) are
+//! bridged to the nearest unused end point in the walking direction.
+//!
+//! Which end is the needle: the end point nearest a pixel hint when one is given; otherwise
+//! the default rule: the end point farthest from the image border (the tail usually runs out of
+//! view or lies loose at the edge; the needle is in view), ties broken by the smaller x.
+//! A manual ordering (a file of 2D pixel waypoints, "u v" or "u,v" per line, as the paper did)
+//! replaces the automatic walk.
+
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+
+use opencv::core::{self, Mat, Rect};
+use opencv::prelude::*;
+
+use super::error::{CvContext, PerceptionError};
+
+/// Parameters of the skeleton walk (pixels).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct OrderingConfig {
+    /// Spurs (end point → junction) shorter than this are pruned.
+    pub spur_length: usize,
+    /// Junctions joined by a branch shorter than this are one crossing.
+    pub crossing_merge_length: usize,
+    /// Pixels along a branch used to measure its direction at a crossing.
+    pub direction_length: usize,
+    /// Largest gap bridged between skeleton pieces.
+    pub max_gap: f64,
+    /// Weight of the depth difference (in disparity pixels) against the direction cosine when
+    /// choosing a branch at a crossing.
+    pub depth_weight: f64,
+}
+
+impl Default for OrderingConfig {
+    fn default() -> Self {
+        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1 }
+    }
+}
+
+/// An ordered chain of skeleton pixels from the needle end, with crossing proximity.
+#[derive(Debug, Clone, Default)]
+pub struct OrderedPath {
+    /// Pixel (x, y) of each step, needle end first.
+    pub pixels: Vec<(i32, i32)>,
+    /// Distance (pixels along the path) to the nearest crossing, per step (∞ when none).
+    pub crossing_distance: Vec<f64>,
+    /// Indices where a gap was bridged (the path jumps between pieces before this index).
+    pub gaps: Vec<usize>,
+}
+
+/// Where the needle is, for choosing the start of the walk.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub enum NeedleEnd {
+    /// The default rule (see the module doc).
+    #[default]
+    Auto,
+    /// The end nearest this left-image pixel (u, v).
+    NearPixel(f64, f64),
+}
+
+#[derive(Debug, Clone)]
+struct Node {
+    pixels: Vec<(i32, i32)>,
+    edges: Vec<usize>,
+    junction: bool,
+}
+
+#[derive(Debug, Clone)]
+struct Edge {
+    a: usize,
+    b: usize,
+    pixels: Vec<(i32, i32)>, // from node a to node b
+    alive: bool,
+}
+
+struct Graph {
+    nodes: Vec<Node>,
+    edges: Vec<Edge>,
+}
+
+const NB8: [(i32, i32); 8] = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)];
+
+/// One-pixel skeleton of a mask, as a set of (x, y) in image coordinates.
+pub fn skeletonize(mask: &Mat) -> Result<(Vec<(i32, i32)>, Rect), PerceptionError> {
+    let mut nz = core::Vector::<core::Point>::new();
+    core::find_non_zero(mask, &mut nz).stage("skeleton")?;
+    if nz.is_empty() {
+        return Ok((Vec::new(), Rect::default()));
+    }
+    let bb = opencv::imgproc::bounding_rect(&nz).stage("skeleton")?;
+    let pad = 2;
+    let x0 = (bb.x - pad).max(0);
+    let y0 = (bb.y - pad).max(0);
+    let x1 = (bb.x + bb.width + pad).min(mask.cols());
+    let y1 = (bb.y + bb.height + pad).min(mask.rows());
+    let roi = Rect::new(x0, y0, x1 - x0, y1 - y0);
+    let sub = Mat::roi(mask, roi).stage("skeleton")?.try_clone().stage("skeleton")?;
+    let mut thin = Mat::default();
+    opencv::ximgproc::thinning(&sub, &mut thin, opencv::ximgproc::THINNING_ZHANGSUEN).stage("thinning")?;
+    let mut out = Vec::new();
+    for y in 0..thin.rows() {
+        let row = thin.at_row::<u8>(y).stage("skeleton")?;
+        for (x, &v) in row.iter().enumerate() {
+            if v > 0 {
+                out.push((x as i32 + x0, y + y0));
+            }
+        }
+    }
+    Ok((out, roi))
+}
+
+impl Graph {
+    /// Build the graph of a skeleton pixel set. Diagonal links are dropped where a common
+    /// 4-neighbour exists, so staircases are simple chains.
+    fn build(pix: &[(i32, i32)]) -> Graph {
+        let set: HashSet<(i32, i32)> = pix.iter().copied().collect();
+        let nbrs = |p: (i32, i32)| -> Vec<(i32, i32)> {
+            let mut v = Vec::with_capacity(4);
+            for (dx, dy) in NB8 {
+                let q = (p.0 + dx, p.1 + dy);
+                if !set.contains(&q) {
+                    continue;
+                }
+                if dx != 0 && dy != 0 && (set.contains(&(p.0 + dx, p.1)) || set.contains(&(p.0, p.1 + dy))) {
+                    continue;
+                }
+                v.push(q);
+            }
+            v
+        };
+        let adj: HashMap<(i32, i32), Vec<(i32, i32)>> = pix.iter().map(|&p| (p, nbrs(p))).collect();
+        // nodes: degree != 2; cluster adjacent junction pixels
+        let mut node_of: HashMap<(i32, i32), usize> = HashMap::new();
+        let mut nodes: Vec<Node> = Vec::new();
+        let mut sorted: Vec<(i32, i32)> = pix.to_vec();
+        sorted.sort_by_key(|p| (p.1, p.0));
+        for &p in &sorted {
+            let d = adj[&p].len();
+            if d == 2 || d == 0 || node_of.contains_key(&p) {
+                continue;
+            }
+            let id = nodes.len();
+            let junction = d >= 3;
+            let mut members = vec![p];
+            node_of.insert(p, id);
+            if junction {
+                let mut stack = vec![p];
+                while let Some(c) = stack.pop() {
+                    for (dx, dy) in NB8 {
+                        let q = (c.0 + dx, c.1 + dy);
+                        if let Some(a) = adj.get(&q)
+                            && a.len() >= 3
+                            && !node_of.contains_key(&q)
+                        {
+                            node_of.insert(q, id);
+                            members.push(q);
+                            stack.push(q);
+                        }
+                    }
+                }
+            }
+            nodes.push(Node { pixels: members, edges: Vec::new(), junction });
+        }
+        // cycles without nodes: make one pixel an end point of each
+        let mut visited: HashSet<(i32, i32)> = HashSet::new();
+        let mut edges: Vec<Edge> = Vec::new();
+        let mut seen_pairs: HashSet<((i32, i32), (i32, i32))> = HashSet::new();
+        let trace = |start: (i32, i32), first: (i32, i32), visited: &mut HashSet<(i32, i32)>, node_of: &HashMap<(i32, i32), usize>| -> Vec<(i32, i32)> {
+            let mut path = vec![start, first];
+            let (mut prev, mut cur) = (start, first);
+            while !node_of.contains_key(&cur) {
+                visited.insert(cur);
+                let next = adj[&cur].iter().copied().find(|&q| q != prev && !(visited.contains(&q) && !node_of.contains_key(&q)));
+                match next {
+                    Some(n) => {
+                        prev = cur;
+                        cur = n;
+                        path.push(cur);
+                    }
+                    None => break,
+                }
+            }
+            path
+        };
+        for nid in 0..nodes.len() {
+            let members = nodes[nid].pixels.clone();
+            for &p in &members {
+                for &q in &adj[&p] {
+                    if node_of.get(&q) == Some(&nid) || visited.contains(&q) {
+                        continue;
+                    }
+                    if let Some(&other) = node_of.get(&q) {
+                        if !seen_pairs.insert((p.min(q), p.max(q))) {
+                            continue;
+                        }
+                        let e = edges.len();
+                        edges.push(Edge { a: nid, b: other, pixels: vec![p, q], alive: true });
+                        let _ = e;
+                        continue;
+                    }
+                    let path = trace(p, q, &mut visited, &node_of);
+                    let last = *path.last().unwrap_or(&p);
+                    let b = node_of.get(&last).copied().unwrap_or(nid);
+                    edges.push(Edge { a: nid, b, pixels: path, alive: true });
+                }
+            }
+        }
+        // closed loops of degree-2 pixels (no node): open them at their first pixel
+        for &p in &sorted {
+            if adj[&p].len() == 2 && !visited.contains(&p) && !node_of.contains_key(&p) {
+                let id = nodes.len();
+                nodes.push(Node { pixels: vec![p], edges: Vec::new(), junction: false });
+                node_of.insert(p, id);
+                let q = adj[&p][0];
+                let path = trace(p, q, &mut visited, &node_of);
+                edges.push(Edge { a: id, b: id, pixels: path, alive: true });
+            }
+        }
+        for (i, e) in edges.iter().enumerate() {
+            nodes[e.a].edges.push(i);
+            if e.b != e.a {
+                nodes[e.b].edges.push(i);
+            } else {
+                nodes[e.a].edges.push(i);
+            }
+        }
+        Graph { nodes, edges }
+    }
+
+    fn degree(&self, n: usize) -> usize {
+        self.nodes[n].edges.iter().filter(|&&e| self.edges[e].alive).count()
+    }
+
+    fn centroid(&self, n: usize) -> (f64, f64) {
+        let p = &self.nodes[n].pixels;
+        let k = p.len().max(1) as f64;
+        (p.iter().map(|q| q.0 as f64).sum::<f64>() / k, p.iter().map(|q| q.1 as f64).sum::<f64>() / k)
+    }
+
+    fn simplify(&mut self, cfg: &OrderingConfig) {
+        // 1. prune short spurs at junctions (repeat: pruning can expose new spurs)
+        for _ in 0..3 {
+            let mut changed = false;
+            for e in 0..self.edges.len() {
+                if !self.edges[e].alive || self.edges[e].pixels.len() >= cfg.spur_length {
+                    continue;
+                }
+                let (a, b) = (self.edges[e].a, self.edges[e].b);
+                let (da, db) = (self.degree(a), self.degree(b));
+                if (da == 1 && db >= 3) || (db == 1 && da >= 3) {
+                    self.edges[e].alive = false;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        // 2. merge junctions joined by a short branch into one crossing node
+        for e in 0..self.edges.len() {
+            let ed = &self.edges[e];
+            if !ed.alive || ed.a == ed.b || ed.pixels.len() >= cfg.crossing_merge_length {
+                continue;
+            }
+            let (a, b) = (ed.a, ed.b);
+            if !(self.nodes[a].junction && self.nodes[b].junction) {
+                continue;
+            }
+            self.edges[e].alive = false;
+            let moved: Vec<usize> = std::mem::take(&mut self.nodes[b].edges);
+            let bpix = std::mem::take(&mut self.nodes[b].pixels);
+            self.nodes[a].pixels.extend(bpix);
+            self.nodes[a].pixels.extend(self.edges[e].pixels.iter().copied());
+            for m in moved {
+                if self.edges[m].a == b {
+                    self.edges[m].a = a;
+                }
+                if self.edges[m].b == b {
+                    self.edges[m].b = a;
+                }
+                self.nodes[a].edges.push(m);
+            }
+        }
+    }
+}
+
+fn unit(d: (f64, f64)) -> (f64, f64) {
+    let n = (d.0 * d.0 + d.1 * d.1).sqrt();
+    if n > 0.0 { (d.0 / n, d.1 / n) } else { (0.0, 0.0) }
+}
+
+/// Oriented pixels of edge `e` leaving node `from`.
+fn oriented(g: &Graph, e: usize, from: usize) -> Vec<(i32, i32)> {
+    let ed = &g.edges[e];
+    if ed.a == from { ed.pixels.clone() } else { ed.pixels.iter().rev().copied().collect() }
+}
+
+fn direction_out(px: &[(i32, i32)], k: usize) -> (f64, f64) {
+    let k = k.min(px.len() - 1).max(1).min(px.len() - 1);
+    if px.len() < 2 {
+        return (0.0, 0.0);
+    }
+    unit(((px[k].0 - px[0].0) as f64, (px[k].1 - px[0].1) as f64))
+}
+
+/// The automatic ordering of a mask's skeleton. `depth_at` optionally gives a disparity at
+/// a pixel (used as a tie-breaker at crossings).
+pub fn order_skeleton(
+    skel: &[(i32, i32)],
+    width: i32,
+    height: i32,
+    needle: NeedleEnd,
+    cfg: &OrderingConfig,
+    depth_at: Option<&dyn Fn(i32, i32) -> Option<f64>>,
+) -> Result<OrderedPath, PerceptionError> {
+    if skel.len() < 2 {
+        return Err(PerceptionError::NoThread { reason: "the thread mask has no skeleton".into() });
+    }
+    let mut g = Graph::build(skel);
+    g.simplify(cfg);
+    let ends: Vec<usize> = (0..g.nodes.len()).filter(|&n| g.degree(n) == 1).collect();
+    let start_candidates: Vec<usize> = if ends.is_empty() { (0..g.nodes.len()).filter(|&n| g.degree(n) > 0).collect() } else { ends.clone() };
+    if start_candidates.is_empty() {
+        return Err(PerceptionError::NoThread { reason: "the skeleton has no branches".into() });
+    }
+    // total alive length per connected piece, so the start is on a substantial piece
+    let start = match needle {
+        NeedleEnd::NearPixel(u, v) => *start_candidates
+            .iter()
+            .min_by(|&&a, &&b| {
+                let (ca, cb) = (g.centroid(a), g.centroid(b));
+                let da = (ca.0 - u).powi(2) + (ca.1 - v).powi(2);
+                let db = (cb.0 - u).powi(2) + (cb.1 - v).powi(2);
+                da.total_cmp(&db)
+            })
+            .unwrap_or(&start_candidates[0]),
+        NeedleEnd::Auto => {
+            let border = |n: usize| {
+                let c = g.centroid(n);
+                c.0.min(c.1).min(width as f64 - 1.0 - c.0).min(height as f64 - 1.0 - c.1)
+            };
+            // provisional start: the end of the largest piece nearest the border (a true end
+            // of the thread, not one beside a gap); the walk decides the orientation below
+            let piece_len = piece_lengths(&g);
+            let best_len = start_candidates.iter().map(|&n| piece_len[n]).max().unwrap_or(0);
+            *start_candidates
+                .iter()
+                .filter(|&&n| piece_len[n] * 2 >= best_len)
+                .min_by(|&&a, &&b| border(a).total_cmp(&border(b)))
+                .unwrap_or(&start_candidates[0])
+        }
+    };
+
+    let path = walk(&g, start, cfg, depth_at)?;
+    if let NeedleEnd::Auto = needle {
+        // the walk ends at the other end of the thread: the needle is the end farther from
+        // the image border
+        let border = |c: (f64, f64)| c.0.min(c.1).min(width as f64 - 1.0 - c.0).min(height as f64 - 1.0 - c.1);
+        let first = path.pixels[0];
+        let last = *path.pixels.last().unwrap_or(&first);
+        let bf = border((first.0 as f64, first.1 as f64));
+        let bl = border((last.0 as f64, last.1 as f64));
+        if bl > bf || (bl == bf && last.0 < first.0) {
+            if let Some(end_node) = (0..g.nodes.len()).find(|&n| g.nodes[n].pixels.contains(&last) && g.degree(n) == 1) {
+                return walk(&g, end_node, cfg, depth_at);
+            }
+        }
+    }
+    Ok(path)
+}
+
+fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(i32, i32) -> Option<f64>>) -> Result<OrderedPath, PerceptionError> {
+    let mut used = vec![false; g.edges.len()];
+    let mut out = OrderedPath::default();
+    let mut crossings: Vec<usize> = Vec::new();
+    let mut node = start;
+    let mut incoming: Option<(f64, f64)> = None;
+    let mut last_px: Option<(i32, i32)> = None;
+    let disparity_near = |px: &[(i32, i32)]| -> Option<f64> {
+        let f = depth_at?;
+        let v: Vec<f64> = px.iter().take(cfg.direction_length.max(3)).filter_map(|p| f(p.0, p.1)).collect();
+        if v.is_empty() { None } else { Some(v.iter().sum::<f64>() / v.len() as f64) }
+    };
+    loop {
+        let cands: Vec<usize> = g.nodes[node].edges.iter().copied().filter(|&e| g.edges[e].alive && !used[e]).collect();
+        let cands: Vec<usize> = { let mut c = cands; c.sort(); c.dedup(); c };
+        let next = if cands.is_empty() {
+            None
+        } else if let Some(din) = incoming {
+            let din_disp = disparity_near(&out.pixels.iter().rev().copied().collect::<Vec<_>>());
+            cands
+                .iter()
+                .map(|&e| {
+                    let px = oriented(&g, e, node);
+                    let d = direction_out(&px, cfg.direction_length);
+                    let mut score = din.0 * d.0 + din.1 * d.1;
+                    if let (Some(a), Some(b)) = (din_disp, disparity_near(&px)) {
+                        score -= cfg.depth_weight * (a - b).abs();
+                    }
+                    (e, score)
+                })
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|x| x.0)
+        } else {
+            cands.first().copied()
+        };
+        if let Some(e) = next {
+            used[e] = true;
+            if g.nodes[node].junction && !out.pixels.is_empty() {
+                crossings.push(out.pixels.len());
+            }
+            let px = oriented(&g, e, node);
+            let skip = usize::from(last_px == px.first().copied());
+            out.pixels.extend_from_slice(&px[skip..]);
+            let n = out.pixels.len();
+            let k = cfg.direction_length.min(n - 1).max(1);
+            let (a, b) = (out.pixels[n - 1 - k], out.pixels[n - 1]);
+            incoming = Some(unit(((b.0 - a.0) as f64, (b.1 - a.1) as f64)));
+            last_px = out.pixels.last().copied();
+            let ed = &g.edges[e];
+            node = if ed.a == node { ed.b } else { ed.a };
+            if ed.a == ed.b {
+                node = ed.a;
+            }
+            continue;
+        }
+        // dead end: bridge a gap to the nearest unused end in the walking direction
+        let here = match last_px {
+            Some(p) => p,
+            None => break,
+        };
+        let dir = incoming.unwrap_or((0.0, 0.0));
+        let mut best: Option<(usize, f64)> = None;
+        for n in 0..g.nodes.len() {
+            let free = g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive && !used[e]).count();
+            if free == 0 || n == node {
+                continue;
+            }
+            if g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).count() != 1 {
+                continue;
+            }
+            let c = g.centroid(n);
+            let d = (c.0 - here.0 as f64, c.1 - here.1 as f64);
+            let dist = (d.0 * d.0 + d.1 * d.1).sqrt();
+            if dist > cfg.max_gap {
+                continue;
+            }
+            let u = unit(d);
+            let cosv = u.0 * dir.0 + u.1 * dir.1;
+            if cosv < 0.0 {
+                continue;
+            }
+            let cost = dist * (2.0 - cosv);
+            if best.is_none_or(|b| cost < b.1) {
+                best = Some((n, cost));
+            }
+        }
+        match best {
+            Some((n, _)) => {
+                out.gaps.push(out.pixels.len());
+                node = n;
+                last_px = None;
+                // keep the incoming direction across the gap
+            }
+            None => break,
+        }
+    }
+    if out.pixels.len() < 2 {
+        return Err(PerceptionError::NoThread { reason: "the skeleton walk found no path".into() });
+    }
+    // crossing distance along the path
+    let n = out.pixels.len();
+    out.crossing_distance = vec![f64::INFINITY; n];
+    for &c in &crossings {
+        for (i, d) in out.crossing_distance.iter_mut().enumerate() {
+            let di = (i as f64 - c as f64).abs();
+            if di < *d {
+                *d = di;
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn piece_lengths(g: &Graph) -> Vec<usize> {
+    // union-find over alive edges
+    let n = g.nodes.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut Vec<usize>, x: usize) -> usize {
+        let mut r = x;
+        while p[r] != r {
+            r = p[r];
+        }
+        let mut c = x;
+        while p[c] != r {
+            let nx = p[c];
+            p[c] = r;
+            c = nx;
+        }
+        r
+    }
+    for e in g.edges.iter().filter(|e| e.alive) {
+        let (a, b) = (find(&mut parent, e.a), find(&mut parent, e.b));
+        parent[a] = b;
+    }
+    let mut len = vec![0usize; n];
+    for e in g.edges.iter().filter(|e| e.alive) {
+        let r = find(&mut parent, e.a);
+        len[r] += e.pixels.len();
+    }
+    (0..n).map(|i| { let r = find(&mut parent, i); len[r] }).collect()
+}
+
+/// Read a manual ordering: 2D pixel waypoints (left image), one per line as "u v" or "u,v";
+/// blank lines and lines starting with '#' are ignored.
+pub fn read_waypoints(path: &Path) -> Result<Vec<(f64, f64)>, PerceptionError> {
+    let err = |reason: String| PerceptionError::ManualOrdering { path: path.to_path_buf(), reason };
+    let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if l.is_empty() || l.starts_with('#') {
+            continue;
+        }
+        let nums: Vec<&str> = l.split(|c: char| c == ',' || c.is_whitespace()).filter(|s| !s.is_empty()).collect();
+        if nums.len() != 2 {
+            return Err(err(format!("line {}: expected two numbers, found `{l}`", i + 1)));
+        }
+        let u: f64 = nums[0].parse().map_err(|_| err(format!("line {}: `{}` is not a number", i + 1, nums[0])))?;
+        let v: f64 = nums[1].parse().map_err(|_| err(format!("line {}: `{}` is not a number", i + 1, nums[1])))?;
+        if !u.is_finite() || !v.is_finite() {
+            return Err(err(format!("line {}: non-finite coordinate", i + 1)));
+        }
+        out.push((u, v));
+    }
+    if out.len() < 2 {
+        return Err(err("needs at least two waypoints".into()));
+    }
+    Ok(out)
+}
+
+/// An ordered path from manual waypoints: the polyline through them at one-pixel steps, each
+/// step snapped to the nearest skeleton pixel within `snap` pixels (steps with none are kept
+/// where they are).
+pub fn order_from_waypoints(skel: &[(i32, i32)], waypoints: &[(f64, f64)], snap: f64) -> Result<OrderedPath, PerceptionError> {
+    if skel.is_empty() {
+        return Err(PerceptionError::NoThread { reason: "the thread mask has no skeleton".into() });
+    }
+    let pts: Vec<[f64; 2]> = skel.iter().map(|p| [p.0 as f64, p.1 as f64]).collect();
+    let tree: kiddo::ImmutableKdTree<f64, 2> = kiddo::ImmutableKdTree::new_from_slice(&pts)
+        .map_err(|e| PerceptionError::NoThread { reason: format!("skeleton index: {e:?}") })?;
+    let mut out = OrderedPath::default();
+    for w in waypoints.windows(2) {
+        let d = ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt();
+        let steps = d.ceil().max(1.0) as usize;
+        for k in 0..steps {
+            let t = k as f64 / steps as f64;
+            let q = [w[0].0 + t * (w[1].0 - w[0].0), w[0].1 + t * (w[1].1 - w[0].1)];
+            let nn = tree.query(&q).nearest_one::<kiddo::SquaredEuclidean<f64>>().execute();
+            let p = if nn.distance <= snap * snap { skel[nn.item as usize] } else { (q[0].round() as i32, q[1].round() as i32) };
+            if out.pixels.last() != Some(&p) {
+                out.pixels.push(p);
+            }
+        }
+    }
+    out.crossing_distance = vec![f64::INFINITY; out.pixels.len()];
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use opencv::core::{Point, Scalar};
+
+    /// Draw a polyline as a 3-px thread mask.
+    fn mask_of(pts: &[(f64, f64)], w: i32, h: i32) -> Mat {
+        let mut m = Mat::new_rows_cols_with_default(h, w, core::CV_8U, Scalar::all(0.0)).unwrap();
+        for s in pts.windows(2) {
+            opencv::imgproc::line(&mut m, Point::new(s[0].0.round() as i32, s[0].1.round() as i32), Point::new(s[1].0.round() as i32, s[1].1.round() as i32), Scalar::all(255.0), 3, opencv::imgproc::LINE_8, 0).unwrap();
+        }
+        m
+    }
+
+    /// An open figure-eight (lemniscate of Gerono, t from −π/2+ε to 3π/2−ε): one crossing.
+    fn figure_eight() -> Vec<(f64, f64)> {
+        let n = 400;
+        let (a, b, cx, cy) = (70.0, 90.0, 100.0, 110.0);
+        (0..=n)
+            .map(|i| {
+                let t = -std::f64::consts::FRAC_PI_2 + 0.25 + (2.0 * std::f64::consts::PI - 0.5) * i as f64 / n as f64;
+                (cx + a * (2.0 * t).sin() * 0.5, cy + b * t.sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn figure_eight_is_walked_through_its_crossing() {
+        let curve = figure_eight();
+        let m = mask_of(&curve, 200, 220);
+        let (skel, _) = skeletonize(&m).unwrap();
+        let start = curve[0];
+        let path = order_skeleton(&skel, 200, 220, NeedleEnd::NearPixel(start.0, start.1), &OrderingConfig::default(), None).unwrap();
+        // every path pixel is near the curve, and the curve parameter of consecutive path
+        // pixels increases monotonically (the crossing was passed straight, not turned at)
+        let param = |p: (i32, i32)| -> (usize, f64) {
+            curve.iter().enumerate().map(|(i, c)| (i, (c.0 - p.0 as f64).powi(2) + (c.1 - p.1 as f64).powi(2))).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap()
+        };
+        let mut last = 0usize;
+        let mut back = 0;
+        for &p in &path.pixels {
+            let (i, d2) = param(p);
+            assert!(d2 < 9.0, "pixel {p:?} off the curve");
+            // near the crossing the nearest curve point may belong to the other strand
+            let near_cross = (p.0 - 100).abs() < 6 && (p.1 - 110).abs() < 6;
+            if !near_cross {
+                if i + 10 < last {
+                    back += 1;
+                }
+                last = last.max(i);
+            }
+        }
+        assert_eq!(back, 0, "the walk went backwards along the curve");
+        assert!(last > 380, "the walk did not reach the far end: {last}");
+        assert!(path.crossing_distance.iter().any(|d| *d == 0.0), "crossing not recorded");
+        // starting from the other end reverses the order
+        let end = *curve.last().unwrap();
+        let rev = order_skeleton(&skel, 200, 220, NeedleEnd::NearPixel(end.0, end.1), &OrderingConfig::default(), None).unwrap();
+        let f = rev.pixels[0];
+        assert!(((f.0 as f64 - end.0).powi(2) + (f.1 as f64 - end.1).powi(2)).sqrt() < 6.0);
+    }
+
+    #[test]
+    fn gap_is_bridged_and_auto_end_rule() {
+        // a line with a 12-px gap; it touches the right border, so the needle is at the left
+        let mut pts = vec![(20.0, 50.0), (90.0, 52.0)];
+        let m1 = mask_of(&pts, 200, 100);
+        pts = vec![(102.0, 52.0), (199.0, 55.0)];
+        let m2 = mask_of(&pts, 200, 100);
+        let mut m = Mat::default();
+        core::bitwise_or_def(&m1, &m2, &mut m).unwrap();
+        let (skel, _) = skeletonize(&m).unwrap();
+        let path = order_skeleton(&skel, 200, 100, NeedleEnd::Auto, &OrderingConfig::default(), None).unwrap();
+        assert!(path.pixels[0].0 < 25, "{:?}", path.pixels[0]);
+        assert!(path.pixels.last().unwrap().0 > 190);
+        assert_eq!(path.gaps.len(), 1);
+    }
+
+    #[test]
+    fn empty_skeleton_is_no_thread() {
+        let e = order_skeleton(&[], 10, 10, NeedleEnd::Auto, &OrderingConfig::default(), None).unwrap_err();
+        assert!(e.to_string().contains("no thread found"));
+    }
+
+    #[test]
+    fn waypoint_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let good = dir.path().join("w.txt");
+        std::fs::write(&good, "# u v\n10 20\n30,40\n").unwrap();
+        assert_eq!(read_waypoints(&good).unwrap(), vec![(10.0, 20.0), (30.0, 40.0)]);
+        let bad = dir.path().join("b.txt");
+        std::fs::write(&bad, "10 20\n30 x\n").unwrap();
+        let e = read_waypoints(&bad).unwrap_err();
+        assert!(e.to_string().contains("line 2") && e.to_string().contains("b.txt"), "{e}");
+        let skel: Vec<(i32, i32)> = (10..=30).map(|x| (x, 20)).collect();
+        let p = order_from_waypoints(&skel, &[(10.0, 21.0), (30.0, 19.0)], 3.0).unwrap();
+        assert_eq!(p.pixels.first(), Some(&(10, 20)));
+        assert!(p.pixels.iter().all(|q| q.1 == 20));
+    }
+}

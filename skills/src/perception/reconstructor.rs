@@ -1,0 +1,293 @@
+//! The reconstruction entry point a behaviour-tree node calls: [`Reconstructor`] runs the
+//! thread pipeline of METHOD §1 (segmentation → ordering → stereo → regions → iterated QP →
+//! N samples with reliability r_i and depth bounds k̲, k̄, §1.6) and the tissue pipeline of §2,
+//! and returns [`ThreadEstimate`] / [`TissueEstimate`] with per-stage times.
+
+use std::sync::Mutex;
+use std::time::Instant;
+
+use nalgebra::Vector3;
+use opencv::core::Mat;
+use opencv::prelude::*;
+
+use crate::geometry::spline::BSpline;
+
+use super::calibration::{Calibration, RectifiedCamera, Rectifier};
+use super::error::PerceptionError;
+use super::ordering::{self, NeedleEnd, OrderingConfig};
+use super::pair::StereoPair;
+use super::reliability::{self, Region, ReliabilityConfig};
+use super::segmentation::{Segmentation, SegmentationConfig, Segmenter, ThresholdSegmenter};
+use super::spline_fit::{self, SplineFitConfig};
+use super::stereo_match::{self, StereoMatchConfig};
+use super::tissue::{self, TissueConfig, TissueEstimate};
+
+/// All parameters of the reconstruction (serde: every field optional, defaults documented
+/// in docs/perception.md).
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct ReconstructConfig {
+    pub segmentation: SegmentationConfig,
+    pub ordering: OrderingConfig,
+    pub stereo: StereoMatchConfig,
+    pub reliability: ReliabilityConfig,
+    pub spline: SplineFitConfig,
+    pub tissue: TissueConfig,
+    /// Number N of samples of the thread estimate (0 = 100).
+    pub samples: usize,
+}
+
+impl ReconstructConfig {
+    /// Read a configuration from YAML (or JSON, a subset of YAML); missing fields default.
+    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Self, PerceptionError> {
+        let p = path.as_ref();
+        let text = std::fs::read_to_string(p).map_err(|e| PerceptionError::ConfigFile { path: p.to_path_buf(), reason: e.to_string() })?;
+        serde_yaml_ng::from_str(&text).map_err(|e| PerceptionError::ConfigFile { path: p.to_path_buf(), reason: e.to_string() })
+    }
+}
+
+/// Optional inputs for the thread: where the needle is, or a manual ordering.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ThreadHints {
+    pub needle: NeedleEnd,
+    /// 2D pixel waypoints (left rectified image) from the needle to the tail; replaces the
+    /// automatic ordering (see `ordering::read_waypoints`).
+    pub waypoints: Option<Vec<(f64, f64)>>,
+}
+
+/// One of the N samples of the thread (left rectified camera frame, calibration units).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ThreadSample {
+    pub position: Vector3<f64>,
+    /// Spline parameter (= arc-length fraction, constant speed).
+    pub s: f64,
+    /// Arc length from the needle end.
+    pub arc_length: f64,
+    /// Reliability r_i ∈ (0, 1].
+    pub reliability: f64,
+    /// Depth bounds k̲ ≤ z ≤ k̄ of the regions near this sample.
+    pub depth_lower: f64,
+    pub depth_upper: f64,
+}
+
+/// Wall-clock time of each stage, milliseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct StageTimes {
+    pub rectify_ms: f64,
+    pub segmentation_ms: f64,
+    pub ordering_ms: f64,
+    pub matching_ms: f64,
+    pub regions_ms: f64,
+    pub fit_ms: f64,
+    pub sampling_ms: f64,
+}
+
+impl StageTimes {
+    /// Segmentation → spline with reliability (the thread budget).
+    pub fn thread_total_ms(&self) -> f64 {
+        self.rectify_ms + self.segmentation_ms + self.ordering_ms + self.matching_ms + self.regions_ms + self.fit_ms + self.sampling_ms
+    }
+}
+
+/// What the thread reconstruction returns: what grasp selection (METHOD §3) needs.
+#[derive(Debug)]
+pub struct ThreadEstimate {
+    /// B(s), s ∈ [0, 1], s = 0 at the needle end.
+    pub spline: BSpline,
+    /// N samples equally spaced in arc length, needle end first.
+    pub samples: Vec<ThreadSample>,
+    /// Arc length of B.
+    pub length: f64,
+    /// The keypoints with their reliability regions, in order.
+    pub regions: Vec<Region>,
+    /// Keypoint parameters on B.
+    pub region_params: Vec<f64>,
+    /// The rectified camera all positions refer to.
+    pub camera: RectifiedCamera,
+    /// Calibration unit → metres, when known.
+    pub unit_to_m: Option<f64>,
+    /// Left rectified thread mask (CV_8U), used to drop thread pixels from the tissue cloud.
+    pub left_mask: Mat,
+    pub fit_status: String,
+    pub times: StageTimes,
+}
+
+/// Runs thread and tissue reconstruction with one configuration.
+pub struct Reconstructor {
+    config: ReconstructConfig,
+    segmenter: Box<dyn Segmenter>,
+    cache: Mutex<Option<(Calibration, RectifiedCamera, Option<std::sync::Arc<Rectifier>>)>>,
+}
+
+impl std::fmt::Debug for Reconstructor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Reconstructor").field("config", &self.config).finish_non_exhaustive()
+    }
+}
+
+/// A rectified pair ready for matching.
+pub struct Rectified {
+    pub left: Mat,
+    pub right: Mat,
+    pub camera: RectifiedCamera,
+}
+
+impl Reconstructor {
+    /// A reconstructor with the default classical segmenter configured by `config`.
+    pub fn new(config: ReconstructConfig) -> Result<Self, PerceptionError> {
+        let seg = ThresholdSegmenter::new(config.segmentation.clone());
+        Self::with_segmenter(config, Box::new(seg))
+    }
+
+    /// A reconstructor with a custom segmenter (e.g. a learned one).
+    pub fn with_segmenter(config: ReconstructConfig, segmenter: Box<dyn Segmenter>) -> Result<Self, PerceptionError> {
+        let c = &config;
+        let bad = |field: &'static str, reason: &str| Err(PerceptionError::Config { field, reason: reason.into() });
+        if c.stereo.max_disparity <= c.stereo.min_disparity || c.stereo.min_disparity < 0.0 {
+            return bad("stereo.max_disparity", "needs 0 ≤ min_disparity < max_disparity");
+        }
+        if c.spline.pixel_sigma <= 0.0 || c.spline.smoothing_wavelength_px <= 0.0 || c.spline.control_spacing_px <= 0.0 {
+            return bad("spline", "pixel_sigma, smoothing_wavelength_px and control_spacing_px must be positive");
+        }
+        if c.reliability.reliability_sigma_px <= 0.0 || c.reliability.pixel_bound <= 0.0 {
+            return bad("reliability", "reliability_sigma_px and pixel_bound must be positive");
+        }
+        Ok(Self { config, segmenter, cache: Mutex::new(None) })
+    }
+
+    pub fn config(&self) -> &ReconstructConfig {
+        &self.config
+    }
+
+    fn camera_for(&self, calib: &Calibration) -> Result<(RectifiedCamera, Option<std::sync::Arc<Rectifier>>), PerceptionError> {
+        let mut guard = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((c, cam, r)) = guard.as_ref()
+            && c == calib
+        {
+            return Ok((*cam, r.clone()));
+        }
+        let (cam, r) = calib.rectification()?;
+        let r = r.map(std::sync::Arc::new);
+        *guard = Some((calib.clone(), cam, r.clone()));
+        Ok((cam, r))
+    }
+
+    /// Check sizes and rectify when the calibration says the pair is not rectified.
+    pub fn rectify(&self, pair: &StereoPair, calib: &Calibration) -> Result<Rectified, PerceptionError> {
+        if pair.width() != calib.width || pair.height() != calib.height {
+            return Err(PerceptionError::CalibrationSize { calib: calib.source.clone(), w: pair.width(), h: pair.height(), cw: calib.width, ch: calib.height });
+        }
+        let (camera, rect) = self.camera_for(calib)?;
+        let (left, right) = match rect {
+            Some(r) => r.apply(&pair.left, &pair.right)?,
+            None => (pair.left.clone(), pair.right.clone()),
+        };
+        Ok(Rectified { left, right, camera })
+    }
+
+    /// Thread reconstruction (METHOD §1).
+    pub fn reconstruct_thread(&self, pair: &StereoPair, calib: &Calibration, hints: &ThreadHints) -> Result<ThreadEstimate, PerceptionError> {
+        let mut times = StageTimes::default();
+        let t = Instant::now();
+        let rect = self.rectify(pair, calib)?;
+        times.rectify_ms = ms(t);
+        let t = Instant::now();
+        let seg_l = self.segmenter.segment(&rect.left)?;
+        let seg_r = self.segmenter.segment(&rect.right)?;
+        times.segmentation_ms = ms(t);
+        self.thread_from_segmentation(&seg_l, &seg_r, rect.camera, calib.unit_to_m, hints, times)
+    }
+
+    /// The thread pipeline after segmentation (for callers with their own masks).
+    pub fn thread_from_segmentation(
+        &self,
+        seg_l: &Segmentation,
+        seg_r: &Segmentation,
+        cam: RectifiedCamera,
+        unit_to_m: Option<f64>,
+        hints: &ThreadHints,
+        mut times: StageTimes,
+    ) -> Result<ThreadEstimate, PerceptionError> {
+        let cfg = &self.config;
+        if seg_l.count()? == 0 {
+            return Err(PerceptionError::EmptyMask { side: "left" });
+        }
+        if seg_r.count()? == 0 {
+            return Err(PerceptionError::EmptyMask { side: "right" });
+        }
+        let t = Instant::now();
+        let (skel, _) = ordering::skeletonize(&seg_l.mask)?;
+        let path = match &hints.waypoints {
+            Some(w) => ordering::order_from_waypoints(&skel, w, 5.0)?,
+            None => ordering::order_skeleton(&skel, seg_l.mask.cols(), seg_l.mask.rows(), hints.needle, &cfg.ordering, None)?,
+        };
+        times.ordering_ms = ms(t);
+        let t = Instant::now();
+        let kps = stereo_match::match_along_path(seg_l, seg_r, &path, &cfg.stereo)?;
+        times.matching_ms = ms(t);
+        let t = Instant::now();
+        let regions = reliability::regions(&kps, &cam, &cfg.reliability)?;
+        times.regions_ms = ms(t);
+        let t = Instant::now();
+        let fit = spline_fit::fit_spline(&regions, &cam, &cfg.spline)?;
+        times.fit_ms = ms(t);
+        let t = Instant::now();
+        let n = if cfg.samples == 0 { 100 } else { cfg.samples.max(2) };
+        let length = fit.spline.length();
+        let pts = fit.spline.sample_constant_speed(n);
+        let half = 0.5 / (n - 1) as f64;
+        let mut samples = Vec::with_capacity(n);
+        for (k, (s, p)) in pts.iter().enumerate() {
+            let frac = k as f64 / (n - 1) as f64;
+            // regions whose parameter falls within this sample's interval (nearest if none)
+            let lo = fit.region_params_partition(frac - half);
+            let hi = fit.region_params_partition(frac + half);
+            let idx: Vec<usize> = if hi > lo {
+                (lo..hi).collect()
+            } else {
+                let j = lo.min(regions.len() - 1);
+                let j2 = j.saturating_sub(1);
+                if (fit.params[j] - frac).abs() <= (fit.params[j2] - frac).abs() { vec![j] } else { vec![j2] }
+            };
+            let kl = idx.iter().map(|&i| regions[i].z_lower).fold(f64::INFINITY, f64::min);
+            let ku = idx.iter().map(|&i| regions[i].z_upper).fold(f64::NEG_INFINITY, f64::max);
+            let r = reliability::reliability(ku - kl, p.z, &cam, &cfg.reliability);
+            samples.push(ThreadSample { position: *p, s: *s, arc_length: frac * length, reliability: r, depth_lower: kl.min(p.z), depth_upper: ku.max(p.z) });
+        }
+        times.sampling_ms = ms(t);
+        Ok(ThreadEstimate {
+            spline: fit.spline,
+            samples,
+            length,
+            regions,
+            region_params: fit.params,
+            camera: cam,
+            unit_to_m,
+            left_mask: seg_l.mask.clone(),
+            fit_status: fit.status,
+            times,
+        })
+    }
+
+    /// Tissue reconstruction (METHOD §2). With a thread estimate, its mask pixels and the
+    /// points within `tissue.thread_radius` of it are removed.
+    pub fn reconstruct_tissue(&self, pair: &StereoPair, calib: &Calibration, thread: Option<&ThreadEstimate>) -> Result<TissueEstimate, PerceptionError> {
+        let t = Instant::now();
+        let rect = self.rectify(pair, calib)?;
+        let rect_ms = ms(t);
+        let mut est = tissue::reconstruct(&rect.left, &rect.right, &rect.camera, thread, &self.config.tissue)?;
+        est.times.rectify_ms = rect_ms;
+        Ok(est)
+    }
+}
+
+impl spline_fit::SplineFit {
+    /// First region index whose parameter is ≥ s.
+    fn region_params_partition(&self, s: f64) -> usize {
+        self.params.partition_point(|&p| p < s)
+    }
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}

@@ -1,0 +1,222 @@
+//! Reliability regions of keypoints (METHOD §1.4) and the reliability of samples (§1.6).
+//!
+//! Each keypoint k_i gets a region: pixel bounds ±ε_px around its left-image position and
+//! depth bounds k̲_i = k_{i,z} − ε_z, k̄_i = k_{i,z} + ε_z with the paper's
+//! ε_z = 1.5·|L_i(k_i) − k_{i,z}|, L_i a least-squares line fitted to the neighbouring
+//! keypoints (depth against position along the thread). We floor ε_z by the propagated
+//! disparity noise (κ·σ_z, σ_z = z²/(f·b)·σ_d), so a keypoint that happens to sit on its line
+//! is not pinned to an exact depth, and widen it by |dz/dp|·ε_px (the depth change of the
+//! thread across the pixel bound, dz/dp the slope of L_i per pixel): the pixel region of a
+//! keypoint where the thread is steep in depth holds thread points of very different depths.
+//! Keypoints without a measured disparity (thread along the
+//! image rows, crossings) get the depth interpolated between measured neighbours and a bound
+//! that grows with the distance to them: a thread cannot change depth faster than its arc
+//! length (|dz/ds| ≤ 1), scaled by `max_depth_slope`.
+//! Sample reliability: r = exp(−(min(w, w_clip)/σ_r)²), with w the depth-bound width of the
+//! nearby regions expressed in disparity pixels (so it is unit-free): a Gaussian of the
+//! clipped bound width, as in the reference method.
+
+use super::calibration::RectifiedCamera;
+use super::error::PerceptionError;
+use super::stereo_match::Keypoint2;
+
+/// Parameters of the regions.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct ReliabilityConfig {
+    /// The paper's factor on the line-fit residual (1.5).
+    pub residual_factor: f64,
+    /// Half-window (pixels along the thread) of the local line fit.
+    pub line_window_px: f64,
+    /// Floor of ε_z in units of the propagated depth noise σ_z.
+    pub noise_floor_sigmas: f64,
+    /// Pixel half-size of a region (segmentation error), pixels.
+    pub pixel_bound: f64,
+    /// Depth bound growth per unit of 3D distance to the nearest measured keypoint.
+    pub max_depth_slope: f64,
+    /// σ_r and clip of the reliability Gaussian (disparity pixels of bound width).
+    pub reliability_sigma_px: f64,
+    pub reliability_clip_px: f64,
+    /// Fewest measured keypoints accepted.
+    pub min_measured: usize,
+}
+
+impl Default for ReliabilityConfig {
+    fn default() -> Self {
+        Self {
+            residual_factor: 1.5,
+            line_window_px: 15.0,
+            noise_floor_sigmas: 3.0,
+            pixel_bound: 1.5,
+            max_depth_slope: 1.0,
+            reliability_sigma_px: 1.5,
+            reliability_clip_px: 6.0,
+            min_measured: 6,
+        }
+    }
+}
+
+/// A keypoint with its reliability region (left rectified frame, calibration units).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Region {
+    /// Left-image pixel of the keypoint.
+    pub u: f64,
+    pub v: f64,
+    /// Pixel half-size ε_u = ε_v.
+    pub eps_px: f64,
+    /// Depth estimate and its bounds k̲ ≤ z ≤ k̄.
+    pub z: f64,
+    pub z_lower: f64,
+    pub z_upper: f64,
+    /// Depth measured by stereo (false: interpolated).
+    pub measured: bool,
+    /// Effective depth standard deviation for the fit's data term (∞ when not measured).
+    pub sigma_z: f64,
+    /// Position along the ordered path (pixels).
+    pub path_pos: f64,
+}
+
+/// Weighted least-squares line z = a + b·s through (s, z, w); returns the value at `s0` and b.
+fn line_at(pts: &[(f64, f64, f64)], s0: f64) -> Option<(f64, f64)> {
+    let sw: f64 = pts.iter().map(|p| p.2).sum();
+    if pts.len() < 2 || sw <= 0.0 {
+        return None;
+    }
+    let ms = pts.iter().map(|p| p.2 * p.0).sum::<f64>() / sw;
+    let mz = pts.iter().map(|p| p.2 * p.1).sum::<f64>() / sw;
+    let sss: f64 = pts.iter().map(|p| p.2 * (p.0 - ms).powi(2)).sum();
+    let ssz: f64 = pts.iter().map(|p| p.2 * (p.0 - ms) * (p.1 - mz)).sum();
+    let b = if sss > 1e-12 { ssz / sss } else { 0.0 };
+    Some((mz + b * (s0 - ms), b))
+}
+
+/// Regions for ordered keypoints.
+pub fn regions(kps: &[Keypoint2], cam: &RectifiedCamera, cfg: &ReliabilityConfig) -> Result<Vec<Region>, PerceptionError> {
+    let measured: Vec<usize> = kps.iter().enumerate().filter(|(_, k)| k.disparity.is_some_and(|d| cam.depth_from_disparity(d) > 0.0)).map(|(i, _)| i).collect();
+    if measured.len() < cfg.min_measured {
+        return Err(PerceptionError::TooFewCorrespondences { found: measured.len(), need: cfg.min_measured });
+    }
+    let mut out: Vec<Region> = kps
+        .iter()
+        .map(|k| Region { u: k.u, v: k.v, eps_px: cfg.pixel_bound, z: f64::NAN, z_lower: f64::NAN, z_upper: f64::NAN, measured: false, sigma_z: f64::INFINITY, path_pos: k.path_pos })
+        .collect();
+    // measured: depth, noise, local line residual
+    let zs: Vec<(f64, f64, f64)> = measured
+        .iter()
+        .map(|&i| {
+            let z = cam.depth_from_disparity(kps[i].disparity.unwrap_or(f64::NAN));
+            let sz = cam.depth_per_disparity(z) * kps[i].disparity_sigma;
+            (kps[i].path_pos, z, sz)
+        })
+        .collect();
+    let mut lo = 0usize;
+    let mut hi = 0usize;
+    for (m, &i) in measured.iter().enumerate() {
+        let (s, z, sz) = zs[m];
+        while zs[lo].0 < s - cfg.line_window_px {
+            lo += 1;
+        }
+        while hi < zs.len() && zs[hi].0 <= s + cfg.line_window_px {
+            hi += 1;
+        }
+        let nb: Vec<(f64, f64, f64)> = zs[lo..hi].iter().map(|p| (p.0, p.1, 1.0 / (p.2 * p.2).max(1e-18))).collect();
+        let (resid, slope) = line_at(&nb, s).map(|(l, b)| ((l - z).abs(), b.abs())).unwrap_or((0.0, 0.0));
+        let eps = (cfg.residual_factor * resid).max(cfg.noise_floor_sigmas * sz) + slope * cfg.pixel_bound;
+        let r = &mut out[i];
+        r.z = z;
+        r.z_lower = z - eps;
+        r.z_upper = z + eps;
+        r.measured = true;
+        r.sigma_z = (sz * sz + resid * resid).sqrt();
+    }
+    // unmeasured: interpolate between measured neighbours along the path
+    let mut prev: Option<usize> = None;
+    let mut next_of = vec![None; kps.len()];
+    let mut nx: Option<usize> = None;
+    for i in (0..kps.len()).rev() {
+        if out[i].measured {
+            nx = Some(i);
+        }
+        next_of[i] = nx;
+    }
+    for i in 0..kps.len() {
+        if out[i].measured {
+            prev = Some(i);
+            continue;
+        }
+        let s = out[i].path_pos;
+        let (z, half, dist_px) = match (prev, next_of[i]) {
+            (Some(a), Some(b)) => {
+                let (ra, rb) = (out[a], out[b]);
+                let t = if rb.path_pos > ra.path_pos { (s - ra.path_pos) / (rb.path_pos - ra.path_pos) } else { 0.5 };
+                let z = ra.z + t * (rb.z - ra.z);
+                let half = (ra.z_upper - ra.z).max(rb.z_upper - rb.z);
+                (z, half, (s - ra.path_pos).min(rb.path_pos - s))
+            }
+            (Some(a), None) | (None, Some(a)) => {
+                let ra = out[a];
+                (ra.z, ra.z_upper - ra.z, (s - ra.path_pos).abs())
+            }
+            (None, None) => unreachable!("at least min_measured measured keypoints"),
+        };
+        let dist3d = dist_px * z / cam.fx;
+        let eps = half + cfg.max_depth_slope * dist3d;
+        let r = &mut out[i];
+        r.z = z;
+        r.z_lower = (z - eps).max(z * 0.05);
+        r.z_upper = z + eps;
+    }
+    Ok(out)
+}
+
+/// Reliability of a sample from the depth-bound width `width` (calibration units) at depth z.
+pub fn reliability(width: f64, z: f64, cam: &RectifiedCamera, cfg: &ReliabilityConfig) -> f64 {
+    let w_px = width / cam.depth_per_disparity(z).max(1e-12);
+    let w = w_px.min(cfg.reliability_clip_px);
+    (-(w / cfg.reliability_sigma_px).powi(2)).exp()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cam() -> RectifiedCamera {
+        RectifiedCamera { fx: 889.0, fy: 889.0, cx: 320.0, cy: 240.0, cx_right: 320.0, baseline: 0.5, width: 640, height: 480 }
+    }
+
+    #[test]
+    fn steep_and_unmeasured_parts_are_less_reliable() {
+        let c = cam();
+        let cfg = ReliabilityConfig::default();
+        // a thread at depth 10 for 100 px, then a part rising steeply in depth (0.1 depth
+        // units per pixel, ~8x the lateral step z/f), then rows without disparity; the same
+        // small disparity noise (±0.05 px) everywhere
+        let mut kps = Vec::new();
+        for i in 0..300 {
+            let s = i as f64;
+            let z = if i < 100 { 10.0 } else { 10.0 + (s.min(200.0) - 100.0) * 0.1 };
+            let mut d = c.disparity_from_depth(z);
+            d += if i % 2 == 0 { 0.05 } else { -0.05 };
+            let disparity = if i < 200 { Some(d) } else { None };
+            kps.push(Keypoint2 { u: 300.0, v: s, disparity, disparity_sigma: 0.14, path_pos: s, row_sine: 1.0 });
+        }
+        let regs = regions(&kps, &c, &cfg).unwrap();
+        let width = |r: &Region| r.z_upper - r.z_lower;
+        let rel = |r: &Region| reliability(width(r), r.z, &c, &cfg);
+        let flat: f64 = regs[10..90].iter().map(rel).sum::<f64>() / 80.0;
+        let steep: f64 = regs[110..190].iter().map(rel).sum::<f64>() / 80.0;
+        let none: f64 = regs[250..300].iter().map(rel).sum::<f64>() / 50.0;
+        assert!(flat > 0.7, "flat {flat}");
+        assert!(steep < flat - 0.3, "steep {steep} flat {flat}");
+        assert!(none < 0.1, "unmeasured {none}");
+        // bounds contain the estimate and grow away from the last measurement
+        assert!(regs.iter().all(|r| r.z_lower <= r.z && r.z <= r.z_upper));
+        assert!(width(&regs[290]) > width(&regs[210]));
+    }
+
+    #[test]
+    fn too_few_measurements_is_an_error() {
+        let kps = vec![Keypoint2 { u: 1.0, v: 1.0, disparity: None, disparity_sigma: 1.0, path_pos: 0.0, row_sine: 0.0 }; 10];
+        assert!(matches!(regions(&kps, &cam(), &ReliabilityConfig::default()), Err(PerceptionError::TooFewCorrespondences { .. })));
+    }
+}

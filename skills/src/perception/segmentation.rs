@@ -1,0 +1,203 @@
+//! Thread segmentation behind a trait (METHOD §1.1: masks M_L, M_R).
+//!
+//! The default [`ThresholdSegmenter`] is classical: a contrast map (black-hat = morphological
+//! closing − image, for a dark thread on a light background; or a hue/saturation distance for
+//! a coloured thread on tissue), a threshold, a small morphological closing, and removal of
+//! small connected components. Besides the binary mask it returns the contrast map, which
+//! the sub-pixel stereo matcher uses as a weight (intensity-weighted centroids).
+
+use opencv::core::{self, Mat, Point, Scalar, Size};
+use opencv::imgproc;
+use opencv::prelude::*;
+
+use super::error::{CvContext, PerceptionError};
+
+/// A thread mask (CV_8U, 0 or 255) and a contrast/weight map (CV_32F, ≥ 0, 0 off the thread).
+#[derive(Debug)]
+pub struct Segmentation {
+    pub mask: Mat,
+    pub weight: Mat,
+}
+
+impl Segmentation {
+    /// Number of thread pixels.
+    pub fn count(&self) -> Result<i32, PerceptionError> {
+        core::count_non_zero(&self.mask).stage("count mask")
+    }
+}
+
+/// Anything that turns a BGR image into a thread segmentation.
+pub trait Segmenter: Send + Sync {
+    fn segment(&self, bgr: &Mat) -> Result<Segmentation, PerceptionError>;
+}
+
+/// What the thread looks like.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum ThreadAppearance {
+    /// Dark thread on a lighter background (grey-level black-hat).
+    DarkOnLight,
+    /// Coloured thread: hue within [hue_min, hue_max] (OpenCV hue 0..180, wrap-around allowed
+    /// when hue_min > hue_max), saturation ≥ sat_min, value ≥ val_min (0..255).
+    Coloured { hue_min: f64, hue_max: f64, sat_min: f64, val_min: f64 },
+}
+
+/// Parameters of the classical segmenter (pixels and grey levels).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct SegmentationConfig {
+    pub appearance: ThreadAppearance,
+    /// Side of the black-hat structuring element: larger than the thread is wide.
+    pub blackhat_kernel: i32,
+    /// Minimum contrast (grey levels) of a thread pixel.
+    pub min_contrast: f64,
+    /// Side of the closing that bridges one-pixel gaps (0 or 1 = none).
+    pub close_kernel: i32,
+    /// Connected components smaller than this (pixels) are noise.
+    pub min_component_area: i32,
+}
+
+impl Default for SegmentationConfig {
+    fn default() -> Self {
+        Self { appearance: ThreadAppearance::DarkOnLight, blackhat_kernel: 15, min_contrast: 10.0, close_kernel: 3, min_component_area: 20 }
+    }
+}
+
+/// Thresholding + morphology (see the module doc).
+#[derive(Debug, Clone, Default)]
+pub struct ThresholdSegmenter {
+    pub config: SegmentationConfig,
+}
+
+impl ThresholdSegmenter {
+    pub fn new(config: SegmentationConfig) -> Self {
+        Self { config }
+    }
+
+    fn contrast(&self, bgr: &Mat) -> Result<Mat, PerceptionError> {
+        let c = &self.config;
+        match &c.appearance {
+            ThreadAppearance::DarkOnLight => {
+                let mut grey = Mat::default();
+                imgproc::cvt_color_def(bgr, &mut grey, imgproc::COLOR_BGR2GRAY).stage("segmentation grey")?;
+                let k = c.blackhat_kernel.max(3) | 1;
+                let kernel = imgproc::get_structuring_element(imgproc::MORPH_ELLIPSE, Size::new(k, k), Point::new(-1, -1)).stage("kernel")?;
+                let mut bh = Mat::default();
+                imgproc::morphology_ex(&grey, &mut bh, imgproc::MORPH_BLACKHAT, &kernel, Point::new(-1, -1), 1,
+                    core::BORDER_REPLICATE, Scalar::all(0.0)).stage("black-hat")?;
+                let mut f = Mat::default();
+                bh.convert_to(&mut f, core::CV_32F, 1.0, 0.0).stage("contrast")?;
+                Ok(f)
+            }
+            ThreadAppearance::Coloured { hue_min, hue_max, sat_min, val_min } => {
+                let mut hsv = Mat::default();
+                imgproc::cvt_color_def(bgr, &mut hsv, imgproc::COLOR_BGR2HSV).stage("segmentation hsv")?;
+                let mut m = Mat::default();
+                if hue_min <= hue_max {
+                    core::in_range(&hsv, &Scalar::new(*hue_min, *sat_min, *val_min, 0.0), &Scalar::new(*hue_max, 255.0, 255.0, 0.0), &mut m).stage("hue range")?;
+                } else {
+                    let (mut a, mut b) = (Mat::default(), Mat::default());
+                    core::in_range(&hsv, &Scalar::new(*hue_min, *sat_min, *val_min, 0.0), &Scalar::new(180.0, 255.0, 255.0, 0.0), &mut a).stage("hue range")?;
+                    core::in_range(&hsv, &Scalar::new(0.0, *sat_min, *val_min, 0.0), &Scalar::new(*hue_max, 255.0, 255.0, 0.0), &mut b).stage("hue range")?;
+                    core::bitwise_or_def(&a, &b, &mut m).stage("hue range")?;
+                }
+                // weight = saturation inside the hue band
+                let mut ch = core::Vector::<Mat>::new();
+                core::split(&hsv, &mut ch).stage("hsv split")?;
+                let sat = ch.get(1).stage("hsv split")?;
+                let mut w = Mat::default();
+                sat.copy_to_masked(&mut w, &m).stage("weight")?;
+                let mut f = Mat::default();
+                w.convert_to(&mut f, core::CV_32F, 1.0, 0.0).stage("contrast")?;
+                Ok(f)
+            }
+        }
+    }
+}
+
+impl Segmenter for ThresholdSegmenter {
+    fn segment(&self, bgr: &Mat) -> Result<Segmentation, PerceptionError> {
+        let c = &self.config;
+        if c.min_contrast < 0.0 || !c.min_contrast.is_finite() {
+            return Err(PerceptionError::Config { field: "segmentation.min_contrast", reason: "must be ≥ 0".into() });
+        }
+        let contrast = self.contrast(bgr)?;
+        let mut mask = Mat::default();
+        let thr = if matches!(c.appearance, ThreadAppearance::DarkOnLight) { c.min_contrast } else { 0.5 };
+        let mut t = Mat::default();
+        imgproc::threshold(&contrast, &mut t, thr, 255.0, imgproc::THRESH_BINARY).stage("threshold")?;
+        t.convert_to(&mut mask, core::CV_8U, 1.0, 0.0).stage("threshold")?;
+        if c.close_kernel > 1 {
+            let kernel = imgproc::get_structuring_element(imgproc::MORPH_ELLIPSE, Size::new(c.close_kernel, c.close_kernel), Point::new(-1, -1)).stage("kernel")?;
+            let mut closed = Mat::default();
+            imgproc::morphology_ex(&mask, &mut closed, imgproc::MORPH_CLOSE, &kernel, Point::new(-1, -1), 1,
+                core::BORDER_CONSTANT, Scalar::all(0.0)).stage("closing")?;
+            mask = closed;
+        }
+        // drop small components
+        let mut labels = Mat::default();
+        let mut stats = Mat::default();
+        let mut cents = Mat::default();
+        let n = imgproc::connected_components_with_stats(&mask, &mut labels, &mut stats, &mut cents, 8, core::CV_32S).stage("components")?;
+        let mut keep = vec![false; n as usize];
+        for i in 1..n {
+            let area = *stats.at_2d::<i32>(i, imgproc::CC_STAT_AREA).stage("components")?;
+            keep[i as usize] = area >= c.min_component_area;
+        }
+        if keep.iter().skip(1).any(|k| !k) {
+            let rows = mask.rows();
+            let cols = mask.cols();
+            for y in 0..rows {
+                let lab = labels.at_row::<i32>(y).stage("components")?.to_vec();
+                let mrow = mask.at_row_mut::<u8>(y).stage("components")?;
+                for x in 0..cols as usize {
+                    if lab[x] > 0 && !keep[lab[x] as usize] {
+                        mrow[x] = 0;
+                    }
+                }
+            }
+        }
+        // weight: contrast on and next to the mask (anti-aliased edges count), 0 elsewhere
+        let kernel = imgproc::get_structuring_element(imgproc::MORPH_RECT, Size::new(3, 3), Point::new(-1, -1)).stage("kernel")?;
+        let mut near = Mat::default();
+        imgproc::dilate(&mask, &mut near, &kernel, Point::new(-1, -1), 1, core::BORDER_CONSTANT, Scalar::all(0.0)).stage("dilate")?;
+        let mut weight = Mat::new_rows_cols_with_default(contrast.rows(), contrast.cols(), core::CV_32F, Scalar::all(0.0)).stage("weight")?;
+        contrast.copy_to_masked(&mut weight, &near).stage("weight")?;
+        Ok(Segmentation { mask, weight })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn canvas(bg: f64) -> Mat {
+        Mat::new_rows_cols_with_default(60, 80, core::CV_8UC3, Scalar::all(bg)).unwrap()
+    }
+
+    #[test]
+    fn dark_line_on_light_background() {
+        let mut img = canvas(200.0);
+        imgproc::line(&mut img, Point::new(5, 10), Point::new(70, 50), Scalar::all(60.0), 2, imgproc::LINE_AA, 0).unwrap();
+        // an isolated speck is removed
+        imgproc::circle(&mut img, Point::new(70, 5), 1, Scalar::all(60.0), -1, imgproc::LINE_8, 0).unwrap();
+        let s = ThresholdSegmenter::default().segment(&img).unwrap();
+        let n = s.count().unwrap();
+        assert!(n > 100 && n < 400, "{n}");
+        assert_eq!(*s.mask.at_2d::<u8>(5, 70).unwrap(), 0);
+        assert_eq!(*s.mask.at_2d::<u8>(30, 38).unwrap(), 255);
+    }
+
+    #[test]
+    fn coloured_thread_on_tissue_and_empty_image() {
+        let mut img = canvas(0.0);
+        imgproc::rectangle(&mut img, core::Rect::new(0, 0, 80, 60), Scalar::new(120.0, 130.0, 200.0, 0.0), -1, imgproc::LINE_8, 0).unwrap(); // pinkish tissue (BGR)
+        imgproc::line(&mut img, Point::new(5, 30), Point::new(75, 30), Scalar::new(200.0, 60.0, 20.0, 0.0), 2, imgproc::LINE_8, 0).unwrap(); // blue thread
+        let cfg = SegmentationConfig { appearance: ThreadAppearance::Coloured { hue_min: 95.0, hue_max: 130.0, sat_min: 80.0, val_min: 40.0 }, ..Default::default() };
+        let s = ThresholdSegmenter::new(cfg).segment(&img).unwrap();
+        assert_eq!(*s.mask.at_2d::<u8>(30, 40).unwrap(), 255);
+        assert_eq!(*s.mask.at_2d::<u8>(10, 40).unwrap(), 0);
+        let blank = canvas(200.0);
+        assert_eq!(ThresholdSegmenter::default().segment(&blank).unwrap().count().unwrap(), 0);
+    }
+}

@@ -1,0 +1,280 @@
+//! Sub-pixel stereo correspondence of thread pixels along rectified rows (METHOD §1.2).
+//!
+//! Walking the ordered left skeleton, every image row the thread crosses gives one keypoint:
+//! the intensity-weighted centroid of the thread run on that row in the left image, and the
+//! centroids of the runs on the same row of the right image as candidate matches (disparity
+//! d = x_L − x_R within the allowed range, similar run width). The candidate sequence is
+//! chosen by dynamic programming along the thread so that disparity varies smoothly (a thread
+//! is continuous in depth), which resolves rows where the right image shows several strands.
+//! Where the thread runs nearly along the rows, rows carry no depth (epipolar ambiguity): those
+//! keypoints keep their 2D position (column centroid) without a disparity; their depth is
+//! bounded later (reliability regions). Depth: z = f·b / d (calibration module).
+
+use opencv::core::Mat;
+use opencv::prelude::*;
+
+use super::error::{CvContext, PerceptionError};
+use super::ordering::OrderedPath;
+use super::segmentation::Segmentation;
+
+/// Parameters of the matcher (pixels).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct StereoMatchConfig {
+    /// Smallest and largest disparity searched (pixels).
+    pub min_disparity: f64,
+    pub max_disparity: f64,
+    /// Rows are used for depth only where the thread makes at least this angle (degrees)
+    /// with the image rows.
+    pub min_row_angle_deg: f64,
+    /// Standard deviation of a run centroid (pixels), for the disparity noise model.
+    pub centroid_sigma: f64,
+    /// Allowed disparity change per pixel of thread (pixels), the smoothness prior of the DP.
+    pub disparity_step_sigma: f64,
+    /// Cost of leaving a keypoint unmatched in the DP (in units of squared sigmas).
+    pub skip_cost: f64,
+    /// Keypoints closer than this (pixels along the path) to a crossing get no disparity.
+    pub crossing_exclusion: f64,
+    /// Steps used for the tangent of the path.
+    pub tangent_half_window: usize,
+}
+
+impl Default for StereoMatchConfig {
+    fn default() -> Self {
+        Self {
+            min_disparity: 0.5,
+            max_disparity: 200.0,
+            min_row_angle_deg: 20.0,
+            centroid_sigma: 0.1,
+            disparity_step_sigma: 0.3,
+            skip_cost: 4.0,
+            crossing_exclusion: 6.0,
+            tangent_half_window: 4,
+        }
+    }
+}
+
+/// A 2D keypoint on the left image thread centre line, with its disparity when measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Keypoint2 {
+    pub u: f64,
+    pub v: f64,
+    /// x_L − x_R (pixels), None where not measurable.
+    pub disparity: Option<f64>,
+    /// Standard deviation of the disparity (pixels).
+    pub disparity_sigma: f64,
+    /// Position along the ordered path (pixels).
+    pub path_pos: f64,
+    /// |sin| of the angle between the thread and the image rows.
+    pub row_sine: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    start: i32,
+    end: i32, // inclusive
+    centroid: f64,
+}
+
+/// Runs of mask pixels on one row, with weighted centroids over the run ± 1 pixel.
+fn row_runs(mask: &[u8], weight: &[f32]) -> Vec<Run> {
+    let mut out = Vec::new();
+    let n = mask.len() as i32;
+    let mut x = 0;
+    while x < n {
+        if mask[x as usize] == 0 {
+            x += 1;
+            continue;
+        }
+        let s = x;
+        while x < n && mask[x as usize] != 0 {
+            x += 1;
+        }
+        let e = x - 1;
+        let (mut sw, mut sx) = (0.0f64, 0.0f64);
+        for k in (s - 1).max(0)..=(e + 1).min(n - 1) {
+            let w = weight[k as usize] as f64;
+            sw += w;
+            sx += w * k as f64;
+        }
+        let c = if sw > 0.0 { sx / sw } else { 0.5 * (s + e) as f64 };
+        out.push(Run { start: s, end: e, centroid: c });
+    }
+    out
+}
+
+struct Img<'a> {
+    mask: &'a Mat,
+    weight: &'a Mat,
+}
+
+impl Img<'_> {
+    fn row(&self, y: i32) -> Result<(&[u8], &[f32]), PerceptionError> {
+        Ok((self.mask.at_row::<u8>(y).stage("match")?, self.weight.at_row::<f32>(y).stage("match")?))
+    }
+    /// Weighted centroid (in y) of the vertical run through (x, y).
+    fn column_centroid(&self, x: i32, y: i32) -> Result<f64, PerceptionError> {
+        let h = self.mask.rows();
+        let on = |yy: i32| -> Result<bool, PerceptionError> { Ok(*self.mask.at_2d::<u8>(yy, x).stage("match")? != 0) };
+        let (mut a, mut b) = (y, y);
+        while a > 0 && on(a - 1)? {
+            a -= 1;
+        }
+        while b < h - 1 && on(b + 1)? {
+            b += 1;
+        }
+        let (mut sw, mut sy) = (0.0, 0.0);
+        for yy in (a - 1).max(0)..=(b + 1).min(h - 1) {
+            let w = *self.weight.at_2d::<f32>(yy, x).stage("match")? as f64;
+            sw += w;
+            sy += w * yy as f64;
+        }
+        Ok(if sw > 0.0 { sy / sw } else { y as f64 })
+    }
+}
+
+/// Keypoints with disparities along an ordered left path.
+pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &OrderedPath, cfg: &StereoMatchConfig) -> Result<Vec<Keypoint2>, PerceptionError> {
+    let l = Img { mask: &left.mask, weight: &left.weight };
+    let r = Img { mask: &right.mask, weight: &right.weight };
+    let px = &path.pixels;
+    let n = px.len();
+    if n < 2 {
+        return Err(PerceptionError::NoThread { reason: "ordered path is empty".into() });
+    }
+    let h = left.mask.rows();
+    let w = left.mask.cols();
+    // cumulative path length
+    let mut pos = vec![0.0; n];
+    for i in 1..n {
+        let d = (((px[i].0 - px[i - 1].0).pow(2) + (px[i].1 - px[i - 1].1).pow(2)) as f64).sqrt();
+        pos[i] = pos[i - 1] + d;
+    }
+    let min_sine = cfg.min_row_angle_deg.to_radians().sin();
+    struct Cand {
+        kp: Keypoint2,
+        cands: Vec<f64>,
+    }
+    let mut items: Vec<Cand> = Vec::new();
+    let mut last_key: Option<(bool, i32, i32)> = None; // (row mode, row/col, run start)
+    let k = cfg.tangent_half_window.max(1);
+    for i in 0..n {
+        let (x, y) = px[i];
+        if x < 0 || y < 0 || x >= w || y >= h {
+            continue;
+        }
+        let a = px[i.saturating_sub(k)];
+        let b = px[(i + k).min(n - 1)];
+        let (tx, ty) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
+        let tn = (tx * tx + ty * ty).sqrt().max(1e-9);
+        let sine = (ty / tn).abs();
+        if sine >= min_sine {
+            let (lm, lw) = l.row(y)?;
+            let runs = row_runs(lm, lw);
+            let Some(run) = runs.iter().find(|r| r.start <= x && x <= r.end).copied().or_else(|| {
+                runs.iter().min_by_key(|r| (r.start - x).abs().min((r.end - x).abs())).copied().filter(|r| (r.start - x).abs().min((r.end - x).abs()) <= 2)
+            }) else {
+                continue;
+            };
+            let key = (true, y, run.start);
+            if last_key == Some(key) {
+                continue;
+            }
+            last_key = Some(key);
+            let near_cross = path.crossing_distance.get(i).is_some_and(|&d| d < cfg.crossing_exclusion);
+            let lwid = (run.end - run.start + 1) as f64;
+            let mut cands = Vec::new();
+            if !near_cross {
+                let (rm, rw) = r.row(y)?;
+                for rr in row_runs(rm, rw) {
+                    let d = run.centroid - rr.centroid;
+                    let rwid = (rr.end - rr.start + 1) as f64;
+                    if d >= cfg.min_disparity && d <= cfg.max_disparity && (rwid - lwid).abs() <= (0.5 * lwid).max(2.0) {
+                        cands.push(d);
+                    }
+                }
+            }
+            let sigma = cfg.centroid_sigma * std::f64::consts::SQRT_2 / sine.max(1e-3);
+            items.push(Cand { kp: Keypoint2 { u: run.centroid, v: y as f64, disparity: None, disparity_sigma: sigma, path_pos: pos[i], row_sine: sine }, cands });
+        } else {
+            // shallow: column centroid for the 2D position, no depth from this row
+            let key = (false, x, y);
+            if last_key.is_some_and(|k| !k.0 && k.1 == x) {
+                continue;
+            }
+            last_key = Some(key);
+            let vc = l.column_centroid(x, y)?;
+            items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine }, cands: Vec::new() });
+        }
+    }
+    // DP: choose for each keypoint one candidate or none; transitions between chosen ones
+    // cost (Δd)² / (σ² Δs), every skipped keypoint with candidates costs skip_cost.
+    let m = items.len();
+    let window = 40usize;
+    // state: (item index, candidate index) → best cost and back pointer
+    let mut best: Vec<Vec<(f64, Option<(usize, usize)>)>> = items.iter().map(|it| vec![(f64::INFINITY, None); it.cands.len()]).collect();
+    let mut skipped_before = vec![0usize; m + 1]; // prefix count of items with candidates
+    for i in 0..m {
+        skipped_before[i + 1] = skipped_before[i] + usize::from(!items[i].cands.is_empty());
+    }
+    let s2 = cfg.disparity_step_sigma * cfg.disparity_step_sigma;
+    for i in 0..m {
+        for c in 0..items[i].cands.len() {
+            let d = items[i].cands[c];
+            // start here: skip everything before
+            let mut bc = cfg.skip_cost * skipped_before[i] as f64;
+            let mut bp = None;
+            let lo = i.saturating_sub(window);
+            for j in lo..i {
+                let skips = skipped_before[i] - skipped_before[j + 1];
+                let ds = (items[i].kp.path_pos - items[j].kp.path_pos).abs().max(1.0);
+                for (cj, &dj) in items[j].cands.iter().enumerate() {
+                    let prev = best[j][cj].0;
+                    if !prev.is_finite() {
+                        continue;
+                    }
+                    let cost = prev + (d - dj).powi(2) / (s2 * ds) + cfg.skip_cost * skips as f64;
+                    if cost < bc {
+                        bc = cost;
+                        bp = Some((j, cj));
+                    }
+                }
+            }
+            best[i][c] = (bc, bp);
+        }
+    }
+    // end: best over all states + skip cost of the rest
+    let total = skipped_before[m];
+    let mut end: Option<(usize, usize)> = None;
+    let mut end_cost = cfg.skip_cost * total as f64;
+    for i in 0..m {
+        for c in 0..items[i].cands.len() {
+            let cost = best[i][c].0 + cfg.skip_cost * (total - skipped_before[i + 1]) as f64;
+            if cost < end_cost {
+                end_cost = cost;
+                end = Some((i, c));
+            }
+        }
+    }
+    let mut cur = end;
+    while let Some((i, c)) = cur {
+        items[i].kp.disparity = Some(items[i].cands[c]);
+        cur = best[i][c].1;
+    }
+    Ok(items.into_iter().map(|it| it.kp).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_centroids_are_subpixel() {
+        let mask = [0u8, 0, 255, 255, 0, 0, 0, 255, 0];
+        let weight = [0f32, 10.0, 100.0, 100.0, 10.0, 0.0, 0.0, 50.0, 0.0];
+        let runs = row_runs(&mask, &weight);
+        assert_eq!(runs.len(), 2);
+        assert!((runs[0].centroid - 2.5).abs() < 1e-12);
+        assert!((runs[1].centroid - 7.0).abs() < 1e-12);
+    }
+}

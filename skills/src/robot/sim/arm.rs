@@ -150,19 +150,20 @@ impl SimArm {
             self.motion = None;
             self.servo_target = None;
         }
-        if let Some(m) = &mut self.motion {
+        if let Some(mut m) = self.motion.take() {
             let t_next = (m.elapsed_s + dt).min(m.duration_s);
             let cand = interpolate(&m.start, &m.goal, t_next / m.duration_s);
             if self.reachable(&cand.translation.vector) {
                 m.elapsed_s = t_next;
                 self.setpoint = cand;
                 self.at_limit = false;
-                if m.elapsed_s >= m.duration_s {
-                    self.motion = None;
+                if m.elapsed_s < m.duration_s {
+                    self.motion = Some(m);
                 }
             } else {
                 // Like the dVRK: stays busy at the limit, no error.
                 self.at_limit = true;
+                self.motion = Some(m);
             }
         } else if let Some(target) = self.servo_target {
             let d = translation_distance(&self.setpoint, &target);

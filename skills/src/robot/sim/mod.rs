@@ -7,3 +7,4 @@ pub mod rope;
 pub mod scene;
 pub mod tissue;
 pub mod world;
+pub mod generate;

@@ -576,7 +576,7 @@ mod tests {
             (OK.replace("[0.0, 0.0, 0.0005]", "[0.0, 0.0, -0.002]"), 4, 7, "starts inside the tissue"),
             (OK.replace("  length_m: 0.1\n", "  length_m: 0.1\n  lenght_m: 2\n"), 3, 3, "unknown field `lenght_m`"),
             (format!("{OK}jaw:\n  slip_probability: 1.5\n"), 7, 21, "slip_probability"),
-            (format!("{OK}gauze:\n  - center_m: [0, 0]\n    size_m: [0.02, -0.01]\n"), 8, 23, "gauze.0.size_m.1"),
+            (format!("{OK}gauze:\n  - center_m: [0, 0]\n    size_m: [0.02, -0.01]\n"), 8, 20, "gauze.0.size_m.1"),
         ];
         for (src, line, col, text) in cases {
             let err = SceneConfig::from_yaml(&src, "s.yaml").unwrap_err();

@@ -132,8 +132,9 @@ impl World {
         if before > contact && after <= contact && self.arms[a].captured.is_empty() {
             self.close_jaw(a);
         }
-        // Opening releases.
-        if after > before && !self.arms[a].captured.is_empty() {
+        // Opening (a jaw command above the holding angle) releases.
+        let opening = self.arms[a].stop_rad.is_some_and(|s| self.arms[a].jaw_target_rad > s + 1e-6);
+        if opening && after > before && !self.arms[a].captured.is_empty() {
             let n = self.release(a);
             self.events.push(SimEvent { t_s: self.time_s, arm: id, kind: EventKind::Release { particles: n } });
         }
@@ -207,6 +208,7 @@ impl World {
         let arm = &mut self.arms[a];
         arm.captured = caught;
         arm.stop_rad = Some(contact);
+        arm.jaw_rad = arm.jaw_rad.max(contact);
         arm.slip_at_s = slips.then_some(self.time_s + slip_delay);
         self.events.push(SimEvent { t_s: self.time_s, arm: id, kind: EventKind::Capture { particles: idx, strands } });
     }

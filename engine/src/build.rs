@@ -395,6 +395,8 @@ impl Builder<'_> {
         }
         let kind = match spec.factory.clone() {
             Factory::Builtin => builtin_kind(ty, children.len()),
+            Factory::Condition(_) if ty == "always_success" => Kind::Constant(Status::Success),
+            Factory::Condition(_) if ty == "always_failure" => Kind::Constant(Status::Failure),
             Factory::Condition(f) => match f(&NodeConfig { path: &path, name: name.as_deref() }) {
                 Ok(c) => Kind::Condition(c),
                 Err(e) => {

@@ -91,6 +91,12 @@ impl Tree {
         Ok(st)
     }
 
+    /// Halts whatever runs (cleanups continue in the background of later cycles) and resets the
+    /// tree to idle, so the next tick starts it afresh.
+    pub fn reset(&mut self) {
+        self.core.halt(self.root);
+    }
+
     /// Ticks until the root finishes, then waits for cleanups.
     pub async fn run(&mut self) -> Result<RunOutcome, EngineError> {
         self.run_with(RunOptions::default(), std::future::pending()).await

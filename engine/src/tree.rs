@@ -105,6 +105,8 @@ pub(crate) enum Kind {
     RunOnce { result: Option<Status> },
     KeepRunningUntilFailure,
     Subtree,
+    /// `always_success` / `always_failure`: built in so they cost no call.
+    Constant(Status),
     Condition(Box<dyn Condition>),
     Action(Box<ActionSlot>),
 }
@@ -197,6 +199,11 @@ impl TreeCore {
         let st = self.tick_kind(id)?;
         let n = &mut self.nodes[id];
         n.stats.ticks += 1;
+        match st {
+            Status::Success => n.stats.successes += 1,
+            Status::Failure => n.stats.failures += 1,
+            _ => {}
+        }
         if st != n.status {
             self.set_status(id, st);
         }
@@ -204,10 +211,12 @@ impl TreeCore {
     }
 
     fn tick_kind(&mut self, id: usize) -> TickResult {
-        if self.nodes[id].status == Status::Idle {
-            self.nodes[id].executions += 1;
+        let n = &mut self.nodes[id];
+        if n.status == Status::Idle {
+            n.executions += 1;
         }
-        match &self.nodes[id].kind {
+        match &n.kind {
+            Kind::Constant(s) => Ok(*s),
             Kind::Sequence { memory, .. } => {
                 let m = *memory;
                 controls::sequence::tick(self, id, m)
@@ -361,11 +370,6 @@ impl TreeCore {
         let n = &mut self.nodes[id];
         let from = n.status;
         n.status = to;
-        match to {
-            Status::Success => n.stats.successes += 1,
-            Status::Failure => n.stats.failures += 1,
-            _ => {}
-        }
         if to == Status::Running {
             n.stats.running_since = now;
         } else if from == Status::Running {
@@ -414,8 +418,12 @@ impl TreeCore {
     }
 
     /// Stops a node and everything running under it; finished nodes are reset to idle.
+    #[inline]
     pub(crate) fn halt(&mut self, id: usize) {
-        if self.nodes[id].status == Status::Idle {
+        let n = &self.nodes[id];
+        // Conditions have nothing to stop; leaving their last result costs nothing and keeps
+        // reactive re-ticks cheap (their statistics count every tick anyway).
+        if n.status == Status::Idle || matches!(n.kind, Kind::Condition(_) | Kind::Constant(_)) {
             return;
         }
         let was_running = self.nodes[id].status == Status::Running;
@@ -445,7 +453,7 @@ impl TreeCore {
         match &mut self.nodes[id].kind {
             Kind::Action(_) => self.halt_action(id),
             Kind::TryCatch(_) => controls::try_catch::halt(self, id),
-            Kind::Condition(_) => {}
+            Kind::Condition(_) | Kind::Constant(_) => {}
             _ => {
                 self.reset_kind(id);
                 self.halt_children(id, 0);

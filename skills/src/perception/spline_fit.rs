@@ -214,6 +214,7 @@ pub fn fit_spline(regions: &[Region], cam: &RectifiedCamera, cfg: &SplineFitConf
         let (p, q) = prob.objective(&params, &basis_spline, lambda, cfg);
         let pm = dense_to_csc_upper(&p);
         let n = 3 * m;
+        let attempts = std::cell::RefCell::new(Vec::<String>::new());
         let solve = |with_px: bool, with_z: bool| -> Option<(Vec<f64>, SolverStatus)> {
             let (mut ii, mut jj, mut vv, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             let mut row = 0usize;
@@ -256,7 +257,8 @@ pub fn fit_spline(regions: &[Region], cam: &RectifiedCamera, cfg: &SplineFitConf
             let mut solver = DefaultSolver::new(&pm, &q, &a, &b, &cones, settings).ok()?;
             solver.solve();
             let st = solver.solution.status;
-            if matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved) { Some((solver.solution.x.clone(), st)) } else { None }
+            tracing::debug!(?st, rows, with_px, with_z, "thread QP");
+            if matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved) { Some((solver.solution.x.clone(), st)) } else { attempts.borrow_mut().push(format!("{st:?}")); None }
         };
         let (x, st, note) = if let Some((x, st)) = solve(true, true) {
             (x, st, "")
@@ -267,9 +269,14 @@ pub fn fit_spline(regions: &[Region], cam: &RectifiedCamera, cfg: &SplineFitConf
         } else {
             return Err(PerceptionError::SplineFit { reason: "the QP has no solution even without region constraints".into() });
         };
-        status = format!("{st:?}{note}");
+        let failed = attempts.borrow().join(",");
+        status = if failed.is_empty() { format!("{st:?}{note}") } else { format!("{st:?}{note} after {failed}") };
         let ctrl: Vec<Vector3<f64>> = (0..m).map(|j| Vector3::new(x[3 * j], x[3 * j + 1], x[3 * j + 2])).collect();
         let spline = BSpline::clamped_cubic(ctrl).map_err(|e| PerceptionError::SplineFit { reason: e.to_string() })?;
+        if std::env::var_os("REEL_DEBUG_FIT").is_some() {
+            let miss = regions.iter().zip(&params).filter(|(r, s)| { let (u, v) = cam.project_left(&spline.eval(**s)); (u - r.u).hypot(v - r.v) > 3.0 }).count();
+            eprintln!("iter {_iter}: m {m} lambda {lambda:.3e} len {:.3} status {status} miss {miss}/{nk}", spline.length());
+        }
         // re-parameterise: closest parameter to each keypoint (local Newton, monotone), then
         // arc-length fractions
         let table = spline.arc_length_table(m * 16);

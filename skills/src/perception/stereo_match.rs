@@ -207,59 +207,55 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
             items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine }, cands: Vec::new() });
         }
     }
-    // DP: choose for each keypoint one candidate or none; transitions between chosen ones
-    // cost (Δd)² / (σ² Δs), every skipped keypoint with candidates costs skip_cost.
-    let m = items.len();
-    let window = 40usize;
-    // state: (item index, candidate index) → best cost and back pointer
-    let mut best: Vec<Vec<(f64, Option<(usize, usize)>)>> = items.iter().map(|it| vec![(f64::INFINITY, None); it.cands.len()]).collect();
-    let mut skipped_before = vec![0usize; m + 1]; // prefix count of items with candidates
-    for i in 0..m {
-        skipped_before[i + 1] = skipped_before[i] + usize::from(!items[i].cands.is_empty());
-    }
+    // DP over the keypoints that have candidates: choose one candidate for each or skip it;
+    // a transition between chosen ones costs (Δd)² / (σ² Δs) with Δs the path distance, and
+    // every skipped keypoint costs skip_cost.
+    let ci: Vec<usize> = (0..items.len()).filter(|&i| !items[i].cands.is_empty()).collect();
+    let m = ci.len();
+    let window = 60usize;
+    let mut best: Vec<Vec<(f64, Option<(usize, usize)>)>> = ci.iter().map(|&i| vec![(f64::INFINITY, None); items[i].cands.len()]).collect();
     let s2 = cfg.disparity_step_sigma * cfg.disparity_step_sigma;
-    for i in 0..m {
-        for c in 0..items[i].cands.len() {
-            let d = items[i].cands[c];
-            // start here: skip everything before
-            let mut bc = cfg.skip_cost * skipped_before[i] as f64;
+    for a in 0..m {
+        let ia = ci[a];
+        for c in 0..items[ia].cands.len() {
+            let d = items[ia].cands[c];
+            let mut bc = cfg.skip_cost * a as f64; // start here
             let mut bp = None;
-            let lo = i.saturating_sub(window);
-            for j in lo..i {
-                let skips = skipped_before[i] - skipped_before[j + 1];
-                let ds = (items[i].kp.path_pos - items[j].kp.path_pos).abs().max(1.0);
-                for (cj, &dj) in items[j].cands.iter().enumerate() {
-                    let prev = best[j][cj].0;
+            for b in a.saturating_sub(window)..a {
+                let ib = ci[b];
+                let skips = (a - b - 1) as f64;
+                let ds = (items[ia].kp.path_pos - items[ib].kp.path_pos).abs().max(1.0);
+                for (cb, &db) in items[ib].cands.iter().enumerate() {
+                    let prev = best[b][cb].0;
                     if !prev.is_finite() {
                         continue;
                     }
-                    let cost = prev + (d - dj).powi(2) / (s2 * ds) + cfg.skip_cost * skips as f64;
+                    let cost = prev + (d - db).powi(2) / (s2 * ds) + cfg.skip_cost * skips;
                     if cost < bc {
                         bc = cost;
-                        bp = Some((j, cj));
+                        bp = Some((b, cb));
                     }
                 }
             }
-            best[i][c] = (bc, bp);
+            best[a][c] = (bc, bp);
         }
     }
-    // end: best over all states + skip cost of the rest
-    let total = skipped_before[m];
     let mut end: Option<(usize, usize)> = None;
-    let mut end_cost = cfg.skip_cost * total as f64;
-    for i in 0..m {
-        for c in 0..items[i].cands.len() {
-            let cost = best[i][c].0 + cfg.skip_cost * (total - skipped_before[i + 1]) as f64;
+    let mut end_cost = f64::INFINITY;
+    for a in 0..m {
+        for c in 0..best[a].len() {
+            let cost = best[a][c].0 + cfg.skip_cost * (m - a - 1) as f64;
             if cost < end_cost {
                 end_cost = cost;
-                end = Some((i, c));
+                end = Some((a, c));
             }
         }
     }
     let mut cur = end;
-    while let Some((i, c)) = cur {
+    while let Some((a, c)) = cur {
+        let i = ci[a];
         items[i].kp.disparity = Some(items[i].cands[c]);
-        cur = best[i][c].1;
+        cur = best[a][c].1;
     }
     Ok(items.into_iter().map(|it| it.kp).collect())
 }

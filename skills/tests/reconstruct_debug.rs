@@ -1,0 +1,74 @@
+//! Diagnostics of the thread reconstruction on one dataset image (ignored; run by hand:
+//! `REEL_IMAGE=blend1_1 cargo test -p reel-skills --test reconstruct_debug -- --ignored --nocapture`).
+
+use std::path::PathBuf;
+
+use nalgebra::Vector3;
+use reel_skills::geometry::spline::BSpline;
+use reel_skills::perception::dataset::{DatasetItem, discover};
+use reel_skills::perception::npy::read_npy;
+use reel_skills::perception::{Calibration, ReconstructConfig, Reconstructor, StereoPair, ThreadHints};
+
+fn dataset() -> Option<PathBuf> {
+    if let Ok(p) = std::env::var("REEL_DATASET") {
+        return Some(PathBuf::from(p));
+    }
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/datasets/thread-reconstruction");
+    p.is_dir().then_some(p)
+}
+
+#[test]
+#[ignore = "diagnostics, run by hand"]
+fn diagnose_one_image() {
+    let Some(dir) = dataset() else { return };
+    let want = std::env::var("REEL_IMAGE").unwrap_or_else(|_| "blend1_1".into());
+    let items = discover(&dir).unwrap();
+    let item = items.iter().find(|i| i.name() == want).expect("image");
+    let DatasetItem::Simulated { image, truth, calibration, .. } = item else { panic!("simulated only") };
+    let calib = Calibration::from_opencv_yaml(calibration).unwrap();
+    let gt = read_npy(truth).unwrap().rows(3).unwrap();
+    let gt = BSpline::clamped_cubic(gt.iter().map(|r| Vector3::new(r[0], r[1], r[2])).collect()).unwrap();
+    let pair = StereoPair::from_side_by_side_file(image).unwrap();
+    let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+    let est = rec.reconstruct_thread(&pair, &calib, &ThreadHints::default()).unwrap();
+    let cam = est.camera;
+    let dense: Vec<(f64, f64, f64)> = gt.sample_constant_speed(3000).iter().map(|(_, p)| { let (u, v) = cam.project_left(p); (u, v, p.z) }).collect();
+    let (p0, p1) = (cam.project_left(&gt.eval(0.0)), cam.project_left(&gt.eval(1.0)));
+    println!("gt ends px {p0:?} {p1:?}; fit ends {:?} {:?}", cam.project_left(&est.spline.eval(0.0)), cam.project_left(&est.spline.eval(1.0)));
+    println!("regions {} measured {} status {}", est.regions.len(), est.regions.iter().filter(|r| r.measured).count(), est.fit_status);
+    for w in est.regions.windows(2).enumerate() {
+        let (i, w) = w;
+        let d = ((w[1].u - w[0].u).powi(2) + (w[1].v - w[0].v).powi(2)).sqrt();
+        if d > 4.0 {
+            println!("jump at {i}: ({:.1},{:.1}) -> ({:.1},{:.1}) = {d:.1} px", w[0].u, w[0].v, w[1].u, w[1].v);
+        }
+    }
+    for (i, (r, s)) in est.regions.iter().zip(&est.region_params).enumerate() {
+        let p = est.spline.eval(*s);
+        let (u, v) = cam.project_left(&p);
+        let e = ((u - r.u).powi(2) + (v - r.v).powi(2)).sqrt();
+        if e > 3.0 && i % 5 == 0 {
+            println!("fit miss {i}: kp ({:.1},{:.1}) z {:.2} fit ({u:.1},{v:.1}) z {:.2} s {s:.4}", r.u, r.v, r.z, p.z);
+        }
+    }
+    let mut derr = Vec::new();
+    for (i, r) in est.regions.iter().enumerate() {
+        let (j, d2) = dense.iter().enumerate().map(|(j, g)| (j, (g.0 - r.u).powi(2) + (g.1 - r.v).powi(2))).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+        let zt = dense[j].2;
+        let dt = cam.disparity_from_depth(zt);
+        let dm = cam.disparity_from_depth(r.z);
+        if i % 25 == 0 || (r.measured && (dm - dt).abs() > 0.5) {
+            println!("{i:4} u {:7.2} v {:7.2} px-off {:5.2} meas {} z {:7.3} zt {:7.3} d {:7.3} dt {:7.3} [{:.3},{:.3}] pos {:.0}", r.u, r.v, d2.sqrt(), r.measured, r.z, zt, dm, dt, r.z_lower, r.z_upper, r.path_pos);
+        }
+        if r.measured {
+            derr.push(dm - dt);
+        }
+    }
+    let n = derr.len() as f64;
+    let mean = derr.iter().sum::<f64>() / n;
+    let rms = (derr.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
+    println!("disparity error: mean {mean:.3} rms {rms:.3} n {n}");
+    println!("length fit {:.3} gt {:.3}", est.length, gt.length());
+    let (mean, max) = reel_skills::perception::dataset::curve_error(&est.spline, &gt);
+    println!("curve error mean {mean:.4} max {max:.4}; times {:?}", est.times);
+}

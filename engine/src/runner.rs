@@ -112,7 +112,7 @@ impl Tree {
             let st = self.tick_once()?;
             if st.is_done() {
                 self.core.halt(self.root);
-                self.drain(&mut shutdown).await?;
+                self.drain().await?;
                 return Ok(RunOutcome { status: st, interrupted: false, ticks: self.ticks - start_ticks });
             }
             if !self.core.retick {
@@ -133,11 +133,12 @@ impl Tree {
     /// Halts everything that runs and waits for every cleanup (bounded by halt deadlines).
     pub async fn halt_and_drain(&mut self) -> Result<(), EngineError> {
         self.core.halt(self.root);
-        self.drain(&mut pin!(std::future::pending::<()>())).await
+        self.drain().await
     }
 
-    /// Polls halting actions and detached cleanups until none is left.
-    async fn drain<F: Future<Output = ()>>(&mut self, shutdown: &mut std::pin::Pin<&mut F>) -> Result<(), EngineError> {
+    /// Polls halting actions and detached cleanups until none is left (each is bounded by
+    /// its halt deadline, so this ends).
+    async fn drain(&mut self) -> Result<(), EngineError> {
         loop {
             self.core.epoch += 1;
             self.core.tick_detached().map_err(|e| *e)?;
@@ -148,10 +149,7 @@ impl Tree {
             if self.core.halting.is_empty() && self.core.detached.is_empty() {
                 return Ok(());
             }
-            tokio::select! {
-                _ = self.core.engine_wake.notify.notified() => {}
-                _ = shutdown.as_mut() => return Err(EngineError::Interrupted),
-            }
+            self.core.engine_wake.notify.notified().await;
         }
     }
 

@@ -73,6 +73,12 @@ pub fn run(args: RunArgs) -> CmdResult {
                 std::future::pending::<()>().await
             }
             eprintln!("\ninterrupted: halting the tree (cleanup runs; Ctrl-C again to abort)");
+            tokio::spawn(async {
+                if tokio::signal::ctrl_c().await.is_ok() {
+                    eprintln!("aborted during cleanup");
+                    std::process::exit(130);
+                }
+            });
         };
         tree.run_with(RunOptions { max_rate_hz: args.max_rate }, ctrl_c).await
     });

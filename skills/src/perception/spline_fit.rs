@@ -276,25 +276,41 @@ pub fn fit_spline(regions: &[Region], cam: &RectifiedCamera, cfg: &SplineFitConf
         if std::env::var_os("REEL_DEBUG_FIT").is_some() {
             let miss = regions.iter().zip(&params).filter(|(r, s)| { let (u, v) = cam.project_left(&spline.eval(**s)); (u - r.u).hypot(v - r.v) > 3.0 }).count();
             eprintln!("iter {_iter}: m {m} lambda {lambda:.3e} len {:.3} status {status} miss {miss}/{nk}", spline.length());
+            for (i, (r, s)) in regions.iter().zip(&params).enumerate() {
+                let (u, v) = cam.project_left(&spline.eval(*s));
+                if (u - r.u).hypot(v - r.v) > 3.0 && i % 3 == 0 {
+                    eprintln!("   miss {i} s {s:.4} kp ({:.1},{:.1}) fit ({u:.1},{v:.1})", r.u, r.v);
+                }
+            }
         }
         // re-parameterise: closest parameter to each keypoint (local Newton, monotone), then
         // arc-length fractions
         let table = spline.arc_length_table(m * 16);
         total = table.last().map(|t| t.1).unwrap_or(total);
+        // keypoint parameters follow the curve: s_i ← L(B, 0..s_i) / L(B) (a monotone map,
+        // so the order along the thread is kept), refined by a bounded local closest-point step
+        let max_step = 0.5 / m as f64;
         let mut newp = params.clone();
         for i in 0..nk {
-            let z = spline.eval(params[i]).z;
+            let s0 = params[i];
+            let z = spline.eval(s0).z;
             let qp = if regions[i].measured { pts[i] } else { cam.back_project(regions[i].u, regions[i].v, z) };
-            let mut s = params[i];
-            for _ in 0..6 {
+            let mut s = s0;
+            let mut best = (spline.eval(s0) - qp).norm_squared();
+            for _ in 0..4 {
                 let d = spline.eval(s) - qp;
                 let d1 = spline.derivative(s, 1);
-                let d2 = spline.derivative(s, 2);
-                let h = d1.norm_squared() + d.dot(&d2);
+                let h = d1.norm_squared();
                 if h <= 1e-15 {
                     break;
                 }
-                s = (s - d.dot(&d1) / h).clamp(0.0, 1.0);
+                let cand = (s - d.dot(&d1) / h).clamp((s0 - max_step).max(0.0), (s0 + max_step).min(1.0));
+                let e = (spline.eval(cand) - qp).norm_squared();
+                if e >= best {
+                    break;
+                }
+                best = e;
+                s = cand;
             }
             newp[i] = BSpline::length_fraction_at_param(&table, s);
         }

@@ -8,3 +8,4 @@ pub mod scene;
 pub mod tissue;
 pub mod world;
 pub mod generate;
+pub mod render;

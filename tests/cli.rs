@@ -1,0 +1,97 @@
+//! End-to-end tests of the `reel` command line.
+
+use std::process::Command;
+
+fn reel(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_reel")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("run reel");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn check_reports_errors_with_positions_and_suggestions() {
+    let (code, _, err) = reel(&["check", "tests/data/bad.yaml"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("tests/data/bad.yaml:5:9"), "{err}");
+    assert!(err.contains("did you mean `retry`?"), "{err}");
+    assert!(err.contains("tests/data/bad.yaml:8:16") && err.contains("did you mean `duration`?"), "{err}");
+    assert!(err.contains("      - retyr:"), "the source line is shown: {err}");
+}
+
+#[test]
+fn check_accepts_the_shipped_trees() {
+    let trees: Vec<String> = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/trees"))
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+        .map(|p| p.display().to_string())
+        .collect();
+    assert!(!trees.is_empty());
+    let mut args = vec!["check"];
+    args.extend(trees.iter().map(|s| s.as_str()));
+    let (code, out, err) = reel(&args);
+    assert_eq!(code, 0, "{out}{err}");
+}
+
+#[test]
+fn check_missing_file_fails_cleanly() {
+    let (code, _, err) = reel(&["check", "tests/data/nope.yaml"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("cannot read `tests/data/nope.yaml`"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn run_with_substitutions_recovers_and_traces() {
+    let dir = tempfile::tempdir().unwrap();
+    let trace = dir.path().join("trace.jsonl");
+    let (code, out, err) = reel(&["run", "tests/data/recovering.yaml", "--substitute", "tests/data/grasp_fails_twice.yaml", "--trace", trace.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("finished: success"), "{out}");
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).expect("JSON line")).collect();
+    let grasp_failures = lines.iter().filter(|l| l["node"].as_str().unwrap().ends_with("grasp_thread") && l["status"] == "failure").count();
+    assert_eq!(grasp_failures, 2, "{text}");
+    let attempts: Vec<u64> = lines
+        .iter()
+        .filter(|l| l["node"].as_str().unwrap().ends_with("grasp_thread") && l["status"] == "running")
+        .map(|l| l["attempt"].as_u64().unwrap())
+        .collect();
+    assert_eq!(attempts, [1, 2, 3]);
+    // The statistics table is printed at the end.
+    assert!(out.contains("ticks") && out.contains("pickup/sequence/grasp_thread"), "{out}");
+}
+
+#[test]
+fn run_exit_code_is_the_final_status() {
+    let (code, out, _) = reel(&["run", "tests/data/recovering.yaml", "--substitute", "tests/data/always_fails.yaml"]);
+    assert_eq!(code, 1, "{out}");
+    assert!(out.contains("finished: failure"), "{out}");
+}
+
+#[test]
+fn bad_flags_are_explained() {
+    let (code, _, err) = reel(&["run", "tests/data/recovering.yaml", "--max-rate", "0"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--max-rate must be a positive number"), "{err}");
+    let (code, _, err) = reel(&["run", "tests/data/recovering.yaml", "--substitute", "tests/data/bad.yaml"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("expected `substitute:`"), "{err}");
+}
+
+#[test]
+fn schema_is_json_listing_node_types() {
+    let (code, out, _) = reel(&["schema"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let names = v["$defs"]["node_types"]["enum"].as_array().unwrap();
+    for n in ["sequence", "retry", "try_catch", "recovery", "subtree", "wait"] {
+        assert!(names.iter().any(|x| x == n), "{n} missing");
+    }
+}
+
+#[test]
+fn graph_writes_dot() {
+    let (code, out, err) = reel(&["graph", "tests/data/recovering.yaml"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("digraph") && out.contains("grasp_thread"), "{out}");
+}

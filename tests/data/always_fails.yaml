@@ -1,0 +1,3 @@
+substitute:
+  - match: "pickup/**/grasp_thread"
+    status: failure

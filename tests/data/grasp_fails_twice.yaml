@@ -1,0 +1,4 @@
+substitute:
+  - match: grasp_thread
+    statuses: [failure, failure, success]
+    after: 5ms

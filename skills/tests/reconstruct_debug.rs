@@ -69,6 +69,13 @@ fn diagnose_one_image() {
     let rms = (derr.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
     println!("disparity error: mean {mean:.3} rms {rms:.3} n {n}");
     println!("length fit {:.3} gt {:.3}", est.length, gt.length());
+    let fitd: Vec<Vector3<f64>> = est.spline.sample_constant_speed(3000).into_iter().map(|x| x.1).collect();
+    for (s, p) in gt.sample_constant_speed(40) {
+        let q = fitd.iter().min_by(|a, b| (*a - p).norm().total_cmp(&(*b - p).norm())).unwrap();
+        let (u, v) = cam.project_left(&p);
+        let (qu, qv) = cam.project_left(q);
+        println!("gt s {s:.3} px ({u:.0},{v:.0}) dist {:.3} dz {:+.3} dpx {:.2}", (q - p).norm(), q.z - p.z, (qu - u).hypot(qv - v));
+    }
     let (mean, max) = reel_skills::perception::dataset::curve_error(&est.spline, &gt);
     println!("curve error mean {mean:.4} max {max:.4}; times {:?}", est.times);
 }

@@ -43,6 +43,8 @@ pub struct SplineFitConfig {
     pub max_constrained: usize,
     /// Use the regions as hard constraints (false: data term and smoothness only).
     pub hard_regions: bool,
+    /// Bounded closest-point steps refining s_i before the arc-length map (0 = pure map).
+    pub closest_point_steps: usize,
 }
 
 impl Default for SplineFitConfig {
@@ -56,6 +58,7 @@ impl Default for SplineFitConfig {
             iterations: 3,
             max_constrained: 120,
             hard_regions: true,
+            closest_point_steps: 0,
         }
     }
 }
@@ -297,7 +300,7 @@ pub fn fit_spline(regions: &[Region], cam: &RectifiedCamera, cfg: &SplineFitConf
             let qp = if regions[i].measured { pts[i] } else { cam.back_project(regions[i].u, regions[i].v, z) };
             let mut s = s0;
             let mut best = (spline.eval(s0) - qp).norm_squared();
-            for _ in 0..4 {
+            for _ in 0..cfg.closest_point_steps {
                 let d = spline.eval(s) - qp;
                 let d1 = spline.derivative(s, 1);
                 let h = d1.norm_squared();

@@ -114,9 +114,11 @@ impl Problem<'_> {
             if r.measured && r.sigma_z.is_finite() && r.sigma_z > 0.0 {
                 add_row(&rz, r.z, 1.0 / (r.sigma_z * r.sigma_z), &mut p, &mut q);
             } else {
-                // a weak pull to the interpolated depth keeps the problem well posed
-                let half = (r.z_upper - r.z_lower).max(1e-9);
-                add_row(&rz, r.z, 1.0 / (half * half * 4.0), &mut p, &mut q);
+                // the interpolated depth as a prior with σ = ε/2 (the region is a 2σ bound):
+                // without it the smoothness term pulls unmeasured bends towards the camera
+                // (a bend closer to the camera is smaller, hence "smoother")
+                let sig = (0.25 * (r.z_upper - r.z_lower)).max(1e-9);
+                add_row(&rz, r.z, 1.0 / (sig * sig), &mut p, &mut q);
             }
         }
         // minimum variation: Σ_spans h·|Σ d_j c_j|² per coordinate
@@ -178,25 +180,14 @@ pub fn fit_spline(regions: &[Region], cam: &RectifiedCamera, cfg: &SplineFitConf
     }
     let path_len_px = (regions[nk - 1].path_pos - regions[0].path_pos).abs().max(1.0);
     let m = ((path_len_px / cfg.control_spacing_px).round() as usize).clamp(cfg.min_control_points.max(4), cfg.max_control_points.max(4)).min(nk.max(4));
-    // initial parameters: chord length of the back-projected keypoints with locally averaged depth
     let pts: Vec<Vector3<f64>> = regions.iter().map(|r| cam.back_project(r.u, r.v, r.z)).collect();
-    let smooth_z: Vec<f64> = (0..nk)
-        .map(|i| {
-            let (a, b) = (i.saturating_sub(5), (i + 6).min(nk));
-            regions[a..b].iter().map(|r| r.z).sum::<f64>() / (b - a) as f64
-        })
-        .collect();
-    let sp: Vec<Vector3<f64>> = regions.iter().zip(&smooth_z).map(|(r, &z)| cam.back_project(r.u, r.v, z)).collect();
-    let mut params = vec![0.0; nk];
+    // initial parameters: position along the image path (depth is too noisy for chords)
+    let p0 = regions[0].path_pos;
+    let mut params: Vec<f64> = regions.iter().map(|r| (r.path_pos - p0) / path_len_px).collect();
     for i in 1..nk {
-        params[i] = params[i - 1] + (sp[i] - sp[i - 1]).norm();
-    }
-    let mut total = params[nk - 1];
-    if total <= 0.0 {
-        return Err(PerceptionError::SplineFit { reason: "keypoints do not span any length".into() });
-    }
-    for p in params.iter_mut() {
-        *p /= total;
+        if params[i] < params[i - 1] {
+            params[i] = params[i - 1];
+        }
     }
     let z_med = {
         let mut z: Vec<f64> = regions.iter().map(|r| r.z).collect();
@@ -212,8 +203,11 @@ pub fn fit_spline(regions: &[Region], cam: &RectifiedCamera, cfg: &SplineFitConf
     let mut constrained: Vec<usize> = (0..cfg.max_constrained.max(2)).map(|k| ((k as f64 * step).round() as usize).min(nk - 1)).collect();
     constrained.push(nk - 1);
     constrained.dedup();
+    // λ from the image length at the median depth, fixed over the iterations (a λ that
+    // followed the current 3D length would feed back: noise → longer → smaller λ → longer)
+    let mut total = path_len_px * z_med / cam.fx;
+    let lambda = smoothing_weight(nk, total, z_med, cam, cfg);
     for _iter in 0..cfg.iterations.max(1) {
-        let lambda = smoothing_weight(nk, total, z_med, cam, cfg);
         let (p, q) = prob.objective(&params, &basis_spline, lambda, cfg);
         let pm = dense_to_csc_upper(&p);
         let n = 3 * m;

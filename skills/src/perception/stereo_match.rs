@@ -157,6 +157,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
     }
     let mut items: Vec<Cand> = Vec::new();
     let mut last_key: Option<(bool, i32, i32)> = None; // (row mode, row/col, run start)
+    let mut last_col: Option<i32> = None;
     let k = cfg.tangent_half_window.max(1);
     for i in 0..n {
         let (x, y) = px[i];
@@ -178,9 +179,16 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
             };
             let key = (true, y, run.start);
             if last_key == Some(key) {
+                // same run as the previous keypoint: a 2D-only keypoint (column centroid)
+                if last_col != Some(x) {
+                    last_col = Some(x);
+                    let vc = l.column_centroid(x, y)?;
+                    items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine }, cands: Vec::new() });
+                }
                 continue;
             }
             last_key = Some(key);
+            last_col = Some(x);
             let near_cross = path.crossing_distance.get(i).is_some_and(|&d| d < cfg.crossing_exclusion);
             let lwid = (run.end - run.start + 1) as f64;
             let mut cands = Vec::new();
@@ -199,10 +207,11 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
         } else {
             // shallow: column centroid for the 2D position, no depth from this row
             let key = (false, x, y);
-            if last_key.is_some_and(|k| !k.0 && k.1 == x) {
+            if last_col == Some(x) {
                 continue;
             }
             last_key = Some(key);
+            last_col = Some(x);
             let vc = l.column_centroid(x, y)?;
             items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine }, cands: Vec::new() });
         }

@@ -7,8 +7,13 @@
 //! chosen by dynamic programming along the thread so that disparity varies smoothly (a thread
 //! is continuous in depth), which resolves rows where the right image shows several strands.
 //! Where the thread runs nearly along the rows, rows carry no depth (epipolar ambiguity): those
-//! keypoints keep their 2D position (column centroid) without a disparity; their depth is
-//! bounded later (reliability regions). Depth: z = f·b / d (calibration module).
+//! keypoints keep their 2D position (column centroid). There a second pass registers the
+//! thread's height profile instead: within a window along the thread, the right image's
+//! column centroids v_R(x) must equal the left ones shifted by the disparity,
+//! v_R(u_k − d) = v_k, solved for d by a 1D search with parabolic refinement; its σ_d follows
+//! from the profile slopes (σ_d² = 2σ_v² / Σ (dv/du)²), so straight horizontal stretches, where
+//! the disparity is unobservable, are rejected and stay without depth (their depth is bounded
+//! later by the reliability regions). Depth: z = f·b / d (calibration module).
 
 use opencv::core::Mat;
 use opencv::prelude::*;
@@ -37,6 +42,10 @@ pub struct StereoMatchConfig {
     pub crossing_exclusion: f64,
     /// Steps used for the tangent of the path.
     pub tangent_half_window: usize,
+    /// Half-window (pixels along the thread) of the profile registration of shallow parts.
+    pub shallow_window_px: f64,
+    /// Largest accepted disparity σ (pixels) of a shallow-part registration.
+    pub shallow_max_sigma: f64,
 }
 
 impl Default for StereoMatchConfig {
@@ -50,6 +59,8 @@ impl Default for StereoMatchConfig {
             skip_cost: 4.0,
             crossing_exclusion: 6.0,
             tangent_half_window: 4,
+            shallow_window_px: 12.0,
+            shallow_max_sigma: 0.5,
         }
     }
 }
@@ -266,7 +277,152 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
         items[i].kp.disparity = Some(items[i].cands[c]);
         cur = best[a][c].1;
     }
-    Ok(items.into_iter().map(|it| it.kp).collect())
+    let mut kps: Vec<Keypoint2> = items.into_iter().map(|it| it.kp).collect();
+    register_shallow(&mut kps, &r, cfg, min_sine)?;
+    Ok(kps)
+}
+
+/// Weighted centroids of the vertical thread runs of every column of an image.
+struct ColumnProfiles {
+    cols: Vec<Vec<f64>>,
+}
+
+impl ColumnProfiles {
+    fn new(img: &Img) -> Result<Self, PerceptionError> {
+        let (h, w) = (img.mask.rows(), img.mask.cols() as usize);
+        let mut on = vec![false; w];
+        let mut acc = vec![(0.0f64, 0.0f64); w]; // (Σw, Σw·y) of the open run
+        let mut cols: Vec<Vec<f64>> = vec![Vec::new(); w];
+        let mut prev_w: Vec<f32> = vec![0.0; w];
+        for y in 0..=h {
+            let (mrow, wrow): (Vec<u8>, Vec<f32>) = if y < h { (img.mask.at_row::<u8>(y).stage("match")?.to_vec(), img.weight.at_row::<f32>(y).stage("match")?.to_vec()) } else { (vec![0; w], vec![0.0; w]) };
+            for x in 0..w {
+                let m = mrow[x] != 0;
+                if m && !on[x] {
+                    // run starts: include the anti-aliased pixel above
+                    on[x] = true;
+                    acc[x] = (prev_w[x] as f64, prev_w[x] as f64 * (y as f64 - 1.0));
+                }
+                if on[x] {
+                    let wt = wrow[x] as f64;
+                    acc[x].0 += wt;
+                    acc[x].1 += wt * y as f64;
+                    if !m {
+                        // this pixel (the one below the run) was included; close the run
+                        on[x] = false;
+                        if acc[x].0 > 0.0 {
+                            cols[x].push(acc[x].1 / acc[x].0);
+                        }
+                    }
+                }
+            }
+            prev_w = wrow;
+        }
+        Ok(Self { cols })
+    }
+
+    fn near(&self, x: i32, v: f64, search: f64) -> Option<f64> {
+        let c = self.cols.get(usize::try_from(x).ok()?)?;
+        c.iter().copied().filter(|&y| (y - v).abs() <= search).min_by(|a, b| (a - v).abs().total_cmp(&(b - v).abs()))
+    }
+}
+
+/// Disparity of shallow keypoints by registering height profiles (see the module doc).
+fn register_shallow(kps: &mut [Keypoint2], r: &Img, cfg: &StereoMatchConfig, min_sine: f64) -> Result<(), PerceptionError> {
+    let prof = ColumnProfiles::new(r)?;
+    let n = kps.len();
+    let measured: Vec<usize> = (0..n).filter(|&i| kps[i].disparity.is_some()).collect();
+    if measured.is_empty() {
+        return Ok(());
+    }
+    let orig: Vec<Option<f64>> = kps.iter().map(|k| k.disparity).collect();
+    let mut out = kps.to_vec();
+    let mut mi = 0usize;
+    for i in 0..n {
+        if orig[i].is_some() || kps[i].row_sine >= min_sine && kps[i].disparity_sigma.is_finite() {
+            continue;
+        }
+        let s = kps[i].path_pos;
+        while mi + 1 < measured.len() && kps[measured[mi + 1]].path_pos <= s {
+            mi += 1;
+        }
+        // guess: interpolate between the measured neighbours along the path
+        let a = measured[mi];
+        let b = measured.get(mi + 1).copied();
+        let guess = match b {
+            Some(b) if kps[a].path_pos <= s && kps[b].path_pos > kps[a].path_pos => {
+                let t = (s - kps[a].path_pos) / (kps[b].path_pos - kps[a].path_pos);
+                orig[a].unwrap_or(0.0) * (1.0 - t) + orig[b].unwrap_or(0.0) * t
+            }
+            _ => orig[a].unwrap_or(0.0),
+        };
+        // window of 2D keypoints around i
+        let win: Vec<(f64, f64)> = kps.iter().filter(|k| (k.path_pos - s).abs() <= cfg.shallow_window_px).map(|k| (k.u, k.v)).collect();
+        if win.len() < 5 {
+            continue;
+        }
+        // slopes of the left profile, for σ_d
+        let mut slope2 = 0.0;
+        for w in win.windows(2) {
+            let du = w[1].0 - w[0].0;
+            if du.abs() > 1e-6 {
+                slope2 += ((w[1].1 - w[0].1) / du).powi(2);
+            }
+        }
+        let sigma = cfg.centroid_sigma * std::f64::consts::SQRT_2 / slope2.max(1e-12).sqrt();
+        if sigma > cfg.shallow_max_sigma {
+            continue;
+        }
+        let cost = |d: f64| -> Option<f64> {
+            let mut c = 0.0;
+            let mut cnt = 0usize;
+            for &(u, v) in &win {
+                let x = u - d;
+                let x0 = x.floor() as i32;
+                let f = x - x0 as f64;
+                let (Some(v0), Some(v1)) = (prof.near(x0, v, 3.0), prof.near(x0 + 1, v, 3.0)) else { continue };
+                let vr = v0 * (1.0 - f) + v1 * f;
+                c += (vr - v).powi(2);
+                cnt += 1;
+            }
+            if cnt * 4 >= win.len() * 3 { Some(c / cnt as f64) } else { None }
+        };
+        let step = 0.1;
+        let mut best: Option<(f64, f64)> = None;
+        let mut costs = Vec::new();
+        let mut d = (guess - 2.0).max(cfg.min_disparity);
+        while d <= guess + 2.0 {
+            let c = cost(d);
+            costs.push((d, c));
+            if let Some(c) = c
+                && best.is_none_or(|b| c < b.1)
+            {
+                best = Some((d, c));
+            }
+            d += step;
+        }
+        let Some((bd, bc)) = best else { continue };
+        if bc > (3.0 * cfg.centroid_sigma).powi(2) + 0.05 {
+            continue;
+        }
+        // parabolic refinement
+        let k = costs.iter().position(|c| c.0 == bd).unwrap_or(0);
+        let mut dref = bd;
+        if k > 0 && k + 1 < costs.len()
+            && let (Some(cm), Some(cp)) = (costs[k - 1].1, costs[k + 1].1)
+        {
+            let den = cm - 2.0 * bc + cp;
+            if den > 1e-12 {
+                dref = bd + 0.5 * step * (cm - cp) / den;
+            }
+        } else {
+            continue; // minimum at the edge of the search range
+        }
+        out[i].disparity = Some(dref);
+        out[i].disparity_sigma = sigma;
+    }
+    kps.copy_from_slice(&out);
+    Ok(())
 }
 
 #[cfg(test)]

@@ -291,3 +291,79 @@ impl spline_fit::SplineFit {
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use opencv::core::{self, Point, Scalar};
+
+    fn calib(w: i32, h: i32) -> Calibration {
+        Calibration {
+            source: "test".into(),
+            k1: nalgebra::Matrix3::new(800.0, 0.0, w as f64 / 2.0, 0.0, 800.0, h as f64 / 2.0, 0.0, 0.0, 1.0),
+            k2: nalgebra::Matrix3::new(800.0, 0.0, w as f64 / 2.0, 0.0, 800.0, h as f64 / 2.0, 0.0, 0.0, 1.0),
+            d1: vec![0.0; 5],
+            d2: vec![0.0; 5],
+            r: nalgebra::Matrix3::identity(),
+            t: Vector3::new(-0.005, 0.0, 0.0),
+            width: w,
+            height: h,
+            unit_to_m: Some(1.0),
+        }
+    }
+
+    fn blank(w: i32, h: i32) -> Mat {
+        Mat::new_rows_cols_with_default(h, w, core::CV_8UC3, Scalar::all(200.0)).unwrap()
+    }
+
+    #[test]
+    fn bad_inputs_give_typed_errors_not_panics() {
+        let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+        // no thread
+        let pair = StereoPair::from_mats(blank(160, 120), blank(160, 120), "blank").unwrap();
+        let e = rec.reconstruct_thread(&pair, &calib(160, 120), &ThreadHints::default()).unwrap_err();
+        assert!(e.to_string().contains("no thread found"), "{e}");
+        // calibration for another size
+        let e = rec.reconstruct_thread(&pair, &calib(640, 480), &ThreadHints::default()).unwrap_err();
+        assert!(matches!(e, PerceptionError::CalibrationSize { .. }), "{e}");
+        // thread only in the left image
+        let mut l = blank(160, 120);
+        opencv::imgproc::line(&mut l, Point::new(80, 10), Point::new(90, 110), Scalar::all(40.0), 2, opencv::imgproc::LINE_AA, 0).unwrap();
+        let pair = StereoPair::from_mats(l, blank(160, 120), "left only").unwrap();
+        let e = rec.reconstruct_thread(&pair, &calib(160, 120), &ThreadHints::default()).unwrap_err();
+        assert!(e.to_string().contains("no thread found"), "{e}");
+        // bad configuration
+        let mut cfg = ReconstructConfig::default();
+        cfg.stereo.max_disparity = 0.0;
+        assert!(matches!(Reconstructor::new(cfg), Err(PerceptionError::Config { .. })));
+    }
+
+    #[test]
+    fn synthetic_pair_gives_samples_with_bounds() {
+        // a curved dark thread at depth 0.1 m rendered into both images of a 640x480 pair
+        let c = calib(640, 480);
+        let (cam, _) = c.rectification().unwrap();
+        let curve = |t: f64| Vector3::new(-0.02 + 0.04 * t, -0.012 + 0.02 * (3.0 * t).sin() * 0.5 + 0.02 * t, 0.1 + 0.01 * t);
+        let mut l = blank(640, 480);
+        let mut r = blank(640, 480);
+        for i in 0..400 {
+            let (a, b) = (curve(i as f64 / 400.0), curve((i + 1) as f64 / 400.0));
+            let (la, lb) = (cam.project_left(&a), cam.project_left(&b));
+            let (ra, rb) = (cam.project_right(&a), cam.project_right(&b));
+            let p = |x: (f64, f64)| Point::new((x.0 * 16.0).round() as i32, (x.1 * 16.0).round() as i32);
+            opencv::imgproc::line(&mut l, p(la), p(lb), Scalar::all(60.0), 2, opencv::imgproc::LINE_AA, 4).unwrap();
+            opencv::imgproc::line(&mut r, p(ra), p(rb), Scalar::all(60.0), 2, opencv::imgproc::LINE_AA, 4).unwrap();
+        }
+        let pair = StereoPair::from_mats(l, r, "synthetic").unwrap();
+        let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+        let est = rec.reconstruct_thread(&pair, &c, &ThreadHints::default()).unwrap();
+        assert_eq!(est.samples.len(), 100);
+        let truth_len: f64 = (0..1000).map(|i| (curve((i + 1) as f64 / 1000.0) - curve(i as f64 / 1000.0)).norm()).sum();
+        assert!((est.length - truth_len).abs() / truth_len < 0.05, "length {} vs {truth_len}", est.length);
+        for s in &est.samples {
+            assert!(s.depth_lower <= s.position.z && s.position.z <= s.depth_upper);
+            assert!(s.reliability > 0.0 && s.reliability <= 1.0);
+        }
+        assert!(est.samples.windows(2).all(|w| w[1].arc_length > w[0].arc_length));
+    }
+}

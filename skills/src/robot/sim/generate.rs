@@ -220,42 +220,67 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
     let r = scene.thread.radius_m;
     let ds = 0.0005;
 
-    // Needle swage in view, far enough from the border for the needle itself.
-    let p0 = Vector2::new(rng.random_range(-0.035..0.035), rng.random_range(-0.025..0.025));
     let on = |p: &Vector2<f64>| Vector3::new(p.x, p.y, hf.height(p.x, p.y));
-    if view.inside_both_px(&on(&p0)) < 90.0 {
-        return None;
-    }
     let (lo, hi) = setup.visible_length_m();
     let l_vis = rng.random_range(lo..hi);
+    // Exit point on the view border, then the needle within reach of it, well inside.
+    let phi: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+    let dir_e = Vector2::new(phi.cos(), phi.sin());
+    let center = Vector2::new(scene.camera.target_m[0], scene.camera.target_m[1]);
+    let mut exit = center;
+    while view.inside_both_px(&on(&(exit + dir_e * 0.0005))) > 4.0 && (exit - center).norm() < 0.15 {
+        exit += dir_e * 0.0005;
+    }
+    let d0 = l_vis * rng.random_range(0.35..0.7);
+    let mut p0 = None;
+    for _ in 0..50 {
+        let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+        let cand = exit + Vector2::new(a.cos(), a.sin()) * d0;
+        if view.inside_both_px(&on(&cand)) > 90.0 {
+            p0 = Some(cand);
+            break;
+        }
+    }
+    let p0 = p0?;
     let loops = match setup {
         Setup::Hard => rng.random_range(1..=2),
         Setup::Occlusion => rng.random_range(0..=1),
         _ => 0,
     };
     // Loop curls: (start arc length, radius).
-    let mut curls: Vec<(f64, f64)> = Vec::new();
+    let mut curls: Vec<(f64, f64, f64)> = Vec::new();
     for k in 0..loops {
         let rad = rng.random_range(0.006..0.012);
         let start = l_vis * (0.15 + 0.6 * (k as f64 + rng.random_range(0.0..1.0)) / loops as f64);
-        if start + std::f64::consts::TAU * rad < l_vis - 0.01 {
-            curls.push((start, rad));
+        // A bit more than a full turn, so the loop crosses the incoming strand at an angle.
+        let turns = rng.random_range(1.15..1.3);
+        if start + std::f64::consts::TAU * rad * turns < l_vis - 0.01 {
+            curls.push((start, rad, turns));
         }
     }
     if loops > 0 && curls.is_empty() && setup == Setup::Hard {
         return None;
     }
     let mut heading: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+    let wrap = |mut d: f64| {
+        while d > std::f64::consts::PI {
+            d -= std::f64::consts::TAU;
+        }
+        while d < -std::f64::consts::PI {
+            d += std::f64::consts::TAU;
+        }
+        d
+    };
     let mut kappa = 0.0f64;
     let kmax = 1.0 / 0.02;
     let mut xy = vec![p0];
     let total = scene.thread.length_m + 0.01;
-    let center = Vector2::new(scene.camera.target_m[0], scene.camera.target_m[1]);
     let mut s = 0.0;
     let mut exited = false;
+    let mut s_exit = 0.0;
     while s < total {
         let p = *xy.last()?;
-        let in_curl = curls.iter().find(|(c0, rad)| s >= *c0 && s < c0 + std::f64::consts::TAU * rad * 1.08).map(|c| c.1);
+        let in_curl = curls.iter().find(|(c0, rad, turns)| s >= *c0 && s < c0 + std::f64::consts::TAU * rad * turns).map(|c| c.1);
         let inside = view.inside_both_px(&on(&p));
         if s < l_vis {
             if let Some(rad) = in_curl {
@@ -263,7 +288,14 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
             } else {
                 kappa += rng.random_range(-1.0..1.0) * 6.0;
                 kappa = kappa.clamp(-kmax, kmax);
-                if inside < 110.0 {
+                let to_e = exit - p;
+                let remaining = l_vis - s;
+                let curl_ahead = curls.iter().any(|(c0, _, _)| *c0 > s);
+                if !curl_ahead && to_e.norm() > 0.8 * remaining {
+                    // Home in on the exit point so the visible length is l_vis.
+                    let diff = wrap(to_e.y.atan2(to_e.x) - heading);
+                    kappa = (diff * 120.0).clamp(-kmax * 2.0, kmax * 2.0);
+                } else if inside < 110.0 {
                     // Steer towards the view centre.
                     let to_c = center - p;
                     let want = to_c.y.atan2(to_c.x);
@@ -277,7 +309,7 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
                     kappa = diff.signum() * kmax;
                 }
             }
-            if inside < 15.0 {
+            if inside < 15.0 && l_vis - s > 0.01 {
                 return None;
             }
         } else {
@@ -301,6 +333,9 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
                 kappa = (kappa + rng.random_range(-1.0..1.0) * 4.0).clamp(-kmax / 2.0, kmax / 2.0);
             }
             if inside < 0.0 {
+                if !exited {
+                    s_exit = s;
+                }
                 exited = true;
             } else if exited {
                 return None; // came back into view
@@ -313,7 +348,8 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
         xy.push(p + Vector2::new(heading.cos(), heading.sin()) * ds);
         s += ds;
     }
-    if !exited {
+    // The thread leaves the view after its visible length (within the setup's range).
+    if !exited || s_exit < lo || s_exit > hi {
         return None;
     }
     // Visible part really is l_vis (the path leaves the image right after).
@@ -379,7 +415,7 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
             let frac = if g == 0 { rng.random_range(0.3..0.8) } else { rng.random_range(0.0..0.15) };
             let k = ((l_vis * frac) / ds) as usize;
             let c = xy[k.min(n_vis - 1)];
-            let size = [rng.random_range(0.018..0.03), rng.random_range(0.014..0.025)];
+            let size = [rng.random_range(0.014..0.024), rng.random_range(0.012..0.02)];
             gauze.push(GauzeConfig { center_m: [c.x, c.y], size_m: size, yaw_rad: rng.random_range(0.0..std::f64::consts::PI), lift_m: 0.0025 });
         }
     }
@@ -415,6 +451,22 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
     scene.thread = ThreadConfig { path_m: path, ..scene.thread.clone() };
     scene.props = props;
     scene.gauze = gauze;
+    // Readable numbers (µm / µrad resolution) in the file.
+    let r6 = |v: &mut f64| *v = round6(*v);
+    scene.tissue.slope.iter_mut().for_each(r6);
+    for b in &mut scene.tissue.bumps {
+        b.center_m.iter_mut().for_each(r6);
+        r6(&mut b.height_m);
+        r6(&mut b.radius_m);
+    }
+    for p in &mut scene.props {
+        p.from_m.iter_mut().chain(p.to_m.iter_mut()).for_each(r6);
+        r6(&mut p.radius_m);
+    }
+    for g in &mut scene.gauze {
+        g.center_m.iter_mut().chain(g.size_m.iter_mut()).for_each(r6);
+        r6(&mut g.yaw_rad);
+    }
     scene.validate().ok()?;
     Some(scene)
 }

@@ -68,6 +68,8 @@ pub struct GroundTruth {
     pub visible_right: Vec<bool>,
     /// Length of the thread visible in the left image (m).
     pub visible_length_left_m: f64,
+    /// Largest height of the centreline above the tissue directly below it (m).
+    pub max_elevation_m: f64,
     pub needle: NeedleTruth,
     /// Tissue normal at the camera target, in the camera frame (pointing out of the tissue).
     pub tissue_normal_camera: [f64; 3],
@@ -122,6 +124,7 @@ impl GroundTruth {
             visible_left,
             visible_right,
             visible_length_left_m,
+            max_elevation_m: rope.centerline().iter().map(|p| p.z - world.env.tissue.height(p.x, p.y)).fold(f64::NEG_INFINITY, f64::max),
             needle: NeedleTruth {
                 pose_camera: (&needle_pose).into(),
                 swage_camera_m: to_c(&rope.x[n.idx[0]]),

@@ -14,8 +14,10 @@ pub mod ground_truth;
 pub mod render;
 pub mod rope;
 pub mod scene;
+pub mod script;
 pub mod tissue;
 pub mod world;
+pub mod yaml_out;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -276,7 +276,7 @@ pub fn capsules(world: &World) -> Vec<Capsule> {
     }
     let n = &rope.needle;
     for k in 0..n.idx.len() - 1 {
-        out.push(Capsule { a: rope.x[n.idx[k]], b: rope.x[n.idx[k + 1]], radius_m: n.wire_radius_m, color: [0.62, 0.64, 0.68], specular: 0.9, id: ID_NEEDLE });
+        out.push(Capsule { a: rope.x[n.idx[k]], b: rope.x[n.idx[k + 1]], radius_m: n.wire_radius_m, color: [0.55, 0.57, 0.6], specular: 0.35, id: ID_NEEDLE });
     }
     for p in &world.scene.props {
         out.push(Capsule { a: V3::from(p.from_m), b: V3::from(p.to_m), radius_m: p.radius_m, color: srgb(p.color_rgb), specular: 0.15, id: ID_PROP });

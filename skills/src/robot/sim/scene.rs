@@ -419,9 +419,9 @@ impl SceneConfig {
         Ok(scene)
     }
 
-    /// Writes the scene as YAML.
+    /// Writes the scene as YAML (number lists in flow style).
     pub fn to_yaml(&self) -> String {
-        serde_yaml_ng::to_string(self).unwrap_or_default()
+        crate::robot::sim::yaml_out::to_yaml(self).unwrap_or_else(|_| serde_yaml_ng::to_string(self).unwrap_or_default())
     }
 
     /// Semantic checks. On failure returns the path of the offending value and a message.

@@ -316,11 +316,10 @@ impl Builder<'_> {
                 }
             }
         }
-        if let Some(n) = map.and_then(|m| m.get("name")) {
-            if n.as_str().is_none() {
+        if let Some(n) = map.and_then(|m| m.get("name"))
+            && n.as_str().is_none() {
                 self.err(file, n.span, "`name` must be text");
             }
-        }
         let ports = self.bind_ports(file, ty, ty_span, &spec.ports, map, &path, scope);
         let info = self.info(file, ty, ty_span, &path, name.clone(), depth);
         // Children.
@@ -376,16 +375,13 @@ impl Builder<'_> {
         // Duplicate explicit names among siblings.
         let mut named: HashMap<String, Span> = HashMap::new();
         for c in &child_nodes {
-            if let Some((_, _, Some(b))) = self.split_quiet(c) {
-                if let Some(n) = b.get("name") {
-                    if let Some(s) = n.as_str() {
-                        if let Some(prev) = named.insert(s.to_string(), n.span) {
+            if let Some((_, _, Some(b))) = self.split_quiet(c)
+                && let Some(n) = b.get("name")
+                    && let Some(s) = n.as_str()
+                        && let Some(prev) = named.insert(s.to_string(), n.span) {
                             let d = Diagnostic::error(file, n.span, format!("duplicate node name `{s}` among siblings")).with_related(file, prev, "first used here");
                             self.diags.push(d);
                         }
-                    }
-                }
-            }
         }
         let mut children = Vec::with_capacity(child_nodes.len());
         for (c, seg) in child_nodes.iter().zip(segs.iter()) {

@@ -1,7 +1,5 @@
 //! The built-in node catalogue: controls, decorators and basic leaves, with their ports.
 
-use std::time::Duration;
-
 use crate::ports::{Direction, PortSpec};
 use crate::registry::{Category, Registry};
 use crate::value::PortType;
@@ -85,5 +83,4 @@ pub(crate) fn register(r: &mut Registry) {
         vec![],
     );
     crate::leaves::register(r);
-    let _ = Duration::ZERO;
 }

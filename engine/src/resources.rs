@@ -24,11 +24,10 @@ impl ResourceTable {
     /// Acquires all of `names` for `node`, or none: returns the first conflict (resource, holder).
     pub fn try_acquire(&mut self, node: usize, names: &[Arc<str>]) -> Result<(), (Arc<str>, usize)> {
         for n in names {
-            if let Some(h) = self.holder(n) {
-                if h != node {
+            if let Some(h) = self.holder(n)
+                && h != node {
                     return Err((n.clone(), h));
                 }
-            }
         }
         for n in names {
             if self.holder(n).is_none() {

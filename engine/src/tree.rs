@@ -296,12 +296,11 @@ impl TreeCore {
             } else {
                 unreachable!()
             };
-            if !names.is_empty() {
-                if let Err((res, holder)) = self.resources.try_acquire(id, &names) {
+            if !names.is_empty()
+                && let Err((res, holder)) = self.resources.try_acquire(id, &names) {
                     self.set_pending(id, Some((res, holder)));
                     return Ok(Status::Running);
                 }
-            }
             let n = &mut self.nodes[id];
             let Kind::Action(slot) = &mut n.kind else { unreachable!() };
             slot.reason = None;
@@ -372,11 +371,10 @@ impl TreeCore {
         n.status = to;
         if to == Status::Running {
             n.stats.running_since = now;
-        } else if from == Status::Running {
-            if let (Some(since), Some(now)) = (n.stats.running_since.take(), now) {
+        } else if from == Status::Running
+            && let (Some(since), Some(now)) = (n.stats.running_since.take(), now) {
                 n.stats.running_time += now - since;
             }
-        }
         // Resets of finished nodes back to idle carry no information; halts (running → idle) do.
         if self.observers.is_empty() || (to == Status::Idle && from != Status::Running) {
             return;

@@ -85,7 +85,6 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
 pub(crate) fn halt(tree: &mut TreeCore, id: usize) {
     let catch_on_halt = tree.nodes[id].ports.get::<bool>("catch_on_halt").unwrap_or(true);
     let catching = st(tree, id).catching;
-    let n = tree.child_count(id);
     tree.halt_children(id, 0);
     if catching {
         // The catch child was running already; it was halted with the rest.
@@ -101,7 +100,6 @@ pub(crate) fn halt(tree: &mut TreeCore, id: usize) {
         if !tree.detached.contains(&id) {
             tree.detached.push(id);
         }
-        let _ = n;
         tree.emit_note(id, "halted: running the catch child for cleanup");
         tree.wake_engine();
     }

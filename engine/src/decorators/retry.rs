@@ -45,12 +45,11 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let max_delay: Option<Duration> = ports.get_opt("max_delay").map_err(e)?;
     loop {
         // Waiting between attempts?
-        if let Some(mut t) = st(tree, id).timer.take() {
-            if !tree.poll_timer(&mut t) {
+        if let Some(mut t) = st(tree, id).timer.take()
+            && !tree.poll_timer(&mut t) {
                 st(tree, id).timer = Some(t);
                 return Ok(Status::Running);
             }
-        }
         let s = st(tree, id);
         let attempt = s.failed + 1;
         if s.announced != attempt {

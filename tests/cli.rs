@@ -95,3 +95,30 @@ fn graph_writes_dot() {
     assert_eq!(code, 0, "{err}");
     assert!(out.starts_with("digraph") && out.contains("grasp_thread"), "{out}");
 }
+
+#[test]
+fn ctrl_c_halts_the_tree_and_runs_cleanup_before_exit() {
+    let dir = tempfile::tempdir().unwrap();
+    let trace = dir.path().join("trace.jsonl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_reel"))
+        .args(["run", "tests/data/long_with_cleanup.yaml", "--trace", trace.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the long action is running (its start is in the trace), then interrupt.
+    let t0 = std::time::Instant::now();
+    while !std::fs::read_to_string(&trace).unwrap_or_default().contains("long_work") {
+        assert!(t0.elapsed().as_secs() < 20, "the tree never started");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let halted = text.lines().any(|l| l.contains("long_work") && l.contains("\"from\":\"running\"") && l.contains("\"status\":\"idle\""));
+    let cleaned = text.lines().any(|l| l.contains("retract") && l.contains("\"status\":\"success\""));
+    assert!(halted && cleaned, "{text}");
+}

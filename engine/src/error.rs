@@ -32,6 +32,8 @@ pub enum EngineError {
     BadActionStatus { node: String, status: crate::Status },
     #[error("tree was interrupted")]
     Interrupted,
+    #[error("tree still running after {ticks} ticks (tick budget)")]
+    TickBudget { ticks: u64 },
 }
 
 /// What an action's future or a condition returns instead of a status when things go wrong.

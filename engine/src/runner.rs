@@ -19,6 +19,8 @@ use crate::tree::{NodeInfo, TreeCore};
 pub struct RunOptions {
     /// At most this many ticks per second (None: tick whenever something progressed).
     pub max_rate_hz: Option<f64>,
+    /// Stop with [`EngineError::TickBudget`] after this many ticks (a guard for trials).
+    pub max_ticks: Option<u64>,
 }
 
 /// How a run ended.
@@ -110,6 +112,12 @@ impl Tree {
         loop {
             let before = tokio::time::Instant::now();
             let st = self.tick_once()?;
+            if let Some(max) = opts.max_ticks {
+                if self.ticks - start_ticks >= max && !st.is_done() {
+                    self.halt_and_drain().await?;
+                    return Err(EngineError::TickBudget { ticks: max });
+                }
+            }
             if st.is_done() {
                 self.core.halt(self.root);
                 self.drain().await?;

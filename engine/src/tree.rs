@@ -151,6 +151,9 @@ pub(crate) struct TreeCore {
     pub(crate) epoch: u64,
     /// Set by nodes that want another tick right away (repeat, keep_running_until_failure).
     pub(crate) retick: bool,
+    /// Actions waiting for a resource or their own cleanup: a release wakes the loop only
+    /// when someone waits (otherwise a reactive restart-and-halt would spin).
+    pub(crate) pending: usize,
 }
 
 /// An action whose cleanup is being awaited.
@@ -177,6 +180,7 @@ impl TreeCore {
             start: Instant::now(),
             epoch: 0,
             retick: false,
+            pending: 0,
         }
     }
 
@@ -303,6 +307,9 @@ impl TreeCore {
                 }
             let n = &mut self.nodes[id];
             let Kind::Action(slot) = &mut n.kind else { unreachable!() };
+            if matches!(slot.phase, ActionPhase::Pending) {
+                self.pending -= 1;
+            }
             slot.reason = None;
             let fut = slot.action.start(n.ports.clone());
             slot.phase = ActionPhase::Running(fut);
@@ -323,9 +330,7 @@ impl TreeCore {
         };
         slot.phase = ActionPhase::Idle;
         let path = n.info.path.clone();
-        if self.resources.release(id) {
-            self.wake_engine();
-        }
+        self.release(id);
         match out {
             Ok(s @ (Status::Success | Status::Failure)) => Ok(s),
             Ok(status) => Err(Box::new(EngineError::BadActionStatus { node: path.to_string(), status })),
@@ -346,6 +351,9 @@ impl TreeCore {
             slot.phase = ActionPhase::Pending;
             first
         };
+        if first {
+            self.pending += 1;
+        }
         if first && !self.observers.is_empty() {
             let msg = match conflict {
                 Some((res, holder)) => format!("waiting for `{res}` held by {}", self.nodes[holder].info.path),
@@ -357,6 +365,14 @@ impl TreeCore {
 
     pub(crate) fn wake_engine(&self) {
         self.engine_wake.notify.notify_one();
+    }
+
+    /// Releases a node's resources; wakes the loop if an action waits for one.
+    fn release(&mut self, id: usize) {
+        self.resources.release(id);
+        if self.pending > 0 {
+            self.wake_engine();
+        }
     }
 
     /// Records a status change: statistics, then observers.
@@ -490,7 +506,8 @@ impl TreeCore {
         let Kind::Action(slot) = &mut n.kind else { unreachable!() };
         let phase = std::mem::replace(&mut slot.phase, ActionPhase::Idle);
         match phase {
-            ActionPhase::Idle | ActionPhase::Pending => {}
+            ActionPhase::Idle => {}
+            ActionPhase::Pending => self.pending -= 1,
             ActionPhase::Running(fut) => {
                 drop(fut); // cancels the work
                 match slot.action.halt() {
@@ -500,16 +517,13 @@ impl TreeCore {
                         // Poll once now: a cleanup that is already done frees the resources at once.
                         let mut cx = Context::from_waker(&self.waker);
                         if h.fut.as_mut().poll(&mut cx).is_ready() {
-                            self.resources.release(id);
+                            self.release(id);
                         } else {
                             self.halting.push(h);
                         }
                     }
-                    None => {
-                        self.resources.release(id);
-                    }
+                    None => self.release(id),
                 }
-                self.wake_engine();
             }
         }
     }
@@ -527,7 +541,10 @@ impl TreeCore {
                 let node = h.node;
                 self.halting.swap_remove(i);
                 self.resources.release(node);
-                self.wake_engine();
+                // Its own restart or another action may wait for this cleanup.
+                if self.pending > 0 {
+                    self.wake_engine();
+                }
                 continue;
             }
             if h.deadline.as_mut().poll(&mut cx).is_ready() {

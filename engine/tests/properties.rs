@@ -87,7 +87,7 @@ proptest! {
         let (mut t, _) = build(&lib, &reg, &BuildOptions::default()).map_err(|e| TestCaseError::fail(format!("{e}\n{src}")))?;
         let rt = tokio::runtime::Builder::new_current_thread().enable_time().start_paused(true).build().unwrap();
         let out = rt.block_on(async {
-            t.run_with(RunOptions::default(), tokio::time::sleep(Duration::from_millis(stop_ms))).await
+            t.run_with(RunOptions { max_ticks: Some(100_000), ..Default::default() }, tokio::time::sleep(Duration::from_millis(stop_ms))).await
         });
         prop_assert!(out.is_ok(), "run failed: {:?}\n{}", out.err(), src);
         prop_assert!(!t.anything_active(), "an action is still active after the run\n{src}");

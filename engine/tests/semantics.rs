@@ -125,7 +125,7 @@ async fn reactive_switch_never_runs_two_holders_of_one_resource() {
         bb.set(bb.find("urgent").unwrap(), reel_engine::Value::Bool(true));
     };
     // Flip the condition while A runs; keep ticking at 100 Hz so the reactive node sees it.
-    let opts = reel_engine::RunOptions { max_rate_hz: Some(100.0) };
+    let opts = reel_engine::RunOptions { max_rate_hz: Some(100.0), ..Default::default() };
     let (out, _) = tokio::join!(tree.run_with(opts, std::future::pending()), flip);
     let out = out.unwrap();
     assert_eq!(out.status, Status::Success);
@@ -233,4 +233,20 @@ async fn statistics_count() {
     assert_eq!((a.failures, a.successes), (3, 0));
     assert!((a.running_s - 0.03).abs() < 1e-9, "{}", a.running_s);
     assert_eq!(stats[0].failures, 1);
+}
+
+/// A reactive node that restarts and halts an action on every tick must not spin: the loop
+/// sleeps until something progresses (found by the property test).
+#[tokio::test(start_paused = true)]
+async fn reactive_restart_and_halt_does_not_busy_loop() {
+    let log = Log::default();
+    let reg = registry(&log);
+    let mut tree = tree_from_str(
+        &file("reactive_fallback: [{parallel: {success_count: 1, children: [{act: {id: a1, after: 1ms}}, always_failure]}}, {act: {id: a2, after: 1ms}}]"),
+        &reg,
+    )
+    .unwrap();
+    let out = tree.run().await.unwrap();
+    assert_eq!(out.status, Status::Success);
+    assert!(out.ticks <= 3, "{} ticks", out.ticks);
 }

@@ -80,7 +80,7 @@ pub fn run(args: RunArgs) -> CmdResult {
                 }
             });
         };
-        tree.run_with(RunOptions { max_rate_hz: args.max_rate }, ctrl_c).await
+        tree.run_with(RunOptions { max_rate_hz: args.max_rate, ..Default::default() }, ctrl_c).await
     });
     if !args.quiet {
         println!("\n{}", format_stats(&tree.stats()));

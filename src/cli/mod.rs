@@ -54,6 +54,8 @@ pub type CmdResult = Result<ExitCode, CliError>;
 pub enum CliError {
     #[error("{0}")]
     Message(String),
+    #[error("cannot read `{path}`")]
+    Read { path: String, #[source] source: std::io::Error },
     #[error("cannot write `{path}`")]
     Write { path: String, #[source] source: std::io::Error },
     /// Already-rendered diagnostics (printed as they are).

@@ -25,6 +25,8 @@ pub trait Observer: Send {
     fn on_transition(&mut self, t: &Transition<'_>);
     /// Called once per engine cycle, after the tick (flush buffers, redraw views).
     fn on_cycle(&mut self) {}
+    /// Called once when a run ends (finished, interrupted or failed): final redraws, flushes.
+    fn on_finish(&mut self) {}
 }
 
 /// Writes `{"t":…,"node":…,"from":…,"status":…,"attempt":…}` lines, flushed every engine cycle
@@ -68,6 +70,9 @@ impl<W: Write + Send> Observer for TraceWriter<W> {
         if let Err(e) = self.out.flush() {
             self.error.get_or_insert(e);
         }
+    }
+    fn on_finish(&mut self) {
+        self.on_cycle();
     }
 }
 

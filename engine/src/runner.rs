@@ -106,6 +106,14 @@ impl Tree {
 
     /// Like [`Tree::run`], halting the tree when `shutdown` completes (e.g. Ctrl-C).
     pub async fn run_with<F: Future<Output = ()>>(&mut self, opts: RunOptions, shutdown: F) -> Result<RunOutcome, EngineError> {
+        let out = self.run_inner(opts, shutdown).await;
+        for o in &mut self.core.observers {
+            o.on_finish();
+        }
+        out
+    }
+
+    async fn run_inner<F: Future<Output = ()>>(&mut self, opts: RunOptions, shutdown: F) -> Result<RunOutcome, EngineError> {
         let mut shutdown = pin!(shutdown);
         let period = opts.max_rate_hz.filter(|r| *r > 0.0).map(|r| Duration::from_secs_f64(1.0 / r));
         let start_ticks = self.ticks;

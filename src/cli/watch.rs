@@ -73,6 +73,9 @@ impl Observer for LiveTree {
             self.draw();
         }
     }
+    fn on_finish(&mut self) {
+        self.draw();
+    }
 }
 
 /// Prints what happens: every start, end and note of leaves and subtrees, and failures of

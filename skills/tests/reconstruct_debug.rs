@@ -30,6 +30,15 @@ fn diagnose_one_image() {
     let gt = BSpline::clamped_cubic(gt.iter().map(|r| Vector3::new(r[0], r[1], r[2])).collect()).unwrap();
     let pair = StereoPair::from_side_by_side_file(image).unwrap();
     let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+    {
+        use reel_skills::perception::segmentation::{Segmenter, ThresholdSegmenter};
+        let sg = ThresholdSegmenter::default();
+        let (l, r) = (sg.segment(&pair.left).unwrap(), sg.segment(&pair.right).unwrap());
+        println!("mask pixels left {} right {}", l.count().unwrap(), r.count().unwrap());
+        let mut mx = 0.0f64;
+        opencv::core::min_max_loc(&l.weight, None, Some(&mut mx), None, None, &opencv::core::no_array()).unwrap();
+        println!("max contrast left {mx}");
+    }
     let est = rec.reconstruct_thread(&pair, &calib, &ThreadHints::default()).unwrap();
     let cam = est.camera;
     let dense: Vec<(f64, f64, f64)> = gt.sample_constant_speed(3000).iter().map(|(_, p)| { let (u, v) = cam.project_left(p); (u, v, p.z) }).collect();

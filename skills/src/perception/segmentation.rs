@@ -2,8 +2,10 @@
 //!
 //! The default [`ThresholdSegmenter`] is classical: a contrast map (black-hat = morphological
 //! closing − image, for a dark thread on a light background; or a hue/saturation distance for
-//! a coloured thread on tissue), a threshold, a small morphological closing, and removal of
-//! small connected components. Besides the binary mask it returns the contrast map, which
+//! a coloured thread on tissue), a hysteresis threshold set from the image's own noise level
+//! (high = max(min_contrast, median + k·1.4826·MAD of the contrast map, which is dominated by
+//! background), low = high·hysteresis_ratio, low pixels kept only when connected to high ones),
+//! a small morphological closing, and removal of small connected components. Besides the binary mask it returns the contrast map, which
 //! the sub-pixel stereo matcher uses as a weight (intensity-weighted centroids).
 
 use opencv::core::{self, Mat, Point, Scalar, Size};
@@ -49,8 +51,12 @@ pub struct SegmentationConfig {
     pub appearance: ThreadAppearance,
     /// Side of the black-hat structuring element: larger than the thread is wide.
     pub blackhat_kernel: i32,
-    /// Minimum contrast (grey levels) of a thread pixel.
+    /// Lowest high threshold (grey levels of contrast) of a thread pixel.
     pub min_contrast: f64,
+    /// The high threshold is at least this many robust noise σ above the median contrast.
+    pub noise_sigmas: f64,
+    /// Low threshold of the hysteresis as a fraction of the high one.
+    pub hysteresis_ratio: f64,
     /// Side of the closing that bridges one-pixel gaps (0 or 1 = none).
     pub close_kernel: i32,
     /// Connected components smaller than this (pixels) are noise.
@@ -59,7 +65,7 @@ pub struct SegmentationConfig {
 
 impl Default for SegmentationConfig {
     fn default() -> Self {
-        Self { appearance: ThreadAppearance::DarkOnLight, blackhat_kernel: 15, min_contrast: 10.0, close_kernel: 3, min_component_area: 20 }
+        Self { appearance: ThreadAppearance::DarkOnLight, blackhat_kernel: 15, min_contrast: 10.0, noise_sigmas: 6.0, hysteresis_ratio: 1.0, close_kernel: 3, min_component_area: 5 }
     }
 }
 
@@ -122,11 +128,21 @@ impl Segmenter for ThresholdSegmenter {
             return Err(PerceptionError::Config { field: "segmentation.min_contrast", reason: "must be ≥ 0".into() });
         }
         let contrast = self.contrast(bgr)?;
-        let mut mask = Mat::default();
-        let thr = if matches!(c.appearance, ThreadAppearance::DarkOnLight) { c.min_contrast } else { 0.5 };
-        let mut t = Mat::default();
-        imgproc::threshold(&contrast, &mut t, thr, 255.0, imgproc::THRESH_BINARY).stage("threshold")?;
-        t.convert_to(&mut mask, core::CV_8U, 1.0, 0.0).stage("threshold")?;
+        let (high, low) = if matches!(c.appearance, ThreadAppearance::DarkOnLight) {
+            let (med, mad) = median_mad(&contrast)?;
+            let high = c.min_contrast.max(med + c.noise_sigmas * 1.4826 * mad);
+            if std::env::var_os("REEL_DEBUG_FIT").is_some() {
+                let mut mx = 0.0f64;
+                core::min_max_loc(&contrast, None, Some(&mut mx), None, None, &core::no_array()).stage("x")?;
+                let mut nz = [0usize; 8];
+                for y in 0..contrast.rows() { for &v in contrast.at_row::<f32>(y).stage("x")? { let b = (v as usize / 4).min(7); nz[b] += 1; } }
+                eprintln!("seg: median {med} mad {mad} high {high} max {mx} hist/4 {nz:?}");
+            }
+            (high, high * c.hysteresis_ratio.clamp(0.0, 1.0))
+        } else {
+            (0.5, 0.5)
+        };
+        let mut mask = hysteresis(&contrast, high, low)?;
         if c.close_kernel > 1 {
             let kernel = imgproc::get_structuring_element(imgproc::MORPH_ELLIPSE, Size::new(c.close_kernel, c.close_kernel), Point::new(-1, -1)).stage("kernel")?;
             let mut closed = Mat::default();
@@ -165,6 +181,66 @@ impl Segmenter for ThresholdSegmenter {
         contrast.copy_to_masked(&mut weight, &near).stage("weight")?;
         Ok(Segmentation { mask, weight })
     }
+}
+
+/// Median and median absolute deviation of a CV_32F map (contrast values are small
+/// integers: a 256-bin histogram of the rounded values is exact enough).
+fn median_mad(m: &Mat) -> Result<(f64, f64), PerceptionError> {
+    let mut hist = [0usize; 257];
+    let mut n = 0usize;
+    for y in 0..m.rows() {
+        for &v in m.at_row::<f32>(y).stage("contrast statistics")? {
+            hist[(v.max(0.0).round() as usize).min(256)] += 1;
+            n += 1;
+        }
+    }
+    let quantile = |h: &[usize], q: f64| -> f64 {
+        let target = (q * n as f64).ceil() as usize;
+        let mut acc = 0;
+        for (i, &c) in h.iter().enumerate() {
+            acc += c;
+            if acc >= target.max(1) {
+                return i as f64;
+            }
+        }
+        (h.len() - 1) as f64
+    };
+    let med = quantile(&hist, 0.5);
+    let mut dev = [0usize; 257];
+    for (i, &c) in hist.iter().enumerate() {
+        dev[((i as f64 - med).abs() as usize).min(256)] += c;
+    }
+    Ok((med, quantile(&dev, 0.5)))
+}
+
+/// Pixels ≥ low that are 8-connected to a pixel ≥ high, as a 0/255 CV_8U mask.
+fn hysteresis(contrast: &Mat, high: f64, low: f64) -> Result<Mat, PerceptionError> {
+    let mut lo = Mat::default();
+    imgproc::threshold(contrast, &mut lo, low, 255.0, imgproc::THRESH_BINARY).stage("threshold")?;
+    let mut lo8 = Mat::default();
+    lo.convert_to(&mut lo8, core::CV_8U, 1.0, 0.0).stage("threshold")?;
+    let mut labels = Mat::default();
+    let n = imgproc::connected_components(&lo8, &mut labels, 8, core::CV_32S).stage("hysteresis")?;
+    let mut strong = vec![false; n.max(1) as usize];
+    for y in 0..contrast.rows() {
+        let c = contrast.at_row::<f32>(y).stage("hysteresis")?;
+        let l = labels.at_row::<i32>(y).stage("hysteresis")?;
+        for (cv, &lv) in c.iter().zip(l) {
+            if lv > 0 && (*cv as f64) >= high {
+                strong[lv as usize] = true;
+            }
+        }
+    }
+    for y in 0..lo8.rows() {
+        let l = labels.at_row::<i32>(y).stage("hysteresis")?.to_vec();
+        let m = lo8.at_row_mut::<u8>(y).stage("hysteresis")?;
+        for (mv, lv) in m.iter_mut().zip(l) {
+            if lv > 0 && !strong[lv as usize] {
+                *mv = 0;
+            }
+        }
+    }
+    Ok(lo8)
 }
 
 #[cfg(test)]

@@ -46,6 +46,8 @@ pub struct StereoMatchConfig {
     pub shallow_window_px: f64,
     /// Largest accepted disparity σ (pixels) of a shallow-part registration.
     pub shallow_max_sigma: f64,
+    /// A row run whose centroid is farther than this from the path pixel gives no row keypoint.
+    pub max_run_offset_px: f64,
 }
 
 impl Default for StereoMatchConfig {
@@ -61,6 +63,7 @@ impl Default for StereoMatchConfig {
             tangent_half_window: 4,
             shallow_window_px: 12.0,
             shallow_max_sigma: 0.5,
+            max_run_offset_px: 2.0,
         }
     }
 }
@@ -180,14 +183,20 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
         let (tx, ty) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
         let tn = (tx * tx + ty * ty).sqrt().max(1e-9);
         let sine = (ty / tn).abs();
-        if sine >= min_sine {
+        // the row run through this path pixel; a run whose centroid is far from the pixel is
+        // a shallow stretch (or two strands merged) and gives no row keypoint
+        let row_run = if sine >= min_sine {
             let (lm, lw) = l.row(y)?;
             let runs = row_runs(lm, lw);
-            let Some(run) = runs.iter().find(|r| r.start <= x && x <= r.end).copied().or_else(|| {
-                runs.iter().min_by_key(|r| (r.start - x).abs().min((r.end - x).abs())).copied().filter(|r| (r.start - x).abs().min((r.end - x).abs()) <= 2)
-            }) else {
-                continue;
-            };
+            runs.iter()
+                .find(|r| r.start <= x && x <= r.end)
+                .copied()
+                .or_else(|| runs.iter().min_by_key(|r| (r.start - x).abs().min((r.end - x).abs())).copied().filter(|r| (r.start - x).abs().min((r.end - x).abs()) <= 2))
+                .filter(|r| (r.centroid - x as f64).abs() <= cfg.max_run_offset_px)
+        } else {
+            None
+        };
+        if let Some(run) = row_run {
             let key = (true, y, run.start);
             if last_key == Some(key) {
                 // same run as the previous keypoint: a 2D-only keypoint (column centroid)
@@ -276,6 +285,15 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
         let i = ci[a];
         items[i].kp.disparity = Some(items[i].cands[c]);
         cur = best[a][c].1;
+    }
+    if std::env::var_os("REEL_DEBUG_FIT").is_some() {
+        let rows = items.iter().filter(|it| it.kp.disparity_sigma.is_finite()).count();
+        let with = items.iter().filter(|it| !it.cands.is_empty()).count();
+        let chosen = items.iter().filter(|it| it.kp.disparity.is_some()).count();
+        eprintln!("match: {} keypoints, {rows} row keypoints, {with} with candidates, {chosen} chosen", items.len());
+        for it in items.iter().filter(|it| !it.cands.is_empty()).step_by(10) {
+            eprintln!("   ({:.1},{:.1}) cands {:?} chosen {:?}", it.kp.u, it.kp.v, it.cands, it.kp.disparity);
+        }
     }
     let mut kps: Vec<Keypoint2> = items.into_iter().map(|it| it.kp).collect();
     register_shallow(&mut kps, &r, cfg, min_sine)?;

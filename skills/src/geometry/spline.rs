@@ -26,7 +26,13 @@ pub enum SplineError {
     KnotCount { got: usize, expected: usize },
     #[error("knot vector is not non-decreasing or not finite")]
     BadKnots,
+    #[error("degree {0} is above the supported maximum {MAX_DEGREE}")]
+    DegreeTooHigh(usize),
 }
+
+/// Highest supported degree (fixed-size work arrays keep evaluation allocation-free).
+pub const MAX_DEGREE: usize = 7;
+const W: usize = MAX_DEGREE + 1;
 
 /// Gauss–Legendre nodes and weights on [−1, 1], 5 points.
 const GL5: [(f64, f64); 5] = [
@@ -52,6 +58,9 @@ pub fn clamped_uniform_knots(n_ctrl: usize, degree: usize) -> Vec<f64> {
 impl BSpline {
     /// A spline from explicit knots (length = control points + degree + 1, non-decreasing).
     pub fn new(degree: usize, knots: Vec<f64>, ctrl: Vec<Vector3<f64>>) -> Result<Self, SplineError> {
+        if degree > MAX_DEGREE {
+            return Err(SplineError::DegreeTooHigh(degree));
+        }
         if ctrl.len() < degree + 1 {
             return Err(SplineError::TooFewControlPoints { degree, need: degree + 1, got: ctrl.len() });
         }
@@ -127,13 +136,21 @@ impl BSpline {
     /// Returns the first control index and `ders[k][j]` = d^k N_{first+j} / ds^k.
     pub fn basis_derivs(&self, s: f64, nd: usize) -> (usize, Vec<Vec<f64>>) {
         let p = self.degree;
+        let nd = nd.min(p);
+        let (first, d) = self.basis_derivs_fixed(s, nd);
+        (first, (0..=nd).map(|k| d[k][..=p].to_vec()).collect())
+    }
+
+    /// Allocation-free core of [`Self::basis_derivs`] (nd ≤ degree).
+    fn basis_derivs_fixed(&self, s: f64, nd: usize) -> (usize, [[f64; W]; W]) {
+        let p = self.degree;
         let (s0, s1) = self.domain();
         let s = s.clamp(s0, s1);
         let i = self.span(s);
         let u = &self.knots;
-        let mut ndu = vec![vec![0.0; p + 1]; p + 1];
-        let mut left = vec![0.0; p + 1];
-        let mut right = vec![0.0; p + 1];
+        let mut ndu = [[0.0; W]; W];
+        let mut left = [0.0; W];
+        let mut right = [0.0; W];
         ndu[0][0] = 1.0;
         for j in 1..=p {
             left[j] = s - u[i + 1 - j];
@@ -147,15 +164,15 @@ impl BSpline {
             }
             ndu[j][j] = saved;
         }
-        let mut ders = vec![vec![0.0; p + 1]; nd + 1];
+        let mut ders = [[0.0; W]; W];
         for j in 0..=p {
             ders[0][j] = ndu[j][p];
         }
-        let mut a = vec![vec![0.0; p + 1]; 2];
+        let mut a = [[0.0; W]; 2];
         for r in 0..=p {
             let (mut s1i, mut s2i) = (0usize, 1usize);
             a[0][0] = 1.0;
-            for k in 1..=nd.min(p) {
+            for k in 1..=nd {
                 let mut d = 0.0;
                 let rk = r as isize - k as isize;
                 let pk = p - k;
@@ -182,8 +199,8 @@ impl BSpline {
             }
         }
         let mut fac = p as f64;
-        for k in 1..=nd.min(p) {
-            for v in ders[k].iter_mut() {
+        for k in 1..=nd {
+            for v in ders[k].iter_mut().take(p + 1) {
                 *v *= fac;
             }
             fac *= (p - k) as f64;
@@ -201,8 +218,8 @@ impl BSpline {
         if k > self.degree {
             return Vector3::zeros();
         }
-        let (first, ders) = self.basis_derivs(s, k);
-        ders[k].iter().enumerate().fold(Vector3::zeros(), |acc, (j, &n)| acc + self.ctrl[first + j] * n)
+        let (first, ders) = self.basis_derivs_fixed(s, k);
+        (0..=self.degree).fold(Vector3::zeros(), |acc, j| acc + self.ctrl[first + j] * ders[k][j])
     }
 
     /// Arc length between parameters a < b (Gauss–Legendre per knot span).
@@ -299,7 +316,7 @@ impl BSpline {
 
     /// `n` points equally spaced in arc length (constant speed), with their parameters.
     pub fn sample_constant_speed(&self, n: usize) -> Vec<(f64, Vector3<f64>)> {
-        let table = self.arc_length_table((self.ctrl.len() * 32).max(256));
+        let table = self.arc_length_table((self.ctrl.len() * 8).max(128));
         (0..n)
             .map(|i| {
                 let f = if n > 1 { i as f64 / (n - 1) as f64 } else { 0.0 };

@@ -55,8 +55,8 @@ impl Default for SplineFitConfig {
             max_control_points: 80,
             smoothing_wavelength_px: 40.0,
             pixel_sigma: 0.3,
-            iterations: 3,
-            max_constrained: 120,
+            iterations: 2,
+            max_constrained: 60,
             hard_regions: true,
             closest_point_steps: 0,
         }

@@ -29,6 +29,9 @@ fn diagnose_one_image() {
     let gt = read_npy(truth).unwrap().rows(3).unwrap();
     let gt = BSpline::clamped_cubic(gt.iter().map(|r| Vector3::new(r[0], r[1], r[2])).collect()).unwrap();
     let pair = StereoPair::from_side_by_side_file(image).unwrap();
+    let (cam0, _) = calib.rectification().unwrap();
+    let (gt0, gt1) = (gt.eval(0.0), gt.eval(1.0));
+    use opencv::prelude::*;
     let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
     {
         use reel_skills::perception::segmentation::{Segmenter, ThresholdSegmenter};
@@ -38,6 +41,20 @@ fn diagnose_one_image() {
         let mut mx = 0.0f64;
         opencv::core::min_max_loc(&l.weight, None, Some(&mut mx), None, None, &opencv::core::no_array()).unwrap();
         println!("max contrast left {mx}");
+        let (g0, g1) = (cam0.project_left(&gt0), cam0.project_left(&gt1));
+        for g in [g0, g1] {
+            let mut line = String::new();
+            for dy in -3..=3 {
+                for dx in -3..=3 {
+                    let (x, y) = (g.0.round() as i32 + dx, g.1.round() as i32 + dy);
+                    let c = *l.weight.at_2d::<f32>(y, x).unwrap();
+                    let gr = *pair.left.at_2d::<opencv::core::Vec3b>(y, x).unwrap();
+                    line.push_str(&format!("{:3}/{:3} ", c as i32, gr[0]));
+                }
+                line.push('\n');
+            }
+            println!("around gt end {g:?} (weight/grey):\n{line}");
+        }
     }
     let est = rec.reconstruct_thread(&pair, &calib, &ThreadHints::default()).unwrap();
     let cam = est.camera;

@@ -38,11 +38,14 @@ pub struct OrderingConfig {
     /// Weight of the depth difference (in disparity pixels) against the direction cosine when
     /// choosing a branch at a crossing.
     pub depth_weight: f64,
+    /// Longest extension of a path end along its tangent while the mask continues (0 = off;
+    /// on the dataset it trades shorter ends for overshoot, so it is off by default).
+    pub end_extension: usize,
 }
 
 impl Default for OrderingConfig {
     fn default() -> Self {
-        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1 }
+        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, end_extension: 0 }
     }
 }
 
@@ -520,6 +523,61 @@ fn piece_lengths(g: &Graph) -> Vec<usize> {
     (0..n).map(|i| { let r = find(&mut parent, i); len[r] }).collect()
 }
 
+/// Extend both ends of a path along their end tangents while the mask continues (at most
+/// `max_len` pixels): thinning shortens a line at its ends and spur pruning can cut a forked
+/// end, so the skeleton stops short of the thread's real ends.
+pub fn extend_ends(path: &mut OrderedPath, mask: &Mat, max_len: usize, tangent_len: usize) -> Result<(), PerceptionError> {
+    let n = path.pixels.len();
+    if n < 3 || max_len == 0 {
+        return Ok(());
+    }
+    let on = |x: i32, y: i32| -> Result<bool, PerceptionError> {
+        if x < 0 || y < 0 || x >= mask.cols() || y >= mask.rows() {
+            return Ok(false);
+        }
+        Ok(*mask.at_2d::<u8>(y, x).stage("extend ends")? != 0)
+    };
+    let grow = |px: &[(i32, i32)]| -> Result<Vec<(i32, i32)>, PerceptionError> {
+        // px: the path from its end inwards
+        let k = tangent_len.min(px.len() - 1).max(1);
+        let (e, i) = (px[0], px[k]);
+        let d = unit(((e.0 - i.0) as f64, (e.1 - i.1) as f64));
+        let mut out = Vec::new();
+        let mut last = e;
+        for step in 1..=max_len {
+            let q = ((e.0 as f64 + d.0 * step as f64).round() as i32, (e.1 as f64 + d.1 * step as f64).round() as i32);
+            if q == last {
+                continue;
+            }
+            if !on(q.0, q.1)? {
+                break;
+            }
+            out.push(q);
+            last = q;
+        }
+        Ok(out)
+    };
+    let head = grow(&path.pixels)?;
+    let rev: Vec<(i32, i32)> = path.pixels.iter().rev().copied().collect();
+    let tail = grow(&rev)?;
+    let h = head.len();
+    if h > 0 {
+        let mut px: Vec<(i32, i32)> = head.into_iter().rev().collect();
+        px.extend_from_slice(&path.pixels);
+        path.pixels = px;
+        let mut cd = vec![f64::INFINITY; h];
+        cd.extend(path.crossing_distance.iter().map(|d| d + h as f64));
+        path.crossing_distance = cd;
+        path.gaps.iter_mut().for_each(|g| *g += h);
+    }
+    for q in tail {
+        path.pixels.push(q);
+        let last = path.crossing_distance.last().copied().unwrap_or(f64::INFINITY);
+        path.crossing_distance.push(last + 1.0);
+    }
+    Ok(())
+}
+
 /// Read a manual ordering: 2D pixel waypoints (left image), one per line as "u v" or "u,v";
 /// blank lines and lines starting with '#' are ignored.
 pub fn read_waypoints(path: &Path) -> Result<Vec<(f64, f64)>, PerceptionError> {
@@ -652,6 +710,15 @@ mod tests {
         assert!(path.pixels[0].0 < 25, "{:?}", path.pixels[0]);
         assert!(path.pixels.last().unwrap().0 > 190);
         assert_eq!(path.gaps.len(), 1);
+    }
+
+    #[test]
+    fn ends_are_extended_to_the_mask_end() {
+        let m = mask_of(&[(20.0, 50.0), (120.0, 50.0)], 160, 100);
+        let mut path = OrderedPath { pixels: (30..=110).map(|x| (x, 50)).collect(), crossing_distance: vec![f64::INFINITY; 81], gaps: vec![] };
+        extend_ends(&mut path, &m, 20, 8).unwrap();
+        assert!(path.pixels[0].0 <= 21 && path.pixels.last().unwrap().0 >= 119, "{:?} {:?}", path.pixels[0], path.pixels.last());
+        assert_eq!(path.pixels.len(), path.crossing_distance.len());
     }
 
     #[test]

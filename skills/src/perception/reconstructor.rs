@@ -217,10 +217,11 @@ impl Reconstructor {
         }
         let t = Instant::now();
         let (skel, _) = ordering::skeletonize(&seg_l.mask)?;
-        let path = match &hints.waypoints {
+        let mut path = match &hints.waypoints {
             Some(w) => ordering::order_from_waypoints(&skel, w, 5.0)?,
             None => ordering::order_skeleton(&skel, seg_l.mask.cols(), seg_l.mask.rows(), hints.needle, &cfg.ordering, None)?,
         };
+        ordering::extend_ends(&mut path, &seg_l.mask, cfg.ordering.end_extension, cfg.ordering.direction_length)?;
         times.ordering_ms = ms(t);
         let t = Instant::now();
         let kps = stereo_match::match_along_path(seg_l, seg_r, &path, &cfg.stereo)?;

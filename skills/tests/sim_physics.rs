@@ -13,6 +13,8 @@ fn scene(length_m: f64, path: Vec<[f64; 3]>) -> SceneConfig {
     s.thread.length_m = length_m;
     s.thread.path_m = path;
     s.tissue.size_m = [0.3, 0.3];
+    // Integrate every step: these tests are about the dynamics, not about sleeping.
+    s.sim.sleep = false;
     s
 }
 

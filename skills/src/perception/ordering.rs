@@ -526,7 +526,9 @@ fn piece_lengths(g: &Graph) -> Vec<usize> {
 /// Extend both ends of a path along their end tangents while the mask continues (at most
 /// `max_len` pixels): thinning shortens a line at its ends and spur pruning can cut a forked
 /// end, so the skeleton stops short of the thread's real ends.
-pub fn extend_ends(path: &mut OrderedPath, mask: &Mat, max_len: usize, tangent_len: usize) -> Result<(), PerceptionError> {
+/// The extension stops half the thread width (`half_width`) before the mask ends: the centre
+/// line of a thread ends that far inside its silhouette.
+pub fn extend_ends(path: &mut OrderedPath, mask: &Mat, max_len: usize, tangent_len: usize, half_width: f64) -> Result<(), PerceptionError> {
     let n = path.pixels.len();
     if n < 3 || max_len == 0 {
         return Ok(());
@@ -555,6 +557,8 @@ pub fn extend_ends(path: &mut OrderedPath, mask: &Mat, max_len: usize, tangent_l
             out.push(q);
             last = q;
         }
+        let trim = (half_width.round() as usize).min(out.len());
+        out.truncate(out.len() - trim);
         Ok(out)
     };
     let head = grow(&path.pixels)?;
@@ -716,8 +720,8 @@ mod tests {
     fn ends_are_extended_to_the_mask_end() {
         let m = mask_of(&[(20.0, 50.0), (120.0, 50.0)], 160, 100);
         let mut path = OrderedPath { pixels: (30..=110).map(|x| (x, 50)).collect(), crossing_distance: vec![f64::INFINITY; 81], gaps: vec![] };
-        extend_ends(&mut path, &m, 20, 8).unwrap();
-        assert!(path.pixels[0].0 <= 21 && path.pixels.last().unwrap().0 >= 119, "{:?} {:?}", path.pixels[0], path.pixels.last());
+        extend_ends(&mut path, &m, 20, 8, 1.0).unwrap();
+        assert!(path.pixels[0].0 <= 22 && path.pixels.last().unwrap().0 >= 118, "{:?} {:?}", path.pixels[0], path.pixels.last());
         assert_eq!(path.pixels.len(), path.crossing_distance.len());
     }
 

@@ -221,7 +221,9 @@ impl Reconstructor {
             Some(w) => ordering::order_from_waypoints(&skel, w, 5.0)?,
             None => ordering::order_skeleton(&skel, seg_l.mask.cols(), seg_l.mask.rows(), hints.needle, &cfg.ordering, None)?,
         };
-        ordering::extend_ends(&mut path, &seg_l.mask, cfg.ordering.end_extension, cfg.ordering.direction_length)?;
+        // thread width = mask area / skeleton length
+        let half_width = 0.5 * seg_l.count()? as f64 / skel.len().max(1) as f64;
+        ordering::extend_ends(&mut path, &seg_l.mask, cfg.ordering.end_extension, cfg.ordering.direction_length, half_width)?;
         times.ordering_ms = ms(t);
         let t = Instant::now();
         let kps = stereo_match::match_along_path(seg_l, seg_r, &path, &cfg.stereo)?;

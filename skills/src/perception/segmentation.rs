@@ -131,13 +131,7 @@ impl Segmenter for ThresholdSegmenter {
         let (high, low) = if matches!(c.appearance, ThreadAppearance::DarkOnLight) {
             let (med, mad) = median_mad(&contrast)?;
             let high = c.min_contrast.max(med + c.noise_sigmas * 1.4826 * mad);
-            if std::env::var_os("REEL_DEBUG_FIT").is_some() {
-                let mut mx = 0.0f64;
-                core::min_max_loc(&contrast, None, Some(&mut mx), None, None, &core::no_array()).stage("x")?;
-                let mut nz = [0usize; 8];
-                for y in 0..contrast.rows() { for &v in contrast.at_row::<f32>(y).stage("x")? { let b = (v as usize / 4).min(7); nz[b] += 1; } }
-                eprintln!("seg: median {med} mad {mad} high {high} max {mx} hist/4 {nz:?}");
-            }
+            tracing::debug!(median = med, mad, high, "segmentation threshold");
             (high, high * c.hysteresis_ratio.clamp(0.0, 1.0))
         } else {
             (0.5, 0.5)
@@ -255,8 +249,9 @@ mod tests {
     fn dark_line_on_light_background() {
         let mut img = canvas(200.0);
         imgproc::line(&mut img, Point::new(5, 10), Point::new(70, 50), Scalar::all(60.0), 2, imgproc::LINE_AA, 0).unwrap();
-        // an isolated speck is removed
-        imgproc::circle(&mut img, Point::new(70, 5), 1, Scalar::all(60.0), -1, imgproc::LINE_8, 0).unwrap();
+        // an isolated two-pixel speck is removed (smaller than min_component_area)
+        *img.at_2d_mut::<core::Vec3b>(5, 70).unwrap() = core::Vec3b::from([60, 60, 60]);
+        *img.at_2d_mut::<core::Vec3b>(5, 71).unwrap() = core::Vec3b::from([60, 60, 60]);
         let s = ThresholdSegmenter::default().segment(&img).unwrap();
         let n = s.count().unwrap();
         assert!(n > 100 && n < 400, "{n}");

@@ -270,18 +270,10 @@ pub fn fit_spline(regions: &[Region], cam: &RectifiedCamera, cfg: &SplineFitConf
         status = if failed.is_empty() { format!("{st:?}{note}") } else { format!("{st:?}{note} after {failed}") };
         let ctrl: Vec<Vector3<f64>> = (0..m).map(|j| Vector3::new(x[3 * j], x[3 * j + 1], x[3 * j + 2])).collect();
         let spline = BSpline::clamped_cubic(ctrl).map_err(|e| PerceptionError::SplineFit { reason: e.to_string() })?;
-        if std::env::var_os("REEL_DEBUG_FIT").is_some() {
+        if tracing::enabled!(tracing::Level::DEBUG) {
             let miss = regions.iter().zip(&params).filter(|(r, s)| { let (u, v) = cam.project_left(&spline.eval(**s)); (u - r.u).hypot(v - r.v) > 3.0 }).count();
-            eprintln!("iter {_iter}: m {m} lambda {lambda:.3e} len {:.3} status {status} miss {miss}/{nk}", spline.length());
-            for (i, (r, s)) in regions.iter().zip(&params).enumerate() {
-                let (u, v) = cam.project_left(&spline.eval(*s));
-                if (u - r.u).hypot(v - r.v) > 3.0 && i % 3 == 0 {
-                    eprintln!("   miss {i} s {s:.4} kp ({:.1},{:.1}) fit ({u:.1},{v:.1})", r.u, r.v);
-                }
-            }
+            tracing::debug!(iteration = _iter, control_points = m, lambda, length = spline.length(), status = %status, misses = miss, keypoints = nk, "thread QP");
         }
-        // re-parameterise: closest parameter to each keypoint (local Newton, monotone), then
-        // arc-length fractions
         let table = spline.arc_length_table(m * 16);
         total = table.last().map(|t| t.1).unwrap_or(total);
         // keypoint parameters follow the curve: s_i ← L(B, 0..s_i) / L(B) (a monotone map,

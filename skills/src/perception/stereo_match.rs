@@ -286,14 +286,11 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
         items[i].kp.disparity = Some(items[i].cands[c]);
         cur = best[a][c].1;
     }
-    if std::env::var_os("REEL_DEBUG_FIT").is_some() {
+    if tracing::enabled!(tracing::Level::DEBUG) {
         let rows = items.iter().filter(|it| it.kp.disparity_sigma.is_finite()).count();
         let with = items.iter().filter(|it| !it.cands.is_empty()).count();
         let chosen = items.iter().filter(|it| it.kp.disparity.is_some()).count();
-        eprintln!("match: {} keypoints, {rows} row keypoints, {with} with candidates, {chosen} chosen", items.len());
-        for it in items.iter().filter(|it| !it.cands.is_empty()).step_by(10) {
-            eprintln!("   ({:.1},{:.1}) cands {:?} chosen {:?}", it.kp.u, it.kp.v, it.cands, it.kp.disparity);
-        }
+        tracing::debug!(keypoints = items.len(), rows, with_candidates = with, chosen, "row matching");
     }
     let mut kps: Vec<Keypoint2> = items.into_iter().map(|it| it.kp).collect();
     register_shallow(&mut kps, &r, cfg, min_sine)?;

@@ -102,6 +102,13 @@ fn diagnose_one_image() {
         let (qu, qv) = cam.project_left(q);
         println!("gt s {s:.3} px ({u:.0},{v:.0}) dist {:.3} dz {:+.3} dpx {:.2}", (q - p).norm(), q.z - p.z, (qu - u).hypot(qv - v));
     }
+    let gtd: Vec<Vector3<f64>> = gt.sample_constant_speed(3000).into_iter().map(|x| x.1).collect();
+    let worst = |from: &BSpline, to: &[Vector3<f64>]| {
+        from.sample_constant_speed(400).into_iter().map(|(s, p)| (s, p, reel_skills::geometry::spline::point_polyline_distance(&p, to))).max_by(|a, b| a.2.total_cmp(&b.2)).unwrap()
+    };
+    let (s1, p1, d1) = worst(&gt, &fitd);
+    let (s2, p2, d2) = worst(&est.spline, &gtd);
+    println!("worst gt->fit at s {s1:.3} px {:?} z {:.2} d {d1:.3}; fit->gt at s {s2:.3} px {:?} z {:.2} d {d2:.3}", cam.project_left(&p1), p1.z, cam.project_left(&p2), p2.z);
     let (mean, max) = reel_skills::perception::dataset::curve_error(&est.spline, &gt);
     println!("curve error mean {mean:.4} max {max:.4}; times {:?}", est.times);
 }

@@ -48,6 +48,8 @@ pub struct StereoMatchConfig {
     pub shallow_max_sigma: f64,
     /// A row run whose centroid is farther than this from the path pixel gives no row keypoint.
     pub max_run_offset_px: f64,
+    /// Runs with another run closer than this gap (pixels of background) give no disparity.
+    pub min_run_gap: i32,
 }
 
 impl Default for StereoMatchConfig {
@@ -64,6 +66,7 @@ impl Default for StereoMatchConfig {
             shallow_window_px: 12.0,
             shallow_max_sigma: 0.5,
             max_run_offset_px: 2.0,
+            min_run_gap: 3,
         }
     }
 }
@@ -185,9 +188,8 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
         let sine = (ty / tn).abs();
         // the row run through this path pixel; a run whose centroid is far from the pixel is
         // a shallow stretch (or two strands merged) and gives no row keypoint
+        let runs = if sine >= min_sine { let (lm, lw) = l.row(y)?; row_runs(lm, lw) } else { Vec::new() };
         let row_run = if sine >= min_sine {
-            let (lm, lw) = l.row(y)?;
-            let runs = row_runs(lm, lw);
             runs.iter()
                 .find(|r| r.start <= x && x <= r.end)
                 .copied()
@@ -210,11 +212,15 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
             last_key = Some(key);
             last_col = Some(x);
             let near_cross = path.crossing_distance.get(i).is_some_and(|&d| d < cfg.crossing_exclusion);
+            // strands closer than min_run_gap (hairpins, touching loops) bias each other's
+            // centroids through their shared anti-aliased edge: no depth from such rows
+            let crowded = |runs: &[Run], r: &Run| runs.iter().any(|o| o.start != r.start && (o.start - r.end - 1).max(r.start - o.end - 1) < cfg.min_run_gap);
             let lwid = (run.end - run.start + 1) as f64;
             let mut cands = Vec::new();
-            if !near_cross {
+            if !near_cross && !crowded(&runs, &run) {
                 let (rm, rw) = r.row(y)?;
-                for rr in row_runs(rm, rw) {
+                let rruns = row_runs(rm, rw);
+                for rr in rruns.iter().copied().filter(|rr| !crowded(&rruns, rr)) {
                     let d = run.centroid - rr.centroid;
                     let rwid = (rr.end - rr.start + 1) as f64;
                     if d >= cfg.min_disparity && d <= cfg.max_disparity && (rwid - lwid).abs() <= (0.5 * lwid).max(2.0) {

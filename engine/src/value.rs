@@ -565,3 +565,62 @@ mod tests {
         assert!(!PortType::Pose.compatible(&PortType::String));
     }
 }
+
+/// A domain type carried on the blackboard by reference: implement it for a type, then use
+/// [`Shared<T>`] as the port value (no `Clone` needed, nothing copied between nodes).
+///
+/// ```
+/// struct ThreadEstimate { length_m: f64 }
+/// impl reel_engine::value::DomainType for ThreadEstimate {
+///     const NAME: &'static str = "ThreadEstimate";
+/// }
+/// let v = reel_engine::value::Shared::new(ThreadEstimate { length_m: 0.1 });
+/// assert_eq!(v.length_m, 0.1);
+/// ```
+pub trait DomainType: Send + Sync + 'static {
+    /// The type name shown in type errors and the schema.
+    const NAME: &'static str;
+}
+
+/// Shared, immutable reference to a domain value on the blackboard.
+pub struct Shared<T>(pub Arc<T>);
+
+impl<T> Shared<T> {
+    pub fn new(value: T) -> Self {
+        Shared(Arc::new(value))
+    }
+}
+
+impl<T> Clone for Shared<T> {
+    fn clone(&self) -> Self {
+        Shared(self.0.clone())
+    }
+}
+
+impl<T> std::ops::Deref for Shared<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
+impl<T: fmt::Debug> fmt::Debug for Shared<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl<T: DomainType> PortValue for Shared<T> {
+    fn port_type() -> PortType {
+        PortType::Custom(T::NAME)
+    }
+    fn into_value(self) -> Value {
+        Value::Any(AnyValue { type_name: T::NAME, value: self.0 })
+    }
+    fn from_value(v: &Value) -> Option<Self> {
+        match v {
+            Value::Any(a) => a.value.clone().downcast::<T>().ok().map(Shared),
+            _ => None,
+        }
+    }
+}

@@ -80,7 +80,7 @@ impl NodeSpec {
     }
     /// A resource this action always holds while running.
     pub fn resource(mut self, name: &str) -> Self {
-        self.resources.push(ResourceRef::Fixed(name.into()));
+        self.resources.push(ResourceRef::Fixed(name.to_ascii_lowercase().into()));
         self
     }
     /// A resource named by the value of a string input port (e.g. `arm`).

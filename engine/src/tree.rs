@@ -273,9 +273,9 @@ impl TreeCore {
                 ResourceRef::Fixed(s) => out.push(s.clone()),
                 ResourceRef::Port(p) => {
                     let v: String = n.ports.get(p).map_err(|e| Box::new(EngineError::Node(e)))?;
-                    // An empty name means "no resource" (e.g. an optional arm).
+                    // Resource names are case-insensitive; an empty name means "no resource".
                     if !v.is_empty() {
-                        out.push(v.into());
+                        out.push(v.to_ascii_lowercase().into());
                     }
                 }
             }

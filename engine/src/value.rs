@@ -138,6 +138,8 @@ pub enum PortType {
     List(Box<PortType>),
     /// A domain type carried as [`Value::Any`], named by its Rust type name.
     Custom(&'static str),
+    /// One of a fixed set of words (case-insensitive; stored lower-case), e.g. `psm1`/`psm2`.
+    Choice(&'static [&'static str]),
 }
 
 impl fmt::Display for PortType {
@@ -154,6 +156,7 @@ impl fmt::Display for PortType {
             PortType::Pose => f.write_str("pose"),
             PortType::List(t) => write!(f, "list<{t}>"),
             PortType::Custom(n) => f.write_str(n),
+            PortType::Choice(c) => write!(f, "one of {}", c.join("|")),
         }
     }
 }
@@ -166,6 +169,7 @@ impl PortType {
         match (self, other) {
             (Any, _) | (_, Any) => true,
             (Float, Length | Angle | Int) | (Length | Angle | Int, Float) => true,
+            (Choice(_), String) | (String, Choice(_)) => true,
             (List(a), List(b)) => a.compatible(b),
             (a, b) => a == b,
         }
@@ -206,6 +210,7 @@ impl PortType {
             PortType::Pose => json!({"anyOf": [{"type": "array", "minItems": 3, "maxItems": 7}, {"type": "object"}]}),
             PortType::List(t) => json!({"type": "array", "items": t.json_schema()}),
             PortType::Custom(_) => return key_ref,
+            PortType::Choice(c) => json!({"type": "string", "enum": c}),
         };
         json!({"anyOf": [lit, key_ref, {"type": "object", "maxProperties": 1}]})
     }
@@ -249,6 +254,13 @@ impl PortType {
             PortType::Pose => Err(format!("expected pose as a YAML list [x, y, z(, roll, pitch, yaw)] or map, found `{s}`")),
             PortType::List(_) => Err(format!("expected {self} as a YAML list, found `{s}`")),
             PortType::Custom(n) => Err(format!("`{n}` values cannot be written as literals; bind the port to a key, e.g. `{{key}}`")),
+            PortType::Choice(c) => {
+                let low = t.to_ascii_lowercase();
+                c.iter().find(|w| **w == low).map(|w| Value::Str((*w).into())).ok_or_else(|| {
+                    let hint = crate::registry::suggest(&low, c.iter().copied()).map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default();
+                    format!("expected one of {}, found `{s}`{hint}", c.join(", "))
+                })
+            }
         }
     }
 }
@@ -521,6 +533,7 @@ mod tests {
             (PortType::Int, "3", "3"),
             (PortType::Bool, "true", "true"),
             (PortType::String, "hello", "hello"),
+            (PortType::Choice(&["psm1", "psm2"]), "PSM2", "psm2"),
             (PortType::List(Box::new(PortType::Length)), "[1mm, 2mm]", "[0.001, 0.002]"),
             (PortType::Pose, "[0.01, 0, 50mm]", "xyz [0.01, 0.0, 0.05] quat [0.0, 0.0, 0.0, 1.0]"),
         ];
@@ -540,6 +553,7 @@ mod tests {
             (PortType::Int, "2.5", "expected int"),
             (PortType::Pose, "[1, 2]", "found a list of 2"),
             (PortType::Pose, "{xyz: [1, 2, 3], foo: 1}", "unknown pose field `foo`"),
+            (PortType::Choice(&["psm1", "psm2"]), "psm3", "expected one of psm1, psm2, found `psm3` (did you mean `psm1`?)"),
             (PortType::Custom("ThreadEstimate"), "x", "cannot be written as literals"),
         ];
         for (t, src, want) in cases {

@@ -366,9 +366,10 @@ impl SimRobot {
         Ok(f(&w))
     }
 
-    /// Changes the world (test set-ups, fault injection).
+    /// Changes the world (test set-ups, fault injection); wakes the thread.
     pub fn with_world_mut<R>(&self, f: impl FnOnce(&mut World) -> R) -> RobotResult<R> {
         let mut w = self.shared.lock()?;
+        w.wake();
         Ok(f(&mut w))
     }
 

@@ -103,10 +103,10 @@ struct SV {
 
 fn raster_triangle(view: &mut View, v: [SV; 3], id: u32, shade: &dyn Fn(f64, f64, f64) -> [f32; 3]) {
     let (w, h) = (view.width as f64, view.height as f64);
-    let minx = v.iter().map(|p| p.x).fold(f64::INFINITY, f64::min).floor().max(0.0);
-    let maxx = v.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max).ceil().min(w - 1.0);
-    let miny = v.iter().map(|p| p.y).fold(f64::INFINITY, f64::min).floor().max(0.0);
-    let maxy = v.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max).ceil().min(h - 1.0);
+    let minx = v[0].x.min(v[1].x).min(v[2].x).ceil().max(0.0);
+    let maxx = v[0].x.max(v[1].x).max(v[2].x).floor().min(w - 1.0);
+    let miny = v[0].y.min(v[1].y).min(v[2].y).ceil().max(0.0);
+    let maxy = v[0].y.max(v[1].y).max(v[2].y).floor().min(h - 1.0);
     if minx > maxx || miny > maxy {
         return;
     }
@@ -114,30 +114,35 @@ fn raster_triangle(view: &mut View, v: [SV; 3], id: u32, shade: &dyn Fn(f64, f64
     if area.abs() < 1e-12 {
         return;
     }
+    let ia = 1.0 / area;
+    // Barycentric weights as affine functions of (x, y): w_i = a_i x + b_i y + c_i.
+    let e = |p: &SV, q: &SV| ((p.y - q.y) * ia, (q.x - p.x) * ia, (p.x * q.y - q.x * p.y) * ia);
+    let (a0, b0, c0) = e(&v[1], &v[2]);
+    let (a1, b1, c1) = e(&v[2], &v[0]);
     let inv_z = [1.0 / v[0].z, 1.0 / v[1].z, 1.0 / v[2].z];
+    // Attributes divided by z, interpolated linearly in screen space.
+    let az: [[f64; 3]; 3] = std::array::from_fn(|c| [v[0].attr[c] * inv_z[0], v[1].attr[c] * inv_z[1], v[2].attr[c] * inv_z[2]]);
+    const EPS: f64 = -1e-9;
     for py in miny as usize..=maxy as usize {
         let y = py as f64;
+        let row = py * view.width;
+        let mut w0 = a0 * minx + b0 * y + c0;
+        let mut w1 = a1 * minx + b1 * y + c1;
         for px in minx as usize..=maxx as usize {
-            let x = px as f64;
-            let w0 = ((v[1].x - x) * (v[2].y - y) - (v[2].x - x) * (v[1].y - y)) / area;
-            let w1 = ((v[2].x - x) * (v[0].y - y) - (v[0].x - x) * (v[2].y - y)) / area;
             let w2 = 1.0 - w0 - w1;
-            if w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9 {
-                continue;
+            if w0 >= EPS && w1 >= EPS && w2 >= EPS {
+                let iz = w0 * inv_z[0] + w1 * inv_z[1] + w2 * inv_z[2];
+                let z = 1.0 / iz;
+                let k = row + px;
+                if (z as f32) < view.depth[k] {
+                    let at = |c: usize| (w0 * az[c][0] + w1 * az[c][1] + w2 * az[c][2]) * z;
+                    view.depth[k] = z as f32;
+                    view.id[k] = id;
+                    view.color[k] = shade(at(0), at(1), at(2));
+                }
             }
-            let iz = w0 * inv_z[0] + w1 * inv_z[1] + w2 * inv_z[2];
-            let z = 1.0 / iz;
-            let k = py * view.width + px;
-            if (z as f32) >= view.depth[k] {
-                continue;
-            }
-            let mut a = [0.0; 3];
-            for c in 0..3 {
-                a[c] = (w0 * v[0].attr[c] * inv_z[0] + w1 * v[1].attr[c] * inv_z[1] + w2 * v[2].attr[c] * inv_z[2]) * z;
-            }
-            view.depth[k] = z as f32;
-            view.id[k] = id;
-            view.color[k] = shade(a[0], a[1], a[2]);
+            w0 += a0;
+            w1 += a1;
         }
     }
 }
@@ -308,11 +313,21 @@ impl Renderer {
         // Tissue: only the part of the grid around the view.
         let hf = &world.env.tissue;
         let target = V3::from(world.scene.camera.target_m);
-        let reach = (eye_w - target).norm() * 1.6;
-        let i0 = (((target.x - reach - hf.x0) / hf.cell_m).floor().max(0.0) as usize).min(hf.nx - 1);
-        let i1 = (((target.x + reach - hf.x0) / hf.cell_m).ceil().max(0.0) as usize).min(hf.nx - 1);
-        let j0 = (((target.y - reach - hf.y0) / hf.cell_m).floor().max(0.0) as usize).min(hf.ny - 1);
-        let j1 = (((target.y + reach - hf.y0) / hf.cell_m).ceil().max(0.0) as usize).min(hf.ny - 1);
+        // Footprint of the view on the plane through the target (plus a margin for relief).
+        let w_t_eye = eye_t_world.inverse();
+        let (mut lo, mut hi) = (V3::repeat(f64::INFINITY), V3::repeat(f64::NEG_INFINITY));
+        for (u, v) in [(0.0, 0.0), (cal.width_px as f64, 0.0), (0.0, cal.height_px as f64), (cal.width_px as f64, cal.height_px as f64)] {
+            let d = w_t_eye.rotation * cam.ray(u, v);
+            let t = if d.z < -1e-6 { ((eye_w.z - target.z) / -d.z).min(1.0) } else { 1.0 };
+            let p = eye_w + d * t;
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
+        }
+        let margin = 0.02;
+        let i0 = (((lo.x - margin - hf.x0) / hf.cell_m).floor().max(0.0) as usize).min(hf.nx - 1);
+        let i1 = (((hi.x + margin - hf.x0) / hf.cell_m).ceil().max(0.0) as usize).min(hf.nx - 1);
+        let j0 = (((lo.y - margin - hf.y0) / hf.cell_m).floor().max(0.0) as usize).min(hf.ny - 1);
+        let j1 = (((hi.y + margin - hf.y0) / hf.cell_m).ceil().max(0.0) as usize).min(hf.ny - 1);
         if i1 > i0 && j1 > j0 {
             let pos = |i: usize, j: usize| {
                 let v = hf.vertex(i0 + i, j0 + j);

@@ -32,8 +32,14 @@ pub struct Environment {
 impl Environment {
     /// Signed distance of `p` from the environment surface, and the outward normal there.
     pub fn distance(&self, p: &V3) -> (f64, V3) {
-        let (h, n) = self.tissue.height_normal(p.x, p.y);
-        let mut best = ((p.z - h) * n.z, n);
+        let h = self.tissue.height(p.x, p.y);
+        let mut best = if p.z - h > 0.002 {
+            // Far above the surface: the vertical gap is distance enough, no normal needed.
+            (p.z - h, V3::z())
+        } else {
+            let (_, n) = self.tissue.height_normal(p.x, p.y);
+            ((p.z - h) * n.z, n)
+        };
         for pr in &self.props {
             let a = V3::from(pr.from_m);
             let b = V3::from(pr.to_m);
@@ -189,7 +195,15 @@ pub struct Rope {
     anchors: Vec<usize>,
     /// Whether any needle particle touched the environment in the last step.
     pub needle_in_contact: bool,
+    /// Steps until the self-contact candidate pairs are rebuilt.
+    pairs_age: usize,
 }
+
+/// Self-contact candidates are rebuilt every this many steps (with a margin that covers the
+/// relative motion in between).
+const PAIR_REBUILD_STEPS: usize = 5;
+/// Extra search distance for self-contact candidates (m).
+const PAIR_MARGIN_M: f64 = 0.001;
 
 /// Resamples a polyline at arc-length spacing `ds` for total length `len` (extends the last
 /// segment straight if the polyline is shorter).
@@ -294,6 +308,7 @@ impl Rope {
             contact: vec![EnvContact::default(); n],
             anchors: Vec::new(),
             needle_in_contact: false,
+            pairs_age: 0,
         };
         let (mut x, w) = (std::mem::take(&mut rope.x), rope.w.clone());
         rope.needle.fit(&mut x, &w);
@@ -345,25 +360,32 @@ impl Rope {
     }
 
     fn build_pairs(&mut self) {
-        let margin = 0.001;
-        let max_len = self.segments.iter().map(|s| (self.x[s.b as usize] - self.x[s.a as usize]).norm()).fold(0.0, f64::max);
+        let margin = PAIR_MARGIN_M;
+        let lens: Vec<f64> = self.segments.iter().map(|s| (self.x[s.b as usize] - self.x[s.a as usize]).norm()).collect();
+        let max_len = lens.iter().copied().fold(0.0, f64::max);
         let max_r = self.segments.iter().map(|s| s.r).fold(0.0, f64::max);
         let cell = max_len + 2.0 * max_r + margin;
         let mids: Vec<V3> = self.segments.iter().map(|s| (self.x[s.a as usize] + self.x[s.b as usize]) * 0.5).collect();
         self.hash.build(&mids, cell);
         self.pairs.clear();
+        // Stamps instead of sorting: a bucket reached through two neighbour cells (hash
+        // collision) must not yield a pair twice.
+        let mut stamp = vec![u32::MAX; self.segments.len()];
         for si in 0..self.segments.len() {
             let k = self.hash.keys[si];
+            let (la, ra) = (lens[si], self.segments[si].r);
             for dx in -1..=1 {
                 for dy in -1..=1 {
                     for dz in -1..=1 {
                         let b = self.hash.bucket((k.0 + dx, k.1 + dy, k.2 + dz));
                         for e in self.hash.start[b]..self.hash.start[b + 1] {
                             let sj = self.hash.entries[e as usize] as usize;
-                            if sj <= si || self.excluded(si, sj) {
+                            if sj <= si || stamp[sj] == si as u32 {
                                 continue;
                             }
-                            if (mids[si] - mids[sj]).norm() < cell {
+                            stamp[sj] = si as u32;
+                            let reach = 0.5 * (la + lens[sj]) + ra + self.segments[sj].r + margin;
+                            if (mids[si] - mids[sj]).norm_squared() < reach * reach && !self.excluded(si, sj) {
                                 self.pairs.push((si as u32, sj as u32));
                             }
                         }
@@ -371,8 +393,6 @@ impl Rope {
                 }
             }
         }
-        self.pairs.sort_unstable();
-        self.pairs.dedup();
     }
 
     fn excluded(&self, si: usize, sj: usize) -> bool {
@@ -398,7 +418,11 @@ impl Rope {
             }
             self.contact[i] = EnvContact::default();
         }
-        self.build_pairs();
+        if self.pairs_age == 0 || 2.0 * self.max_speed() * dt * PAIR_REBUILD_STEPS as f64 > PAIR_MARGIN_M {
+            self.build_pairs();
+            self.pairs_age = PAIR_REBUILD_STEPS;
+        }
+        self.pairs_age -= 1;
         let alpha_bend = self.bend_compliance / (dt * dt);
         let mut lambda_bend = vec![0.0; self.n_thread.saturating_sub(2)];
         for it in 0..iterations {

@@ -181,7 +181,7 @@ fn d_true() -> bool {
     true
 }
 fn d_needle_particles() -> usize {
-    13
+    25
 }
 impl Default for NeedleConfig {
     fn default() -> Self {
@@ -364,19 +364,23 @@ pub struct SimConfig {
     /// Default seed (slip draws, noise) when none is given on the command line.
     #[serde(default)]
     pub seed: u64,
+    /// Let a thread that has come to rest (nothing held, every particle slower than
+    /// 1 mm/s for 0.25 s) sleep until a jaw grasps or releases it.
+    #[serde(default = "d_true")]
+    pub sleep: bool,
 }
 fn d_dt() -> f64 {
     0.002
 }
 fn d_iter() -> usize {
-    6
+    4
 }
 fn d_settle() -> f64 {
     1.0
 }
 impl Default for SimConfig {
     fn default() -> Self {
-        SimConfig { dt_s: d_dt(), iterations: d_iter(), settle_s: d_settle(), time_scale: None, seed: 0 }
+        SimConfig { dt_s: d_dt(), iterations: d_iter(), settle_s: d_settle(), time_scale: None, seed: 0, sleep: true }
     }
 }
 

@@ -181,8 +181,10 @@ impl Texture {
     #[inline]
     pub fn sample(&self, x: f64, y: f64) -> [f32; 3] {
         let n = self.size as f64;
-        let i = ((x / self.tile_m * n).floor() as i64).rem_euclid(self.size as i64) as usize;
-        let j = ((y / self.tile_m * n).floor() as i64).rem_euclid(self.size as i64) as usize;
+        // Offset keeps the argument positive so truncation is floor (tissue within ±1000 tiles).
+        let off = 1000.0 * n;
+        let i = ((x / self.tile_m * n + off) as i64).rem_euclid(self.size as i64) as usize;
+        let j = ((y / self.tile_m * n + off) as i64).rem_euclid(self.size as i64) as usize;
         self.rgb[j * self.size + i]
     }
 }

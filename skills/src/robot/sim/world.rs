@@ -53,6 +53,10 @@ pub struct World {
     pub world_t_camera: Pose,
     pub calibration: StereoCalibration,
     rng: ChaCha8Rng,
+    /// How long the thread has been at rest (s).
+    rest_s: f64,
+    /// The thread is asleep (not integrated) until woken.
+    pub asleep: bool,
 }
 
 /// Groups sorted particle indices into strands (runs with gaps ≤ `max_gap`).
@@ -84,7 +88,7 @@ impl World {
             cy_px: (c.height_px as f64 - 1.0) / 2.0,
             baseline_m: c.baseline_m,
         };
-        World { scene, env, rope, arms, time_s: 0.0, events: Vec::new(), needle_drag_m: 0.0, world_t_camera, calibration, rng: ChaCha8Rng::seed_from_u64(seed) }
+        World { scene, env, rope, arms, time_s: 0.0, events: Vec::new(), needle_drag_m: 0.0, world_t_camera, calibration, rng: ChaCha8Rng::seed_from_u64(seed), rest_s: 0.0, asleep: false }
     }
 
     /// `camera_T_base` of an arm.
@@ -107,12 +111,33 @@ impl World {
         for a in 0..2 {
             self.step_arm(a, dt);
         }
-        let com_before = self.needle_com();
-        self.rope.step(&self.env, dt, self.scene.sim.iterations);
-        if self.rope.needle_in_contact {
-            self.needle_drag_m += (self.needle_com() - com_before).norm();
+        let held = self.arms.iter().any(|a| !a.captured.is_empty());
+        if held {
+            self.asleep = false;
+        }
+        if !self.asleep {
+            let com_before = self.needle_com();
+            self.rope.step(&self.env, dt, self.scene.sim.iterations);
+            if self.rope.needle_in_contact {
+                self.needle_drag_m += (self.needle_com() - com_before).norm();
+            }
+            if !held && self.scene.sim.sleep && self.rope.max_speed() < 1e-3 {
+                self.rest_s += dt;
+                if self.rest_s >= 0.25 {
+                    self.asleep = true;
+                    self.rope.v.iter_mut().for_each(|v| *v = Vector3::zeros());
+                }
+            } else {
+                self.rest_s = 0.0;
+            }
         }
         self.time_s += dt;
+    }
+
+    /// Wakes the thread (after changing the world from outside).
+    pub fn wake(&mut self) {
+        self.asleep = false;
+        self.rest_s = 0.0;
     }
 
     /// Centre of mass of the needle (world).
@@ -152,6 +177,7 @@ impl World {
     }
 
     fn release(&mut self, a: usize) -> usize {
+        self.wake();
         let arm = &mut self.arms[a];
         let n = arm.captured.len();
         for (i, _) in arm.captured.drain(..) {

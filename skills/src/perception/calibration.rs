@@ -219,6 +219,24 @@ impl Calibration {
         Ok(calib)
     }
 
+    /// The calibration of a rectified pair from the robot interface (simulated dVRK or a
+    /// backend): metres, no distortion, baseline along x.
+    pub fn from_stereo_calibration(c: &crate::robot::interface::StereoCalibration) -> Self {
+        let k = Matrix3::new(c.fx_px, 0.0, c.cx_px, 0.0, c.fy_px, c.cy_px, 0.0, 0.0, 1.0);
+        Calibration {
+            source: "robot stereo calibration".into(),
+            k1: k,
+            k2: k,
+            d1: vec![0.0; 5],
+            d2: vec![0.0; 5],
+            r: Matrix3::identity(),
+            t: Vector3::new(-c.baseline_m, 0.0, 0.0),
+            width: c.width_px as i32,
+            height: c.height_px as i32,
+            unit_to_m: Some(1.0),
+        }
+    }
+
     fn validate(&self, path: &Path) -> Result<(), CalibrationError> {
         let bad = |field: &'static str, reason: &str| CalibrationError::BadField { path: path.to_path_buf(), field, reason: reason.into() };
         if self.k1[(0, 0)] <= 0.0 || self.k1[(1, 1)] <= 0.0 || (self.k1[(2, 2)] - 1.0).abs() > 1e-9 {

@@ -102,6 +102,15 @@ impl StereoPair {
         Self::from_mats(conv(left, "left")?, conv(right, "right")?, "rgb8 buffers")
     }
 
+    /// A pair from a robot-interface stereo frame (RGB8 images).
+    pub fn from_frame(frame: &crate::robot::interface::StereoFrame) -> Result<Self, PerceptionError> {
+        let (l, r) = (&frame.left, &frame.right);
+        if (l.width, l.height) != (r.width, r.height) {
+            return Err(PerceptionError::SizeMismatch { what: "stereo frame".into(), left_w: l.width as i32, left_h: l.height as i32, right_w: r.width as i32, right_h: r.height as i32 });
+        }
+        Self::from_rgb8(l.width as usize, l.height as usize, &l.rgb, &r.rgb)
+    }
+
     pub fn width(&self) -> i32 {
         self.left.cols()
     }

@@ -94,7 +94,7 @@ pub fn init_logging(verbose: u8) {
     };
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).without_time().with_target(false).try_init();
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr())).without_time().with_target(false).try_init();
 }
 
 pub fn dispatch(cmd: Command) -> CmdResult {
@@ -109,7 +109,15 @@ pub fn dispatch(cmd: Command) -> CmdResult {
     }
 }
 
-/// Every node type the command line knows: the engine's built-ins and the suturing skills.
+/// Every node type the command line knows: the engine's built-ins and the suturing skills
+/// (without a robot: for checking, schemas and graphs).
 pub fn registry() -> reel_engine::Registry {
-    reel_engine::Registry::default()
+    registry_with(reel_skills::nodes::SkillContext::default())
+}
+
+/// The registry with skills bound to a backend.
+pub fn registry_with(ctx: reel_skills::nodes::SkillContext) -> reel_engine::Registry {
+    let mut r = reel_engine::Registry::default();
+    reel_skills::nodes::register(&mut r, ctx);
+    r
 }

@@ -36,6 +36,48 @@ pub struct RunArgs {
     /// Don't print events or statistics.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Robot backend: the simulated dVRK, or none (trees without robot skills).
+    #[arg(long, value_enum, default_value_t = Backend::Sim)]
+    pub backend: Backend,
+    /// Simulated scene (YAML); default: scenes/default.yaml.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Seed of the simulation (same seed, same trial).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Run the simulation at this multiple of real time (e.g. 1 to watch it); default: as fast as possible.
+    #[arg(long)]
+    pub time_scale: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// The built-in simulated dVRK.
+    Sim,
+    /// No robot: robot skills fail if run.
+    None,
+}
+
+/// Starts the chosen backend and returns the skill context for it.
+fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String), CliError> {
+    use std::sync::Arc;
+    use reel_skills::robot::SafeRobot;
+    use reel_skills::robot::sim::{SimRobot, default_scene_path};
+    match args.backend {
+        Backend::None => Ok((reel_skills::nodes::SkillContext::default(), "no robot".into())),
+        Backend::Sim => {
+            if let Some(t) = args.time_scale {
+                if !(t.is_finite() && t > 0.0) {
+                    return Err(CliError::msg(format!("--time-scale must be a positive number, got {t}")));
+                }
+            }
+            let scene = args.scene.clone().unwrap_or_else(default_scene_path);
+            let sim = SimRobot::from_scene_file(&scene, args.seed).map_err(|e| CliError::Rendered(format!("error: {e}")))?;
+            sim.set_time_scale(args.time_scale);
+            let robot = SafeRobot::new(Arc::new(sim));
+            Ok((reel_skills::nodes::SkillContext::new(robot), format!("simulated dVRK, scene {} seed {}", scene.display(), args.seed)))
+        }
+    }
 }
 
 pub fn run(args: RunArgs) -> CmdResult {
@@ -49,7 +91,13 @@ pub fn run(args: RunArgs) -> CmdResult {
     if let Some(rules) = &args.substitute {
         opts.substitutions = Substitution::load_file(rules).map_err(|e| CliError::Rendered(e.to_string()))?;
     }
-    let (mut tree, warnings) = reel_engine::build(&lib, &super::registry(), &opts).map_err(|e| CliError::Rendered(e.to_string()))?;
+    // Check the tree before starting a backend, so a typo costs nothing.
+    if lib.has_errors() {
+        let diags = reel_engine::check(&lib, &super::registry(), &opts);
+        return Err(CliError::Rendered(render_all(&diags, &lib.sources).trim_end().to_string()));
+    }
+    let (ctx, backend_name) = backend(&args)?;
+    let (mut tree, warnings) = reel_engine::build(&lib, &super::registry_with(ctx), &opts).map_err(|e| CliError::Rendered(e.to_string()))?;
     if !warnings.is_empty() && !args.quiet {
         eprint!("{}", render_all(&warnings, &lib.sources));
     }
@@ -63,7 +111,7 @@ pub fn run(args: RunArgs) -> CmdResult {
         live.draw();
         tree.add_observer(Box::new(live));
     } else if !args.quiet {
-        println!("running tree `{}` ({} nodes) from {}", tree.name(), tree.node_count(), args.file.display());
+        println!("running tree `{}` ({} nodes) from {} on the {backend_name}", tree.name(), tree.node_count(), args.file.display());
         tree.add_observer(Box::new(EventLines));
     }
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().map_err(|e| CliError::msg(format!("cannot start the async runtime: {e}")))?;

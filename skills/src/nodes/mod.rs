@@ -1,1 +1,75 @@
-//! nodes (under construction).
+//! The skills as behaviour-tree nodes: ports, resources and registration.
+//!
+//! [`register`] adds every skill to an engine [`Registry`]. Nodes that command the robot take
+//! it from the [`SkillContext`]; without one (for `reel check` and `reel schema`) the nodes
+//! still load and type-check, and fail with a clear error if run.
+//!
+//! | node | file |
+//! |---|---|
+//! | `enable_arm` | [`enable_arm`] |
+//! | `move_arm`, `move_arm_by` | [`move_arm`] |
+//! | `open_jaw`, `close_jaw` | [`jaw`] |
+//! | `jaw_holds`, `arm_pose` | [`arm_state`] |
+//! | `capture_stereo` | [`capture`] |
+
+pub mod arm_state;
+pub mod capture;
+pub mod convert;
+pub mod enable_arm;
+pub mod jaw;
+pub mod move_arm;
+
+use reel_engine::{ActionError, PortType, Ports, Registry};
+
+use crate::robot::{ArmId, SafeArm, SafeRobot};
+
+/// What skill nodes need from the outside world.
+#[derive(Clone, Default)]
+pub struct SkillContext {
+    /// The robot behind the safety filter; `None` for checking trees without a backend.
+    pub robot: Option<SafeRobot>,
+}
+
+impl SkillContext {
+    pub fn new(robot: SafeRobot) -> Self {
+        SkillContext { robot: Some(robot) }
+    }
+
+    /// The robot, or a fatal error naming the node.
+    pub fn robot(&self, node: &str) -> Result<SafeRobot, ActionError> {
+        self.robot.clone().ok_or_else(|| ActionError::fatal(format!("{node}: no robot backend (run the tree with `reel run`, which starts one)")))
+    }
+
+    /// The arm named by the node's `arm` port.
+    pub fn arm(&self, ports: &Ports) -> Result<SafeArm, ActionError> {
+        let id = arm_id(ports)?;
+        Ok(self.robot(ports.node_path())?.arm(id))
+    }
+}
+
+/// The type of `arm` ports.
+pub const ARM: PortType = PortType::Choice(&["psm1", "psm2"]);
+
+/// Reads the `arm` port.
+pub fn arm_id(ports: &Ports) -> Result<ArmId, ActionError> {
+    let s: String = ports.get("arm")?;
+    match s.as_str() {
+        "psm1" => Ok(ArmId::Psm1),
+        "psm2" => Ok(ArmId::Psm2),
+        other => Err(ActionError::fatal(format!("{}: unknown arm `{other}` (psm1 or psm2)", ports.node_path()))),
+    }
+}
+
+/// Robot errors are failures of the node (a tree may recover), with the reason in the trace.
+pub(crate) fn failure(e: impl std::fmt::Display) -> ActionError {
+    ActionError::failure(e)
+}
+
+/// Registers every skill node.
+pub fn register(registry: &mut Registry, ctx: SkillContext) {
+    enable_arm::register(registry, &ctx);
+    move_arm::register(registry, &ctx);
+    jaw::register(registry, &ctx);
+    arm_state::register(registry, &ctx);
+    capture::register(registry, &ctx);
+}

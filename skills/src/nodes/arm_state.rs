@@ -1,0 +1,35 @@
+//! Conditions on an arm: `jaw_holds` (the jaw stopped above `min_angle` when closed, so it
+//! holds something) and `arm_pose` (writes the measured camera-frame pose).
+
+use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, Ports, Registry};
+
+use super::convert::from_isometry;
+use super::{ARM, SkillContext, failure};
+
+pub fn register(reg: &mut Registry, ctx: &SkillContext) {
+    let spec = NodeSpec::condition("jaw_holds", "Succeed when the arm's jaw is stopped above `min_angle` (something between the jaws).")
+        .port(PortSpec::typed("arm", Direction::In, ARM).doc("psm1 or psm2"))
+        .port(PortSpec::typed("min_angle", Direction::In, PortType::Angle).default("-10deg").doc("a closed empty jaw goes below this"));
+    let c = ctx.clone();
+    reg.add_condition(spec, move |_| {
+        let c = c.clone();
+        Ok(Box::new(move |p: &Ports| -> Result<bool, ActionError> {
+            let arm = c.arm(p)?;
+            let min: f64 = p.get("min_angle")?;
+            Ok(arm.jaw_measured().map_err(failure)? > min)
+        }))
+    });
+
+    let spec = NodeSpec::condition("arm_pose", "Write the arm's measured tool-tip pose (camera frame) to `pose`.")
+        .port(PortSpec::typed("arm", Direction::In, ARM).doc("psm1 or psm2"))
+        .port(PortSpec::typed("pose", Direction::Out, PortType::Pose).doc("measured pose"));
+    let c = ctx.clone();
+    reg.add_condition(spec, move |_| {
+        let c = c.clone();
+        Ok(Box::new(move |p: &Ports| -> Result<bool, ActionError> {
+            let arm = c.arm(p)?;
+            p.set("pose", from_isometry(&arm.measured_cp().map_err(failure)?))?;
+            Ok(true)
+        }))
+    });
+}

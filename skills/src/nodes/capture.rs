@@ -1,0 +1,31 @@
+//! `capture_stereo`: the latest synchronized rectified stereo pair from the endoscope, on the
+//! blackboard as a `StereoFrame` for perception nodes.
+
+use reel_engine::value::{DomainType, Shared};
+use reel_engine::{Direction, FnAction, NodeSpec, PortSpec, PortValue, Ports, Registry, Status};
+
+use super::{SkillContext, failure};
+use crate::robot::StereoFrame;
+
+impl DomainType for StereoFrame {
+    const NAME: &'static str = "StereoFrame";
+}
+
+pub fn register(reg: &mut Registry, ctx: &SkillContext) {
+    let spec = NodeSpec::action("capture_stereo", "Grab the latest rectified stereo pair.")
+        .port(PortSpec::typed("frame", Direction::Out, Shared::<StereoFrame>::port_type()).doc("the stereo pair"))
+        .resource("camera");
+    let ctx = ctx.clone();
+    reg.add_action(spec, move |_| {
+        let ctx = ctx.clone();
+        Ok(Box::new(FnAction::new(move |ports: Ports| {
+            let ctx = ctx.clone();
+            async move {
+                let robot = ctx.robot(ports.node_path())?;
+                let frame = robot.latest_frame().await.map_err(failure)?;
+                ports.set("frame", Shared::new(frame))?;
+                Ok(Status::Success)
+            }
+        })))
+    });
+}

@@ -1,0 +1,73 @@
+//! `move_arm` (to a camera-frame pose) and `move_arm_by` (a camera-frame translation from the
+//! current pose). Both go through the safety filter and complete on the arm's busy → idle
+//! transition; a halt stops the arm at its current setpoint.
+
+use reel_engine::{Direction, FnAction, NodeSpec, PortSpec, PortType, Ports, Registry, Status};
+
+use super::convert::{from_isometry, to_isometry};
+use super::{ARM, SkillContext, arm_id, failure};
+
+pub fn register(reg: &mut Registry, ctx: &SkillContext) {
+    let spec = NodeSpec::action("move_arm", "Move an arm's tool tip to a camera-frame pose (safety-filtered).")
+        .port(PortSpec::typed("arm", Direction::In, ARM).doc("psm1 or psm2"))
+        .port(PortSpec::typed("goal", Direction::In, PortType::Pose).doc("tool-tip pose in the camera frame"))
+        .port(PortSpec::typed("reached", Direction::Out, PortType::Pose).doc("measured pose after the move"))
+        .resource_from_port("arm");
+    let c = ctx.clone();
+    reg.add_action(spec, move |_| Ok(Box::new(arm_action(c.clone(), |p: &Ports, _current| Ok(to_isometry(&p.get("goal")?))))));
+
+    let spec = NodeSpec::action("move_arm_by", "Translate an arm's tool tip by a camera-frame offset, keeping its orientation.")
+        .port(PortSpec::typed("arm", Direction::In, ARM).doc("psm1 or psm2"))
+        .port(PortSpec::typed("offset", Direction::In, PortType::List(Box::new(PortType::Length))).doc("[dx, dy, dz] in the camera frame (z = depth)"))
+        .port(PortSpec::typed("reached", Direction::Out, PortType::Pose).doc("measured pose after the move"))
+        .resource_from_port("arm");
+    let c = ctx.clone();
+    reg.add_action(spec, move |_| {
+        Ok(Box::new(arm_action(c.clone(), |p: &Ports, current: crate::geometry::frames::Pose| {
+            let d: Vec<f64> = p.get("offset")?;
+            if d.len() != 3 {
+                return Err(reel_engine::ActionError::fatal(format!("{}: `offset` needs 3 values, got {}", p.node_path(), d.len())));
+            }
+            let mut goal = current;
+            goal.translation.vector += nalgebra::Vector3::new(d[0], d[1], d[2]);
+            Ok(goal)
+        })))
+    });
+}
+
+type GoalFn = fn(&Ports, crate::geometry::frames::Pose) -> Result<crate::geometry::frames::Pose, reel_engine::ActionError>;
+
+/// A move action: compute the goal from the ports (and the current pose), move, report.
+/// On halt the arm holds its current setpoint.
+fn arm_action(ctx: SkillContext, goal: GoalFn) -> impl reel_engine::Action {
+    let moving: std::sync::Arc<std::sync::Mutex<Option<crate::robot::SafeArm>>> = Default::default();
+    let m2 = moving.clone();
+    FnAction::with_cleanup(
+        move |ports: Ports| {
+            let ctx = ctx.clone();
+            let moving = moving.clone();
+            async move {
+                let _ = arm_id(&ports)?;
+                let arm = ctx.arm(&ports)?;
+                let current = arm.setpoint_cp().map_err(failure)?;
+                let g = goal(&ports, current)?;
+                *moving.lock().unwrap_or_else(|p| p.into_inner()) = Some(arm.clone());
+                let r = arm.move_cp(g).await;
+                moving.lock().unwrap_or_else(|p| p.into_inner()).take();
+                r.map_err(failure)?;
+                if let Ok(p) = arm.measured_cp() {
+                    ports.set("reached", from_isometry(&p))?;
+                }
+                Ok(Status::Success)
+            }
+        },
+        move || {
+            let arm = m2.lock().unwrap_or_else(|p| p.into_inner()).take();
+            async move {
+                if let Some(arm) = arm {
+                    let _ = arm.hold();
+                }
+            }
+        },
+    )
+}

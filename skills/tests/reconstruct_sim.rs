@@ -17,10 +17,11 @@ fn curve_error(fit: &[Vector3<f64>], truth: &[Vector3<f64>]) -> (f64, f64) {
 }
 
 /// The simulator's thread is blue on pink tissue: the coloured-thread segmenter (OpenCV hue
-/// 0..180; blue ≈ 120), everything else default.
+/// 0..180; blue ≈ 120) with a 3-px median on the mask, everything else default.
 fn blue_thread_config() -> ReconstructConfig {
     let mut c = ReconstructConfig::default();
     c.segmentation.appearance = ThreadAppearance::Coloured { hue_min: 100.0, hue_max: 140.0, sat_min: 80.0, val_min: 30.0 };
+    c.segmentation.median_px = 3;
     c
 }
 
@@ -99,4 +100,22 @@ fn dump_render() {
     let png = reel_skills::robot::sim::render::encode_png(&frame.left).unwrap();
     std::fs::write("/tmp/sim_left.png", png).unwrap();
     eprintln!("visible {} m of {}; calib {:?}", truth.visible_length_left_m, truth.thread_length_m, truth.calibration);
+}
+
+#[test]
+#[ignore = "diagnostics"]
+fn diagnose_noisy_easy() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    let robot = SimRobot::from_scene_file(root.join("easy-7.yaml"), 7).unwrap();
+    let (mut frame, truth) = robot.render().unwrap();
+    add_noise(&mut frame.left.rgb, 5.0, 1);
+    add_noise(&mut frame.right.rgb, 5.0, 2);
+    let calib = Calibration::from_stereo_calibration(&truth.calibration);
+    let rec = Reconstructor::new(blue_thread_config()).unwrap();
+    let est = rec.reconstruct_thread(&StereoPair::from_frame(&frame).unwrap(), &calib, &ThreadHints::default()).unwrap();
+    let meas: Vec<&reel_skills::perception::reliability::Region> = est.regions.iter().filter(|r| r.measured).collect();
+    eprintln!("regions {} measured {} status {}", est.regions.len(), meas.len(), est.fit_status);
+    for (i, r) in est.regions.iter().enumerate().step_by(5) {
+        eprintln!("{i} ({:.1},{:.1}) z {:.4} [{:.4},{:.4}] meas {} pos {:.0}", r.u, r.v, r.z, r.z_lower, r.z_upper, r.measured, r.path_pos);
+    }
 }

@@ -38,6 +38,11 @@ pub struct OrderingConfig {
     /// Weight of the depth difference (in disparity pixels) against the direction cosine when
     /// choosing a branch at a crossing.
     pub depth_weight: f64,
+    /// Gaps are bridged only to skeleton pieces at least this long (pixels): noise specks
+    /// are not thread.
+    pub min_piece_length: usize,
+    /// Smallest cosine between the walking direction and the jump across a gap.
+    pub min_gap_cosine: f64,
     /// Longest extension of a path end along its tangent while the mask continues (0 = off;
     /// on the dataset it trades shorter ends for overshoot, so it is off by default).
     pub end_extension: usize,
@@ -45,7 +50,7 @@ pub struct OrderingConfig {
 
 impl Default for OrderingConfig {
     fn default() -> Self {
-        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, end_extension: 0 }
+        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, min_piece_length: 15, min_gap_cosine: 0.0, end_extension: 0 }
     }
 }
 
@@ -382,6 +387,7 @@ pub fn order_skeleton(
 }
 
 fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(i32, i32) -> Option<f64>>) -> Result<OrderedPath, PerceptionError> {
+    let piece_len = piece_lengths(g);
     let mut used = vec![false; g.edges.len()];
     let mut out = OrderedPath::default();
     let mut crossings: Vec<usize> = Vec::new();
@@ -448,7 +454,7 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
             if free == 0 || n == node {
                 continue;
             }
-            if g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).count() != 1 {
+            if g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).count() != 1 || piece_len[n] < cfg.min_piece_length {
                 continue;
             }
             let c = g.centroid(n);
@@ -459,7 +465,7 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
             }
             let u = unit(d);
             let cosv = u.0 * dir.0 + u.1 * dir.1;
-            if cosv < 0.0 {
+            if cosv < cfg.min_gap_cosine {
                 continue;
             }
             let cost = dist * (2.0 - cosv);

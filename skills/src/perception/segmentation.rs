@@ -61,11 +61,14 @@ pub struct SegmentationConfig {
     pub close_kernel: i32,
     /// Connected components smaller than this (pixels) are noise.
     pub min_component_area: i32,
+    /// Median filter of the binary mask (odd side; 0 or 1 = none). Only for coloured threads by
+    /// default: a dark thread can be one pixel wide.
+    pub median_px: i32,
 }
 
 impl Default for SegmentationConfig {
     fn default() -> Self {
-        Self { appearance: ThreadAppearance::DarkOnLight, blackhat_kernel: 15, min_contrast: 10.0, noise_sigmas: 6.0, hysteresis_ratio: 1.0, close_kernel: 3, min_component_area: 5 }
+        Self { appearance: ThreadAppearance::DarkOnLight, blackhat_kernel: 15, min_contrast: 10.0, noise_sigmas: 6.0, hysteresis_ratio: 1.0, close_kernel: 3, min_component_area: 5, median_px: 0 }
     }
 }
 
@@ -137,6 +140,12 @@ impl Segmenter for ThresholdSegmenter {
             (0.5, 0.5)
         };
         let mut mask = hysteresis(&contrast, high, low)?;
+        if c.median_px > 1 {
+            // salt-and-pepper removal on the binary mask (image noise makes colour bands speckle)
+            let mut m = Mat::default();
+            imgproc::median_blur(&mask, &mut m, c.median_px | 1).stage("median")?;
+            mask = m;
+        }
         if c.close_kernel > 1 {
             let kernel = imgproc::get_structuring_element(imgproc::MORPH_ELLIPSE, Size::new(c.close_kernel, c.close_kernel), Point::new(-1, -1)).stage("kernel")?;
             let mut closed = Mat::default();

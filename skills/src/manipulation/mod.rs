@@ -1,1 +1,10 @@
-//! manipulation (under construction).
+//! Manipulation: from the scene estimate to arm goals.
+//!
+//! - [`grasp_selection`]: the grasp point on the thread (METHOD §3, eqs. 9–12).
+//! - [`grasp_pose`]: the gripper orientation and pre-grasp point (METHOD §4, eq. 13).
+
+pub mod grasp_pose;
+pub mod grasp_selection;
+
+pub use grasp_pose::{GraspPose, grasp_pose};
+pub use grasp_selection::{GraspCandidate, GraspParams, GraspSelection, GraspSelectionError, Rejections, select_grasp};

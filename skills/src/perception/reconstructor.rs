@@ -65,7 +65,7 @@ pub struct ThreadSample {
     pub arc_length: f64,
     /// Reliability r_i ∈ (0, 1].
     pub reliability: f64,
-    /// Depth bounds k̲ ≤ z ≤ k̄ of the regions near this sample.
+    /// Depth bounds k̲ ≤ z ≤ k̄: the fitted depth ± half the mean width of the nearby regions.
     pub depth_lower: f64,
     pub depth_upper: f64,
 }
@@ -252,10 +252,12 @@ impl Reconstructor {
                 let j2 = j.saturating_sub(1);
                 if (fit.params[j] - frac).abs() <= (fit.params[j2] - frac).abs() { vec![j] } else { vec![j2] }
             };
-            let kl = idx.iter().map(|&i| regions[i].z_lower).fold(f64::INFINITY, f64::min);
-            let ku = idx.iter().map(|&i| regions[i].z_upper).fold(f64::NEG_INFINITY, f64::max);
-            let r = reliability::reliability(ku - kl, p.z, &cam, &cfg.reliability);
-            samples.push(ThreadSample { position: *p, s: *s, arc_length: frac * length, reliability: r, depth_lower: kl.min(p.z), depth_upper: ku.max(p.z) });
+            // the size of the nearby regions: their mean depth-bound width, carried around the
+            // fitted depth (a union of the regions would measure the scatter of the noisy
+            // keypoint depths, which the residual term of ε_z already holds)
+            let width = idx.iter().map(|&i| regions[i].z_upper - regions[i].z_lower).sum::<f64>() / idx.len() as f64;
+            let r = reliability::reliability(width, p.z, &cam, &cfg.reliability);
+            samples.push(ThreadSample { position: *p, s: *s, arc_length: frac * length, reliability: r, depth_lower: p.z - 0.5 * width, depth_upper: p.z + 0.5 * width });
         }
         times.sampling_ms = ms(t);
         Ok(ThreadEstimate {

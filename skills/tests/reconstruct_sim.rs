@@ -95,7 +95,8 @@ fn simulated_renders_error_against_noise() {
 #[ignore = "writes /tmp/sim_left.png for a look"]
 fn dump_render() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
-    let robot = SimRobot::from_scene_file(root.join("medium-7.yaml"), 7).unwrap();
+    let scene = std::env::var("REEL_SCENE").unwrap_or_else(|_| "medium-7.yaml".into());
+    let robot = SimRobot::from_scene_file(root.join(scene), 7).unwrap();
     let (frame, truth) = robot.render().unwrap();
     let png = reel_skills::robot::sim::render::encode_png(&frame.left).unwrap();
     std::fs::write("/tmp/sim_left.png", png).unwrap();

@@ -18,7 +18,7 @@ tissue:
     - center_m: [-0.024999, 0.039866]
       height_m: 0.001503
       radius_m: 0.010233
-  friction: 0.8
+  friction: 0.5
   texture_seed: 7
 thread:
   length_m: 0.45
@@ -498,7 +498,7 @@ needle:
   wire_radius_m: 0.0004
   mass_kg: 0.00005
   curls_left: false
-  particles: 13
+  particles: 25
 camera:
   eye_m: [0.0, -0.035, 0.1]
   target_m: [0.0, 0.0, 0.0]
@@ -531,6 +531,7 @@ jaw:
   initial_rad: 0.0
 sim:
   dt_s: 0.002
-  iterations: 6
+  iterations: 4
   settle_s: 1.0
   seed: 7
+  sleep: true

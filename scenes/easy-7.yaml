@@ -15,7 +15,7 @@ tissue:
     - center_m: [0.01951, 0.001149]
       height_m: 0.002332
       radius_m: 0.010313
-  friction: 0.8
+  friction: 0.5
   texture_seed: 7
 thread:
   length_m: 0.45
@@ -495,7 +495,7 @@ needle:
   wire_radius_m: 0.0004
   mass_kg: 0.00005
   curls_left: false
-  particles: 13
+  particles: 25
 props:
   - from_m: [-0.065225, 0.015164, 0.00629]
     to_m: [-0.031285, -0.006003, 0.006019]
@@ -533,6 +533,7 @@ jaw:
   initial_rad: 0.0
 sim:
   dt_s: 0.002
-  iterations: 6
+  iterations: 4
   settle_s: 1.0
   seed: 7
+  sleep: true

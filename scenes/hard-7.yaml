@@ -12,7 +12,7 @@ tissue:
     - center_m: [-0.047737, -0.005169]
       height_m: 0.001277
       radius_m: 0.011166
-  friction: 0.8
+  friction: 0.5
   texture_seed: 7
 thread:
   length_m: 0.45
@@ -492,7 +492,7 @@ needle:
   wire_radius_m: 0.0004
   mass_kg: 0.00005
   curls_left: false
-  particles: 13
+  particles: 25
 camera:
   eye_m: [0.0, -0.035, 0.1]
   target_m: [0.0, 0.0, 0.0]
@@ -525,6 +525,7 @@ jaw:
   initial_rad: 0.0
 sim:
   dt_s: 0.002
-  iterations: 6
+  iterations: 4
   settle_s: 1.0
   seed: 7
+  sleep: true

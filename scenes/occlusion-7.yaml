@@ -15,7 +15,7 @@ tissue:
     - center_m: [-0.032776, -0.013694]
       height_m: -0.001483
       radius_m: 0.021536
-  friction: 0.8
+  friction: 0.5
   texture_seed: 7
 thread:
   length_m: 0.45
@@ -495,7 +495,7 @@ needle:
   wire_radius_m: 0.0004
   mass_kg: 0.00005
   curls_left: false
-  particles: 13
+  particles: 25
 gauze:
   - center_m: [-0.023427, -0.025524]
     size_m: [0.014596, 0.018646]
@@ -537,6 +537,7 @@ jaw:
   initial_rad: 0.0
 sim:
   dt_s: 0.002
-  iterations: 6
+  iterations: 4
   settle_s: 1.0
   seed: 7
+  sleep: true

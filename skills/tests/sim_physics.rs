@@ -204,3 +204,27 @@ fn closing_into_the_tissue_is_a_pinch() {
     let pinch = ev.iter().find_map(|e| if let EventKind::Pinch { depth_m, .. } = e { Some(*depth_m) } else { None });
     assert!(pinch.is_some_and(|d| d > 0.0015), "{ev:?}");
 }
+
+#[test]
+fn thread_pulled_over_the_tissue_keeps_its_length_and_does_not_fly() {
+    // Grasp 3 cm from the needle and lift 4 cm: the tail slides over the tissue (friction),
+    // the needle is dragged; the thread stays within 1 % of its length and below the jaw.
+    let mut w = World::new(scene(0.2, straight(0.2, 0.0003)), 8);
+    w.run_for(0.2);
+    let p = w.rope.centerline()[20];
+    let ev = close_at(&mut w, 0, p);
+    assert!(ev.iter().any(|e| matches!(e, EventKind::Capture { .. })), "{ev:?}");
+    let drag0 = w.needle_drag_m;
+    w.arms[0].start_move(downward_gripper(p + Vector3::new(0.0, 0.0, 0.04)));
+    while w.arms[0].state.is_busy {
+        w.step();
+    }
+    w.run_for(1.0);
+    let rest = w.rope.rest_length();
+    assert!(((w.rope.thread_length() - rest) / rest).abs() < 0.01, "length {} vs {rest}", w.rope.thread_length());
+    let jaw_z = w.arms[0].tip.translation.z;
+    let top = w.rope.centerline().iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
+    assert!(top < jaw_z + 0.002, "thread at {top} above the jaw at {jaw_z}");
+    assert!(w.rope.max_speed() < 0.05, "still whipping at {} m/s", w.rope.max_speed());
+    assert!(w.needle_drag_m - drag0 > 0.005, "the needle was dragged {} m", w.needle_drag_m - drag0);
+}

@@ -202,6 +202,8 @@ pub struct Rope {
 /// Self-contact candidates are rebuilt every this many steps (with a margin that covers the
 /// relative motion in between).
 const PAIR_REBUILD_STEPS: usize = 5;
+/// Stretch sweeps added after the friction passes while a jaw holds the thread.
+const EXTRA_SWEEPS_WHEN_HELD: usize = 24;
 /// Extra search distance for self-contact candidates (m).
 const PAIR_MARGIN_M: f64 = 0.001;
 
@@ -425,15 +427,29 @@ impl Rope {
         self.pairs_age -= 1;
         let alpha_bend = self.bend_compliance / (dt * dt);
         let mut lambda_bend = vec![0.0; self.n_thread.saturating_sub(2)];
+        // Contacts first in every sweep (friction in the first), the thread's own constraints
+        // after them: friction only removes the sliding the constraints do not demand, so a
+        // thread pulled over the tissue slides instead of stretching.
         for it in 0..iterations {
-            self.solve_stretch(it % 2 == 1);
-            self.solve_bending(alpha_bend, &mut lambda_bend);
-            self.solve_tethers();
-            self.solve_self_contact();
             self.solve_environment(env);
+            if it == 0 {
+                self.apply_friction(env);
+            }
+            self.solve_self_contact();
+            self.solve_bending(alpha_bend, &mut lambda_bend);
+            self.solve_stretch(it % 2 == 1);
+            self.solve_tethers();
             self.fit_needle();
         }
-        self.apply_friction(env);
+        if !self.anchors.is_empty() {
+            // Held thread is pulled: extra inextensibility sweeps (after the last friction
+            // pass, so a taut tail slides over the tissue instead of stretching).
+            for k in 0..EXTRA_SWEEPS_WHEN_HELD {
+                self.solve_stretch(k % 2 == 1);
+                self.solve_tethers();
+            }
+        }
+        self.solve_environment(env);
         self.fit_needle();
         let decay = (-self.damping * dt).exp();
         self.needle_in_contact = false;

@@ -87,7 +87,7 @@ fn d_tissue_cell() -> f64 {
     0.002
 }
 fn d_tissue_friction() -> f64 {
-    0.8
+    0.5
 }
 impl Default for TissueConfig {
     fn default() -> Self {

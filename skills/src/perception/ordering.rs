@@ -187,7 +187,7 @@ impl Graph {
             let (mut prev, mut cur) = (start, first);
             while !node_of.contains_key(&cur) {
                 visited.insert(cur);
-                let next = adj[&cur].iter().copied().find(|&q| q != prev && !(visited.contains(&q) && !node_of.contains_key(&q)));
+                let next = adj[&cur].iter().copied().find(|&q| q != prev && (node_of.contains_key(&q) || !visited.contains(&q)));
                 match next {
                     Some(n) => {
                         prev = cur;
@@ -377,10 +377,10 @@ pub fn order_skeleton(
         let last = *path.pixels.last().unwrap_or(&first);
         let bf = border((first.0 as f64, first.1 as f64));
         let bl = border((last.0 as f64, last.1 as f64));
-        if bl > bf || (bl == bf && last.0 < first.0) {
-            if let Some(end_node) = (0..g.nodes.len()).find(|&n| g.nodes[n].pixels.contains(&last) && g.degree(n) == 1) {
-                return walk(&g, end_node, cfg, depth_at);
-            }
+        if (bl > bf || (bl == bf && last.0 < first.0))
+            && let Some(end_node) = (0..g.nodes.len()).find(|&n| g.nodes[n].pixels.contains(&last) && g.degree(n) == 1)
+        {
+            return walk(&g, end_node, cfg, depth_at);
         }
     }
     Ok(path)
@@ -409,7 +409,7 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
             cands
                 .iter()
                 .map(|&e| {
-                    let px = oriented(&g, e, node);
+                    let px = oriented(g, e, node);
                     let d = direction_out(&px, cfg.direction_length);
                     let mut score = din.0 * d.0 + din.1 * d.1;
                     if let (Some(a), Some(b)) = (din_disp, disparity_near(&px)) {
@@ -427,7 +427,7 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
             if g.nodes[node].junction && !out.pixels.is_empty() {
                 crossings.push(out.pixels.len());
             }
-            let px = oriented(&g, e, node);
+            let px = oriented(g, e, node);
             let skip = usize::from(last_px == px.first().copied());
             out.pixels.extend_from_slice(&px[skip..]);
             let n = out.pixels.len();
@@ -504,7 +504,7 @@ fn piece_lengths(g: &Graph) -> Vec<usize> {
     // union-find over alive edges
     let n = g.nodes.len();
     let mut parent: Vec<usize> = (0..n).collect();
-    fn find(p: &mut Vec<usize>, x: usize) -> usize {
+    fn find(p: &mut [usize], x: usize) -> usize {
         let mut r = x;
         while p[r] != r {
             r = p[r];
@@ -698,7 +698,7 @@ mod tests {
         }
         assert_eq!(back, 0, "the walk went backwards along the curve");
         assert!(last > 380, "the walk did not reach the far end: {last}");
-        assert!(path.crossing_distance.iter().any(|d| *d == 0.0), "crossing not recorded");
+        assert!(path.crossing_distance.contains(&0.0), "crossing not recorded");
         // starting from the other end reverses the order
         let end = *curve.last().unwrap();
         let rev = order_skeleton(&skel, 200, 220, NeedleEnd::NearPixel(end.0, end.1), &OrderingConfig::default(), None).unwrap();

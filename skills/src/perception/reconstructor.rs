@@ -112,11 +112,14 @@ pub struct ThreadEstimate {
     pub times: StageTimes,
 }
 
+/// The last calibration and its rectification.
+type CachedRectification = (Calibration, RectifiedCamera, Option<std::sync::Arc<Rectifier>>);
+
 /// Runs thread and tissue reconstruction with one configuration.
 pub struct Reconstructor {
     config: ReconstructConfig,
     segmenter: Box<dyn Segmenter>,
-    cache: Mutex<Option<(Calibration, RectifiedCamera, Option<std::sync::Arc<Rectifier>>)>>,
+    cache: Mutex<Option<CachedRectification>>,
 }
 
 impl std::fmt::Debug for Reconstructor {

@@ -248,7 +248,8 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
     let ci: Vec<usize> = (0..items.len()).filter(|&i| !items[i].cands.is_empty()).collect();
     let m = ci.len();
     let window = 60usize;
-    let mut best: Vec<Vec<(f64, Option<(usize, usize)>)>> = ci.iter().map(|&i| vec![(f64::INFINITY, None); items[i].cands.len()]).collect();
+    type State = (f64, Option<(usize, usize)>); // cost, back pointer
+    let mut best: Vec<Vec<State>> = ci.iter().map(|&i| vec![(f64::INFINITY, None); items[i].cands.len()]).collect();
     let s2 = cfg.disparity_step_sigma * cfg.disparity_step_sigma;
     for a in 0..m {
         let ia = ci[a];

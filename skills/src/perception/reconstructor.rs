@@ -325,6 +325,16 @@ mod tests {
     }
 
     #[test]
+    fn reconstructor_and_estimates_can_cross_threads() {
+        fn send_sync<T: Send + Sync>() {}
+        fn send<T: Send>() {}
+        send_sync::<Reconstructor>();
+        send::<ThreadEstimate>();
+        send::<TissueEstimate>();
+        send::<StereoPair>();
+    }
+
+    #[test]
     fn bad_inputs_give_typed_errors_not_panics() {
         let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
         // no thread

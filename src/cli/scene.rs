@@ -6,6 +6,15 @@ use reel_skills::robot::sim::generate::{Setup, generate};
 
 use super::{CliError, CmdResult};
 
+/// Prints to stdout, ignoring a closed pipe (`reel … | head`).
+macro_rules! outp {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
+
 /// The paper's setups (METHOD §8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum SetupArg {
@@ -56,7 +65,7 @@ pub fn run(cmd: SceneCommand) -> CmdResult {
                     std::fs::write(&path, yaml).map_err(|source| CliError::Write { path: path.clone(), source })?;
                     eprintln!("wrote {path}");
                 }
-                None => print!("{yaml}"),
+                None => outp!("{yaml}"),
             }
             Ok(ExitCode::SUCCESS)
         }

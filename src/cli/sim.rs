@@ -11,6 +11,15 @@ use reel_skills::robot::{RobotError, StereoFrame};
 
 use super::{CliError, CmdResult};
 
+/// Prints to stdout, ignoring a closed pipe (`reel … | head`).
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+
 #[derive(Debug, clap::Subcommand)]
 pub enum SimCommand {
     /// Render a scene's stereo pair: left.png, right.png and truth.json in DIR.
@@ -71,7 +80,7 @@ pub fn run(cmd: SimCommand) -> CmdResult {
             let (frame, truth) = robot.render().map_err(sim_err)?;
             write_frame(&out, &frame, &truth)?;
             let vis = truth.visible_left.iter().filter(|v| **v).count();
-            println!(
+            out!(
                 "rendered {} at t = {:.3} s: {}x{} stereo pair, thread {:.4} m (rest {:.4} m), {:.4} m visible in the left image ({vis} of {} segments), needle drag {:.5} m, highest point {:.4} m above the tissue",
                 scene.display(),
                 truth.time_s,
@@ -84,22 +93,23 @@ pub fn run(cmd: SimCommand) -> CmdResult {
                 truth.needle.drag_m,
                 truth.max_elevation_m
             );
-            println!("wrote {0}/left.png {0}/right.png {0}/truth.json", out.display());
+            out!("wrote {0}/left.png {0}/right.png {0}/truth.json", out.display());
             Ok(ExitCode::SUCCESS)
         }
         SimCommand::Step { scene, script, seed, out, time_scale } => {
-            let script_v = Script::from_file(&script).map_err(|e| CliError::Rendered(format!("error: {e}")))?;
+            let src = std::fs::read_to_string(&script).map_err(|source| CliError::Read { path: script.display().to_string(), source })?;
+            let script_v = Script::from_yaml(&src, &script.display().to_string()).map_err(|e| CliError::Rendered(format!("error: {e}")))?;
             let robot = load(&scene, seed)?;
             robot.set_time_scale(time_scale);
             let rt = tokio::runtime::Builder::new_current_thread().enable_time().build().map_err(|e| CliError::Other(Box::new(e)))?;
-            let reports = rt.block_on(script::run(&robot, &script_v, |r| println!("{r}")));
+            let reports = rt.block_on(script::run(&robot, &script_v, |r| out!("{r}")));
             let failures = reports.iter().filter(|r| r.result.is_err()).count();
             let (drag, len, rest) = robot.with_world(|w| (w.needle_drag_m, w.rope.thread_length(), w.rope.rest_length())).map_err(sim_err)?;
-            println!("needle drag {drag:.5} m; thread length {len:.4} m (rest {rest:.4} m); {failures} failed step(s)");
+            out!("needle drag {drag:.5} m; thread length {len:.4} m (rest {rest:.4} m); {failures} failed step(s)");
             if let Some(dir) = out {
                 let (frame, truth) = robot.render().map_err(sim_err)?;
                 write_frame(&dir, &frame, &truth)?;
-                println!("wrote {0}/left.png {0}/right.png {0}/truth.json", dir.display());
+                out!("wrote {0}/left.png {0}/right.png {0}/truth.json", dir.display());
             }
             Ok(if failures == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
         }

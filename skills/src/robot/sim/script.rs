@@ -56,15 +56,20 @@ impl Script {
     /// Reads a script; errors are `file:line:col: message`.
     pub fn from_file(path: &Path) -> Result<Script, SceneError> {
         let src = std::fs::read_to_string(path).map_err(|source| SceneError::Read { path: path.display().to_string(), source })?;
-        let file = path.display().to_string();
-        let script: Script = serde_yaml_ng::from_str(&src).map_err(|e| {
+        Self::from_yaml(&src, &path.display().to_string())
+    }
+
+    /// Parses a script; `file` names the source in errors.
+    pub fn from_yaml(src: &str, file: &str) -> Result<Script, SceneError> {
+        let file = file.to_string();
+        let script: Script = serde_yaml_ng::from_str(src).map_err(|e| {
             let (line, col) = e.location().map(|l| (l.line(), l.column())).unwrap_or((1, 1));
             SceneError::Invalid { file: file.clone(), line, col, message: e.to_string() }
         })?;
         for (k, s) in script.steps.iter().enumerate() {
             let n = [s.move_to_m.is_some(), s.move_to_thread.is_some(), s.jaw_rad.is_some(), s.wait_s.is_some()].iter().filter(|b| **b).count();
             if n != 1 {
-                let root = reel_engine::yaml::parse(&src).ok();
+                let root = reel_engine::yaml::parse(src).ok();
                 let node = root.as_ref().and_then(|r| r.at_path(&["steps", &k.to_string()]));
                 let (line, col) = node.map(|n| (n.span.line as usize, n.span.col as usize)).unwrap_or((1, 1));
                 return Err(SceneError::Invalid { file, line, col, message: format!("step {} needs exactly one of move_to_m, move_to_thread, jaw_rad, wait_s", k + 1) });

@@ -197,6 +197,8 @@ pub struct Rope {
     pub needle_in_contact: bool,
     /// Steps until the self-contact candidate pairs are rebuilt.
     pairs_age: usize,
+    /// Nearest held particle of each thread particle (u32::MAX: none).
+    tether_to: Vec<u32>,
 }
 
 /// Self-contact candidates are rebuilt every this many steps (with a margin that covers the
@@ -311,6 +313,7 @@ impl Rope {
             anchors: Vec::new(),
             needle_in_contact: false,
             pairs_age: 0,
+            tether_to: Vec::new(),
         };
         let (mut x, w) = (std::mem::take(&mut rope.x), rope.w.clone());
         rope.needle.fit(&mut x, &w);
@@ -346,6 +349,7 @@ impl Rope {
             self.anchors.push(i);
             self.anchors.sort_unstable();
         }
+        self.update_tether_targets();
         if !held {
             self.v[i] = V3::zeros();
         }
@@ -446,7 +450,9 @@ impl Rope {
             // pass, so a taut tail slides over the tissue instead of stretching).
             for k in 0..EXTRA_SWEEPS_WHEN_HELD {
                 self.solve_stretch(k % 2 == 1);
-                self.solve_tethers();
+                if k % 4 == 3 {
+                    self.solve_tethers();
+                }
             }
         }
         self.solve_environment(env);
@@ -508,15 +514,14 @@ impl Rope {
         }
     }
 
-    fn solve_tethers(&mut self) {
+    /// For every thread particle, its nearest held particle along the thread (recomputed
+    /// when the held set changes).
+    fn update_tether_targets(&mut self) {
+        self.tether_to.clear();
         if self.anchors.is_empty() {
             return;
         }
         for k in 0..self.n_thread {
-            if self.w[k] == 0.0 {
-                continue;
-            }
-            // Nearest anchor along the thread.
             let pos = self.anchors.partition_point(|&a| a < k);
             let mut best: Option<usize> = None;
             for c in [pos.checked_sub(1), (pos < self.anchors.len()).then_some(pos)].into_iter().flatten() {
@@ -525,12 +530,28 @@ impl Rope {
                     best = Some(a);
                 }
             }
-            let Some(a) = best else { continue };
+            self.tether_to.push(best.map_or(u32::MAX, |a| a as u32));
+        }
+    }
+
+    fn solve_tethers(&mut self) {
+        if self.anchors.is_empty() {
+            return;
+        }
+        for k in 0..self.n_thread {
+            if self.w[k] == 0.0 {
+                continue;
+            }
+            let a = self.tether_to[k];
+            if a == u32::MAX {
+                continue;
+            }
+            let a = a as usize;
             let max = self.seg_len * a.abs_diff(k) as f64;
             let d = self.x[k] - self.x[a];
-            let l = d.norm();
-            if l > max {
-                self.x[k] = self.x[a] + d * (max / l);
+            let l2 = d.norm_squared();
+            if l2 > max * max {
+                self.x[k] = self.x[a] + d * (max / l2.sqrt());
             }
         }
         // The needle hangs from particle 0: bound its particles too.

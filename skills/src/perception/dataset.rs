@@ -238,13 +238,17 @@ pub fn published_figures(readme: &Path) -> BTreeMap<String, Published> {
     out
 }
 
-/// Mean and max curve error between two splines (README definition).
+/// Mean and max curve error between two splines, as the published evaluation computes it
+/// (ucsdarclab/thread-reconstruction, branch `legacy`, `src/fit_eval.py`, `curve_error`):
+/// n = ⌊10 × ground-truth length⌋ points at uniform *parameter* steps over each curve's knot
+/// range (both ends included), each to the closest point of the other curve (searched over the
+/// whole other curve); mean = the average of the two directions' means, max = the larger max.
 pub fn curve_error(fit: &BSpline, truth: &BSpline) -> (f64, f64) {
-    let n = ((10.0 * truth.length()).ceil() as usize).max(2);
+    let n = ((10.0 * truth.length()).floor() as usize).max(2);
     let dense = |s: &BSpline| -> Vec<Vector3<f64>> { s.sample_constant_speed(4000).into_iter().map(|x| x.1).collect() };
     let (df, dt) = (dense(fit), dense(truth));
-    let a: Vec<f64> = fit.sample_constant_speed(n).iter().map(|(_, p)| point_polyline_distance(p, &dt)).collect();
-    let b: Vec<f64> = truth.sample_constant_speed(n).iter().map(|(_, p)| point_polyline_distance(p, &df)).collect();
+    let a: Vec<f64> = fit.sample_uniform_param(n).iter().map(|(_, p)| point_polyline_distance(p, &dt)).collect();
+    let b: Vec<f64> = truth.sample_uniform_param(n).iter().map(|(_, p)| point_polyline_distance(p, &df)).collect();
     let mean = 0.5 * (a.iter().sum::<f64>() / a.len() as f64 + b.iter().sum::<f64>() / b.len() as f64);
     let max = a.iter().chain(&b).copied().fold(0.0, f64::max);
     (mean, max)
@@ -312,7 +316,8 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 res.thread_ms = t0.elapsed().as_secs_f64() * 1e3;
                 res.times = est.times;
                 res.length = Some(est.length);
-                let pts: Vec<Vector3<f64>> = est.spline.sample_constant_speed(200).into_iter().map(|x| x.1).collect();
+                // Published `reprojection_error`: 200 points at uniform parameter steps.
+                let pts: Vec<Vector3<f64>> = est.spline.sample_uniform_param(200).into_iter().map(|x| x.1).collect();
                 let lp: Vec<(f64, f64)> = pts.iter().map(|p| est.camera.project_left(p)).collect();
                 let rp: Vec<(f64, f64)> = pts.iter().map(|p| est.camera.project_right(p)).collect();
                 let tl = thread_pixels(&pair.left).map_err(|e| format!("{}: {e}", left.display()))?;

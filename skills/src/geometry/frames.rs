@@ -46,7 +46,7 @@ pub fn pose_from(rotation: Rotation3<f64>, translation: Vector3<f64>) -> Pose {
 /// Returns `world_T_camera`, or `None` when the view direction is degenerate.
 pub fn look_at_camera(eye: Point3<f64>, target: Point3<f64>, up: Vector3<f64>) -> Option<Pose> {
     let z = (target - eye).try_normalize(1e-12)?;
-    let x = z.cross(&(-up)).try_normalize(1e-9)?; // image right
+    let x = (-up).cross(&z).try_normalize(1e-9)?; // image right (y down = −up, x = y × z)
     let y = z.cross(&x);
     let r = Rotation3::from_basis_unchecked(&[x, y, z]);
     Some(pose_from(r, eye.coords))

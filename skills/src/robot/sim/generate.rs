@@ -349,7 +349,7 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
         s += ds;
     }
     // The thread leaves the view after its visible length (within the setup's range).
-    if !exited || s_exit < lo || s_exit > hi {
+    if !exited || s_exit < lo + 0.002 || s_exit > hi - 0.003 {
         return None;
     }
     // Visible part really is l_vis (the path leaves the image right after).

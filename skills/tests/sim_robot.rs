@@ -159,3 +159,15 @@ async fn slip_probability_one_always_slips() {
     assert!(ev.iter().any(|e| matches!(e.kind, EventKind::Slip { .. })), "{ev:?}");
     assert!(safe.arm(ArmId::Psm1).jaw_measured().unwrap() < 0.0, "after a slip the jaw closes fully");
 }
+
+#[tokio::test]
+async fn commands_can_run_on_spawned_tasks() {
+    // Tree nodes run actions as spawned tasks: the futures must be Send + 'static.
+    let (_sim, safe, _) = robot();
+    let arm = safe.arm(ArmId::Psm2);
+    let start = arm.measured_cp().unwrap();
+    let goal = Isometry3::from_parts((start.translation.vector + Vector3::new(0.0, 0.0, 0.005)).into(), start.rotation);
+    let task = tokio::spawn(async move { arm.move_cp(goal).await });
+    task.await.unwrap().unwrap();
+    assert!((safe.arm(ArmId::Psm2).measured_cp().unwrap().translation.vector - goal.translation.vector).norm() < 1e-9);
+}

@@ -48,7 +48,14 @@ pub struct RunArgs {
     /// Run the simulation at this multiple of real time (e.g. 1 to watch it); default: as fast as possible.
     #[arg(long)]
     pub time_scale: Option<f64>,
+    /// Perception settings (YAML, see docs/perception.md); default for the simulator:
+    /// config/reconstruct-sim.yaml (its blue thread on pink tissue).
+    #[arg(long, value_name = "FILE")]
+    pub perception: Option<PathBuf>,
 }
+
+/// The perception settings shipped for the simulator's renders.
+const SIM_PERCEPTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/reconstruct-sim.yaml");
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {
@@ -64,7 +71,13 @@ fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String),
     use reel_skills::robot::SafeRobot;
     use reel_skills::robot::sim::{SimRobot, default_scene_path};
     match args.backend {
-        Backend::None => Ok((reel_skills::nodes::SkillContext::default(), "no robot".into())),
+        Backend::None => {
+            let mut ctx = reel_skills::nodes::SkillContext::default();
+            if let Some(p) = &args.perception {
+                ctx = ctx.with_perception(reel_skills::perception::ReconstructConfig::from_file(p).map_err(|e| CliError::msg(e.to_string()))?);
+            }
+            Ok((ctx, "no robot".into()))
+        }
         Backend::Sim => {
             if let Some(t) = args.time_scale {
                 if !(t.is_finite() && t > 0.0) {
@@ -75,7 +88,10 @@ fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String),
             let sim = SimRobot::from_scene_file(&scene, args.seed).map_err(|e| CliError::Rendered(format!("error: {e}")))?;
             sim.set_time_scale(args.time_scale);
             let robot = SafeRobot::new(Arc::new(sim));
-            Ok((reel_skills::nodes::SkillContext::new(robot), format!("simulated dVRK, scene {} seed {}", scene.display(), args.seed)))
+            let perception_file = args.perception.clone().unwrap_or_else(|| PathBuf::from(SIM_PERCEPTION));
+            let perception = reel_skills::perception::ReconstructConfig::from_file(&perception_file).map_err(|e| CliError::msg(e.to_string()))?;
+            let ctx = reel_skills::nodes::SkillContext::new(robot).with_perception(perception);
+            Ok((ctx, format!("simulated dVRK, scene {} seed {}", scene.display(), args.seed)))
         }
     }
 }

@@ -11,6 +11,8 @@
 //! | `open_jaw`, `close_jaw` | [`jaw`] |
 //! | `jaw_holds`, `arm_pose` | [`arm_state`] |
 //! | `capture_stereo` | [`capture`] |
+//! | `reconstruct` | [`reconstruct`] |
+//! | `select_grasp` | [`select_grasp`] |
 
 pub mod arm_state;
 pub mod capture;
@@ -18,6 +20,8 @@ pub mod convert;
 pub mod enable_arm;
 pub mod jaw;
 pub mod move_arm;
+pub mod reconstruct;
+pub mod select_grasp;
 
 use reel_engine::{ActionError, PortType, Ports, Registry};
 
@@ -28,11 +32,26 @@ use crate::robot::{ArmId, SafeArm, SafeRobot};
 pub struct SkillContext {
     /// The robot behind the safety filter; `None` for checking trees without a backend.
     pub robot: Option<SafeRobot>,
+    /// Perception settings (thread appearance etc.) for `reconstruct`.
+    pub perception: crate::perception::ReconstructConfig,
+    reconstructor: std::sync::Arc<std::sync::OnceLock<Result<std::sync::Arc<crate::perception::Reconstructor>, String>>>,
 }
 
 impl SkillContext {
     pub fn new(robot: SafeRobot) -> Self {
-        SkillContext { robot: Some(robot) }
+        SkillContext { robot: Some(robot), ..Default::default() }
+    }
+
+    /// With perception settings (e.g. the simulator's coloured thread).
+    pub fn with_perception(mut self, config: crate::perception::ReconstructConfig) -> Self {
+        self.perception = config;
+        self.reconstructor = Default::default();
+        self
+    }
+
+    /// The shared reconstructor, made on first use.
+    pub fn reconstructor(&self) -> Result<std::sync::Arc<crate::perception::Reconstructor>, String> {
+        self.reconstructor.get_or_init(|| reconstruct::make(&self.perception)).clone()
     }
 
     /// The robot, or a fatal error naming the node.
@@ -72,4 +91,6 @@ pub fn register(registry: &mut Registry, ctx: SkillContext) {
     jaw::register(registry, &ctx);
     arm_state::register(registry, &ctx);
     capture::register(registry, &ctx);
+    reconstruct::register(registry, &ctx);
+    select_grasp::register(registry, &ctx);
 }

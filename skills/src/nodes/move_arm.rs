@@ -1,16 +1,21 @@
 //! `move_arm` (to a camera-frame pose) and `move_arm_by` (a camera-frame translation from the
-//! current pose). Both go through the safety filter and complete on the arm's busy → idle
-//! transition; a halt stops the arm at its current setpoint.
+//! current pose). The path is split into waypoints at most `step` apart (interpolating the
+//! orientation), so the arm follows a straight Cartesian line rather than its joint-space path
+//! (see DVRK.md) and no single command exceeds the safety filter's step limit. Every waypoint
+//! goes through the safety filter and completes on the arm's busy → idle transition; a halt
+//! stops the arm at its current setpoint.
 
 use reel_engine::{Direction, FnAction, NodeSpec, PortSpec, PortType, Ports, Registry, Status};
 
 use super::convert::{from_isometry, to_isometry};
+use crate::geometry::frames::{interpolate, translation_distance};
 use super::{ARM, SkillContext, arm_id, failure};
 
 pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::action("move_arm", "Move an arm's tool tip to a camera-frame pose (safety-filtered).")
         .port(PortSpec::typed("arm", Direction::In, ARM).doc("psm1 or psm2"))
         .port(PortSpec::typed("goal", Direction::In, PortType::Pose).doc("tool-tip pose in the camera frame"))
+        .port(PortSpec::typed("step", Direction::In, PortType::Length).default("20mm").doc("largest distance between waypoints"))
         .port(PortSpec::typed("reached", Direction::Out, PortType::Pose).doc("measured pose after the move"))
         .resource_from_port("arm");
     let c = ctx.clone();
@@ -19,6 +24,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::action("move_arm_by", "Translate an arm's tool tip by a camera-frame offset, keeping its orientation.")
         .port(PortSpec::typed("arm", Direction::In, ARM).doc("psm1 or psm2"))
         .port(PortSpec::typed("offset", Direction::In, PortType::List(Box::new(PortType::Length))).doc("[dx, dy, dz] in the camera frame (z = depth)"))
+        .port(PortSpec::typed("step", Direction::In, PortType::Length).default("20mm").doc("largest distance between waypoints"))
         .port(PortSpec::typed("reached", Direction::Out, PortType::Pose).doc("measured pose after the move"))
         .resource_from_port("arm");
     let c = ctx.clone();
@@ -51,8 +57,20 @@ fn arm_action(ctx: SkillContext, goal: GoalFn) -> impl reel_engine::Action {
                 let arm = ctx.arm(&ports)?;
                 let current = arm.setpoint_cp().map_err(failure)?;
                 let g = goal(&ports, current)?;
+                let step: f64 = ports.get("step")?;
+                if !(step.is_finite() && step > 0.0) {
+                    return Err(reel_engine::ActionError::fatal(format!("{}: `step` must be positive, got {step}", ports.node_path())));
+                }
+                let n = (translation_distance(&current, &g) / step).ceil().max(1.0) as usize;
                 *moving.lock().unwrap_or_else(|p| p.into_inner()) = Some(arm.clone());
-                let r = arm.move_cp(g).await;
+                let mut r = Ok(());
+                for k in 1..=n {
+                    let waypoint = if k == n { g } else { interpolate(&current, &g, k as f64 / n as f64) };
+                    r = arm.move_cp(waypoint).await;
+                    if r.is_err() {
+                        break;
+                    }
+                }
                 moving.lock().unwrap_or_else(|p| p.into_inner()).take();
                 r.map_err(failure)?;
                 if let Ok(p) = arm.measured_cp() {

@@ -1,0 +1,40 @@
+# Perceive and grasp the suture thread on the simulated dVRK, with recovery: every attempt
+# re-images the scene, picks the grasp point (closest to the needle, away from the tissue,
+# reliable, not steep), approaches from the pre-grasp point and closes the jaw; a missed or
+# slipped grasp opens the jaw and backs off before the next attempt.
+main: grasp_thread
+trees:
+  grasp_thread:
+    sequence:
+      name: root
+      children:
+        - parallel:
+            name: enable
+            children:
+              - enable_arm: {arm: psm1}
+              - enable_arm: {arm: psm2}
+        - retry:
+            name: attempts
+            max_attempts: 3
+            attempt: "{attempt}"
+            child:
+              subtree: {tree: grasp_once, ports: {arm: psm1, thread_length: "{thread_length}"}}
+  grasp_once:
+    try_catch:
+      name: grasp_once
+      children:
+        - capture_stereo: {frame: "{frame}"}
+        - reconstruct: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", thread_length: "{thread_length}"}
+        - select_grasp: {thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre_grasp}"}
+        - open_jaw: {arm: "{arm}"}
+        - move_arm: {name: to_pre_grasp, arm: "{arm}", goal: "{pre_grasp}"}
+        - move_arm: {name: to_grasp, arm: "{arm}", goal: "{grasp}"}
+        - close_jaw: {arm: "{arm}"}
+        - jaw_holds: {name: grasped, arm: "{arm}"}
+        - move_arm: {name: lift, arm: "{arm}", goal: "{pre_grasp}"}
+        - jaw_holds: {name: still_holding, arm: "{arm}"}
+        - sequence:
+            name: release_and_back_off
+            children:
+              - open_jaw: {arm: "{arm}"}
+              - move_arm_by: {arm: "{arm}", offset: [0, 0, -15mm]}

@@ -62,10 +62,17 @@ fn arm_action(ctx: SkillContext, goal: GoalFn) -> impl reel_engine::Action {
                     return Err(reel_engine::ActionError::fatal(format!("{}: `step` must be positive, got {step}", ports.node_path())));
                 }
                 let n = (translation_distance(&current, &g) / step).ceil().max(1.0) as usize;
+                let waypoints: Vec<_> = (1..=n).map(|k| if k == n { g } else { interpolate(&current, &g, k as f64 / n as f64) }).collect();
+                // Check the whole path before the first command: a refused path moves nothing.
+                let robot = ctx.robot(ports.node_path())?;
+                let mut prev = current;
+                for w in &waypoints {
+                    robot.filter().check_move(&arm.id().to_string(), &prev, w, None).map_err(failure)?;
+                    prev = *w;
+                }
                 *moving.lock().unwrap_or_else(|p| p.into_inner()) = Some(arm.clone());
                 let mut r = Ok(());
-                for k in 1..=n {
-                    let waypoint = if k == n { g } else { interpolate(&current, &g, k as f64 / n as f64) };
+                for waypoint in waypoints {
                     r = arm.move_cp(waypoint).await;
                     if r.is_err() {
                         break;

@@ -150,8 +150,8 @@ criterion_group! {
 fn main() {
     group();
     Criterion::default().configure_from_args().final_summary();
-    // `cargo test --benches` runs benches once in test mode: skip the timed summary there.
-    if !std::env::args().any(|a| a == "--test") {
+    // `cargo bench` passes `--bench`; `cargo test --benches` does not: no timed summary there.
+    if std::env::args().any(|a| a == "--bench") {
         summary();
     }
 }

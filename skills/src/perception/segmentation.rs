@@ -222,6 +222,10 @@ fn hysteresis(contrast: &Mat, high: f64, low: f64) -> Result<Mat, PerceptionErro
     imgproc::threshold(contrast, &mut lo, low, 255.0, imgproc::THRESH_BINARY).stage("threshold")?;
     let mut lo8 = Mat::default();
     lo.convert_to(&mut lo8, core::CV_8U, 1.0, 0.0).stage("threshold")?;
+    if low >= high {
+        // every pixel above `low` is also ≥ `high`: each component is strong
+        return Ok(lo8);
+    }
     let mut labels = Mat::default();
     let n = imgproc::connected_components(&lo8, &mut labels, 8, core::CV_32S).stage("hysteresis")?;
     let mut strong = vec![false; n.max(1) as usize];

@@ -46,7 +46,7 @@ fn physics(c: &mut Criterion) {
         b.iter(|| {
             if !w.arms[0].state.is_busy {
                 k += 1;
-                let dx: f64 = if k % 2 == 0 { 0.01 } else { -0.01 };
+                let dx: f64 = if k.is_multiple_of(2) { 0.01 } else { -0.01 };
                 let goal = w.arms[0].tip.translation.vector + Vector3::new(dx, 0.005 * dx.signum(), 0.0);
                 w.arms[0].start_move(downward_gripper(goal));
             }

@@ -22,7 +22,7 @@ pub enum RobotError {
     NotReady { arm: String, command: String, state: String },
     /// The safety filter refused the command; the arm did not move.
     #[error(transparent)]
-    Safety(#[from] SafetyViolation),
+    Safety(#[from] Box<SafetyViolation>),
     /// A goal or setpoint with NaN or infinite values.
     #[error("{arm}: {command} with a non-finite value")]
     NonFinite { arm: String, command: String },

@@ -115,13 +115,13 @@ impl SafetyConfig {
                 return Err(format!("{name} must be a non-negative number, got {v}"));
             }
         }
-        if !(self.jaw_min_rad <= self.jaw_max_rad) {
+        if self.jaw_min_rad.is_nan() || self.jaw_max_rad.is_nan() || self.jaw_min_rad > self.jaw_max_rad {
             return Err(format!("jaw_min_rad = {} > jaw_max_rad = {}", self.jaw_min_rad, self.jaw_max_rad));
         }
-        if let Some(p) = &self.tissue_plane {
-            if Vector3::from(p.normal).norm() < 1e-9 {
-                return Err("tissue_plane.normal must not be zero".into());
-            }
+        if let Some(p) = &self.tissue_plane
+            && Vector3::from(p.normal).norm() < 1e-9
+        {
+            return Err("tissue_plane.normal must not be zero".into());
         }
         Ok(())
     }
@@ -201,11 +201,11 @@ impl SafetyFilter {
         &self.config
     }
 
-    fn violation(arm: &str, command: &str, rule: SafetyRule) -> SafetyViolation {
-        SafetyViolation { arm: arm.to_string(), command: command.to_string(), rule }
+    fn violation(arm: &str, command: &str, rule: SafetyRule) -> Box<SafetyViolation> {
+        Box::new(SafetyViolation { arm: arm.to_string(), command: command.to_string(), rule })
     }
 
-    fn check_point(&self, arm: &str, command: &str, goal: &Pose, tissue: Option<&TissueEstimate>) -> Result<(), SafetyViolation> {
+    fn check_point(&self, arm: &str, command: &str, goal: &Pose, tissue: Option<&TissueEstimate>) -> Result<(), Box<SafetyViolation>> {
         let p = goal.translation.vector;
         let q = goal.rotation.coords;
         if !p.iter().chain(q.iter()).all(|v| v.is_finite()) {
@@ -228,20 +228,20 @@ impl SafetyFilter {
             }
             (None, None) => None,
         };
-        if let Some((clearance_m, source_name)) = clearance {
-            if clearance_m < c.min_clearance_m {
-                return Err(Self::violation(
-                    arm,
-                    command,
-                    SafetyRule::TissueClearance { point_m: [p.x, p.y, p.z], clearance_m, min_clearance_m: c.min_clearance_m, source_name },
-                ));
-            }
+        if let Some((clearance_m, source_name)) = clearance
+            && clearance_m < c.min_clearance_m
+        {
+            return Err(Self::violation(
+                arm,
+                command,
+                SafetyRule::TissueClearance { point_m: [p.x, p.y, p.z], clearance_m, min_clearance_m: c.min_clearance_m, source_name },
+            ));
         }
         Ok(())
     }
 
     /// Checks a `move_cp` goal against the current setpoint.
-    pub fn check_move(&self, arm: &str, current: &Pose, goal: &Pose, tissue: Option<&TissueEstimate>) -> Result<(), SafetyViolation> {
+    pub fn check_move(&self, arm: &str, current: &Pose, goal: &Pose, tissue: Option<&TissueEstimate>) -> Result<(), Box<SafetyViolation>> {
         self.check_point(arm, "move_cp", goal, tissue)?;
         let step_m = (goal.translation.vector - current.translation.vector).norm();
         if step_m > self.config.max_step_m {
@@ -251,7 +251,7 @@ impl SafetyFilter {
     }
 
     /// Checks a streamed `servo_cp` setpoint against the previous one, `dt_s` later.
-    pub fn check_servo(&self, arm: &str, previous: &Pose, setpoint: &Pose, dt_s: f64, tissue: Option<&TissueEstimate>) -> Result<(), SafetyViolation> {
+    pub fn check_servo(&self, arm: &str, previous: &Pose, setpoint: &Pose, dt_s: f64, tissue: Option<&TissueEstimate>) -> Result<(), Box<SafetyViolation>> {
         self.check_point(arm, "servo_cp", setpoint, tissue)?;
         let step_m = (setpoint.translation.vector - previous.translation.vector).norm();
         if step_m > self.config.max_servo_step_m {
@@ -269,7 +269,7 @@ impl SafetyFilter {
     }
 
     /// Checks a jaw angle.
-    pub fn check_jaw(&self, arm: &str, angle_rad: f64) -> Result<(), SafetyViolation> {
+    pub fn check_jaw(&self, arm: &str, angle_rad: f64) -> Result<(), Box<SafetyViolation>> {
         if !angle_rad.is_finite() {
             return Err(Self::violation(arm, "jaw_move", SafetyRule::NonFinite));
         }

@@ -111,13 +111,13 @@ struct StopOnDrop<'a> {
 
 impl Drop for StopOnDrop<'_> {
     fn drop(&mut self) {
-        if !self.done {
-            if let Ok(mut w) = self.shared.world.lock() {
-                let arm = &mut w.arms[self.id as usize];
-                if arm.command_seq == self.seq {
-                    arm.hold();
-                    arm.jaw_target_rad = arm.jaw_rad;
-                }
+        if !self.done
+            && let Ok(mut w) = self.shared.world.lock()
+        {
+            let arm = &mut w.arms[self.id as usize];
+            if arm.command_seq == self.seq {
+                arm.hold();
+                arm.jaw_target_rad = arm.jaw_rad;
             }
         }
     }

@@ -57,8 +57,8 @@ impl View {
     pub fn to_image(&self) -> Image {
         let mut rgb = Vec::with_capacity(self.width * self.height * 3);
         for c in &self.color {
-            for k in 0..3 {
-                rgb.push((c[k].clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
+            for ch in c {
+                rgb.push((ch.clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
             }
         }
         Image { width: self.width as u32, height: self.height as u32, rgb }
@@ -149,6 +149,7 @@ fn raster_triangle(view: &mut View, v: [SV; 3], id: u32, shade: &dyn Fn(f64, f64
 
 /// Draws a regular grid mesh given per-vertex world positions, texture coordinates and
 /// normals (row-major `nx`×`ny`).
+#[allow(clippy::too_many_arguments)] // a private helper; the grid, camera and shading inputs
 fn draw_grid(view: &mut View, cam: &Cam, eye_w: &V3, nx: usize, ny: usize, pos: &dyn Fn(usize, usize) -> (V3, [f64; 2], V3), tex: &Texture, id: u32, albedo: f32) {
     let mut verts: Vec<Option<SV>> = Vec::with_capacity(nx * ny);
     let (w, h) = (view.width as f64, view.height as f64);
@@ -396,12 +397,12 @@ pub fn degrade(view: &mut View, blur_px: u32, noise_std: f64, seed: u64) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let s = (noise_std / 255.0) as f32;
         for c in view.color.iter_mut() {
-            for k in 0..3 {
+            for ch in c.iter_mut() {
                 // Box–Muller.
                 let u1: f32 = rng.random_range(f32::EPSILON..1.0);
                 let u2: f32 = rng.random();
                 let g = (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos();
-                c[k] += g * s;
+                *ch += g * s;
             }
         }
     }

@@ -492,6 +492,7 @@ impl Rope {
         }
     }
 
+    #[allow(clippy::needless_range_loop)] // i indexes x[i], x[i + 2] and lambda[i] together
     fn solve_bending(&mut self, alpha: f64, lambda: &mut [f64]) {
         let rest = 2.0 * self.seg_len;
         for i in 0..self.n_thread.saturating_sub(2) {

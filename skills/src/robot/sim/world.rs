@@ -163,11 +163,11 @@ impl World {
             let n = self.release(a);
             self.events.push(SimEvent { t_s: self.time_s, arm: id, kind: EventKind::Release { particles: n } });
         }
-        if let Some(t) = self.arms[a].slip_at_s {
-            if self.time_s >= t {
-                let n = self.release(a);
-                self.events.push(SimEvent { t_s: self.time_s, arm: id, kind: EventKind::Slip { particles: n } });
-            }
+        if let Some(t) = self.arms[a].slip_at_s
+            && self.time_s >= t
+        {
+            let n = self.release(a);
+            self.events.push(SimEvent { t_s: self.time_s, arm: id, kind: EventKind::Slip { particles: n } });
         }
         // Held particles follow the jaw.
         let tip = self.arms[a].tip;

@@ -395,25 +395,44 @@ fn register_shallow(kps: &mut [Keypoint2], r: &Img, cfg: &StereoMatchConfig, min
         if sigma > cfg.shallow_max_sigma {
             continue;
         }
-        let cost = |d: f64| -> Option<f64> {
+        let step = 0.1;
+        let d_lo = (guess - 2.0).max(cfg.min_disparity);
+        let d_hi = guess + 2.0;
+        // the profile lookups of each window point over the columns the search can reach,
+        // filled on first use (the same values as calling `near` for every trial disparity)
+        let mut cache: Vec<(i32, Vec<Option<Option<f64>>>)> = win
+            .iter()
+            .map(|&(u, _)| {
+                let base = (u - d_hi).floor() as i32 - 1;
+                let top = (u - d_lo).floor() as i32 + 2;
+                (base, vec![None; (top - base + 1).max(0) as usize])
+            })
+            .collect();
+        let mut lookup = |j: usize, x: i32, v: f64| -> Option<f64> {
+            let (base, vals) = &mut cache[j];
+            match usize::try_from(x - *base).ok().and_then(|k| vals.get_mut(k)) {
+                Some(slot) => *slot.get_or_insert_with(|| prof.near(x, v, 3.0)),
+                None => prof.near(x, v, 3.0),
+            }
+        };
+        let mut cost = |d: f64| -> Option<f64> {
             let mut c = 0.0;
             let mut cnt = 0usize;
-            for &(u, v) in &win {
+            for (j, &(u, v)) in win.iter().enumerate() {
                 let x = u - d;
                 let x0 = x.floor() as i32;
                 let f = x - x0 as f64;
-                let (Some(v0), Some(v1)) = (prof.near(x0, v, 3.0), prof.near(x0 + 1, v, 3.0)) else { continue };
+                let (Some(v0), Some(v1)) = (lookup(j, x0, v), lookup(j, x0 + 1, v)) else { continue };
                 let vr = v0 * (1.0 - f) + v1 * f;
                 c += (vr - v).powi(2);
                 cnt += 1;
             }
             if cnt * 4 >= win.len() * 3 { Some(c / cnt as f64) } else { None }
         };
-        let step = 0.1;
         let mut best: Option<(f64, f64)> = None;
         let mut costs = Vec::new();
-        let mut d = (guess - 2.0).max(cfg.min_disparity);
-        while d <= guess + 2.0 {
+        let mut d = d_lo;
+        while d <= d_hi {
             let c = cost(d);
             costs.push((d, c));
             if let Some(c) = c

@@ -193,7 +193,9 @@ fn median_mad(m: &Mat) -> Result<(f64, f64), PerceptionError> {
     let mut n = 0usize;
     for y in 0..m.rows() {
         for &v in m.at_row::<f32>(y).stage("contrast statistics")? {
-            hist[(v.max(0.0).round() as usize).min(256)] += 1;
+            // round half up of a non-negative value (the black-hat values are integers);
+            // `f32::round` is a libm call and was the cost of the whole statistic
+            hist[((v.max(0.0) + 0.5) as usize).min(256)] += 1;
             n += 1;
         }
     }

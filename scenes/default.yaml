@@ -512,14 +512,14 @@ arms:
   psm1:
     base_m: [-0.15, -0.1, 0.2]
     base_yaw_rad: 0.5
-    tip_m: [-0.03, -0.025, 0.03]
+    tip_m: [-0.065, -0.05, 0.04]
     max_speed_m_s: 0.04
     max_angular_speed_rad_s: 1.5
     reach_m: 0.3
   psm2:
     base_m: [0.15, -0.1, 0.2]
     base_yaw_rad: -0.5
-    tip_m: [0.03, -0.025, 0.03]
+    tip_m: [0.065, -0.05, 0.04]
     max_speed_m_s: 0.04
     max_angular_speed_rad_s: 1.5
     reach_m: 0.3

@@ -191,7 +191,7 @@ pub fn count_crossings(xy: &[Vector2<f64>], d: f64) -> usize {
 /// Generates a scene of `setup` for `seed`.
 pub fn generate(setup: Setup, seed: u64) -> Result<SceneConfig, GenerateError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_0000 ^ (setup as u64) << 32);
-    let attempts = 300;
+    let attempts = 3000;
     for _ in 0..attempts {
         if let Some(scene) = attempt(setup, seed, &mut rng) {
             return Ok(scene);
@@ -383,7 +383,7 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
         _ => None,
     };
     if let Some(pr) = prop_r {
-        let k = ((l_vis * rng.random_range(0.45..0.75)) / ds) as usize;
+        let k = ((l_vis * rng.random_range(0.5..0.8)) / ds) as usize;
         let k = k.min(n_vis.saturating_sub(1)).max(1);
         let d = (xy[k + 1] - xy[k - 1]).normalize();
         let perp = Vector2::new(-d.y, d.x);
@@ -391,6 +391,10 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
         let (a, b) = (xy[k] - perp * half, xy[k] + perp * half);
         // Keep it away from the needle and from other strands of the visible thread.
         if (xy[k] - nc).norm() < rad_n + pr + 0.01 {
+            return None;
+        }
+        // The draped part must be well inside the view.
+        if view.inside_both_px(&on(&xy[k])) < 40.0 {
             return None;
         }
         let seg_d = |p: &Vector2<f64>| {

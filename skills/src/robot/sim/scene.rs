@@ -301,8 +301,8 @@ pub struct ArmsConfig {
 impl Default for ArmsConfig {
     fn default() -> Self {
         ArmsConfig {
-            psm1: ArmConfig { base_m: [-0.15, -0.1, 0.2], base_yaw_rad: 0.5, tip_m: [-0.03, -0.025, 0.03], max_speed_m_s: d_speed(), max_angular_speed_rad_s: d_ang_speed(), reach_m: d_reach() },
-            psm2: ArmConfig { base_m: [0.15, -0.1, 0.2], base_yaw_rad: -0.5, tip_m: [0.03, -0.025, 0.03], max_speed_m_s: d_speed(), max_angular_speed_rad_s: d_ang_speed(), reach_m: d_reach() },
+            psm1: ArmConfig { base_m: [-0.15, -0.1, 0.2], base_yaw_rad: 0.5, tip_m: [-0.065, -0.05, 0.04], max_speed_m_s: d_speed(), max_angular_speed_rad_s: d_ang_speed(), reach_m: d_reach() },
+            psm2: ArmConfig { base_m: [0.15, -0.1, 0.2], base_yaw_rad: -0.5, tip_m: [0.065, -0.05, 0.04], max_speed_m_s: d_speed(), max_angular_speed_rad_s: d_ang_speed(), reach_m: d_reach() },
         }
     }
 }

@@ -267,6 +267,8 @@ impl World {
             workspace_max_m: [0.12, 0.12, 0.25],
             min_clearance_m: 0.0,
             tissue_plane: plane,
+            // The arms start outside the view, about 10 cm from the thread.
+            max_step_m: 0.12,
             ..SafetyConfig::default()
         }
     }

@@ -153,25 +153,30 @@ impl Segmenter for ThresholdSegmenter {
                 core::BORDER_CONSTANT, Scalar::all(0.0)).stage("closing")?;
             mask = closed;
         }
-        // drop small components
-        let mut labels = Mat::default();
-        let mut stats = Mat::default();
-        let mut cents = Mat::default();
-        let n = imgproc::connected_components_with_stats(&mask, &mut labels, &mut stats, &mut cents, 8, core::CV_32S).stage("components")?;
-        let mut keep = vec![false; n as usize];
-        for i in 1..n {
-            let area = *stats.at_2d::<i32>(i, imgproc::CC_STAT_AREA).stage("components")?;
-            keep[i as usize] = area >= c.min_component_area;
-        }
-        if keep.iter().skip(1).any(|k| !k) {
-            let rows = mask.rows();
-            let cols = mask.cols();
-            for y in 0..rows {
-                let lab = labels.at_row::<i32>(y).stage("components")?.to_vec();
-                let mrow = mask.at_row_mut::<u8>(y).stage("components")?;
-                for x in 0..cols as usize {
-                    if lab[x] > 0 && !keep[lab[x] as usize] {
-                        mrow[x] = 0;
+        // drop small components (labelled inside the bounding box of the mask only: the same
+        // components, without labelling the empty rest of the image)
+        let mut nz = core::Vector::<Point>::new();
+        core::find_non_zero(&mask, &mut nz).stage("components")?;
+        if !nz.is_empty() {
+            let bb = imgproc::bounding_rect(&nz).stage("components")?;
+            let sub = Mat::roi(&mask, bb).stage("components")?.try_clone().stage("components")?;
+            let mut labels = Mat::default();
+            let mut stats = Mat::default();
+            let mut cents = Mat::default();
+            let n = imgproc::connected_components_with_stats(&sub, &mut labels, &mut stats, &mut cents, 8, core::CV_32S).stage("components")?;
+            let mut keep = vec![false; n as usize];
+            for i in 1..n {
+                let area = *stats.at_2d::<i32>(i, imgproc::CC_STAT_AREA).stage("components")?;
+                keep[i as usize] = area >= c.min_component_area;
+            }
+            if keep.iter().skip(1).any(|k| !k) {
+                for y in 0..bb.height {
+                    let lab = labels.at_row::<i32>(y).stage("components")?;
+                    let mrow = mask.at_row_mut::<u8>(y + bb.y).stage("components")?;
+                    for (x, &l) in lab.iter().enumerate() {
+                        if l > 0 && !keep[l as usize] {
+                            mrow[x + bb.x as usize] = 0;
+                        }
                     }
                 }
             }
@@ -189,15 +194,30 @@ impl Segmenter for ThresholdSegmenter {
 /// Median and median absolute deviation of a CV_32F map (contrast values are small
 /// integers: a 256-bin histogram of the rounded values is exact enough).
 fn median_mad(m: &Mat) -> Result<(f64, f64), PerceptionError> {
-    let mut hist = [0usize; 257];
+    // four interleaved histograms: runs of equal background values would otherwise make
+    // every increment wait for the previous one
+    let mut hists = [[0usize; 257]; 4];
     let mut n = 0usize;
+    // round half up of a non-negative value (the black-hat values are integers);
+    // `f32::round` is a libm call and was the cost of the whole statistic
+    let bin = |v: f32| ((v.max(0.0) + 0.5) as usize).min(256);
     for y in 0..m.rows() {
-        for &v in m.at_row::<f32>(y).stage("contrast statistics")? {
-            // round half up of a non-negative value (the black-hat values are integers);
-            // `f32::round` is a libm call and was the cost of the whole statistic
-            hist[((v.max(0.0) + 0.5) as usize).min(256)] += 1;
-            n += 1;
+        let row = m.at_row::<f32>(y).stage("contrast statistics")?;
+        let mut chunks = row.chunks_exact(4);
+        for c in &mut chunks {
+            hists[0][bin(c[0])] += 1;
+            hists[1][bin(c[1])] += 1;
+            hists[2][bin(c[2])] += 1;
+            hists[3][bin(c[3])] += 1;
         }
+        for &v in chunks.remainder() {
+            hists[0][bin(v)] += 1;
+        }
+        n += row.len();
+    }
+    let mut hist = [0usize; 257];
+    for (i, h) in hist.iter_mut().enumerate() {
+        *h = hists.iter().map(|x| x[i]).sum();
     }
     let quantile = |h: &[usize], q: f64| -> f64 {
         let target = (q * n as f64).ceil() as usize;

@@ -3,7 +3,9 @@
 //! - Thread: particles 0..n along the centreline (particle 0 at the needle's swage end),
 //!   inextensible distance constraints (alternating sweeps), XPBD bending via compression of
 //!   the (i, i+2) distances, gravity, velocity damping, long-range attachments (tethers) to
-//!   grasped particles so a hanging thread does not stretch.
+//!   grasped particles so a hanging thread does not stretch, and extra inextensibility sweeps
+//!   while a jaw holds the thread so a taut thread slides over the tissue instead of
+//!   stretching. Each sweep solves contacts first and the thread's own constraints last.
 //! - Contact: particles against the tissue height field and the props (Coulomb friction,
 //!   static and kinetic, position based), and segment–segment self-contact (thread on thread
 //!   and thread on needle) with neighbours from a spatial hash of segment midpoints, so loops

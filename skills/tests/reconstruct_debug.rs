@@ -112,3 +112,48 @@ fn diagnose_one_image() {
     let (mean, max) = reel_skills::perception::dataset::curve_error(&est.spline, &gt);
     println!("curve error mean {mean:.4} max {max:.4}; times {:?}", est.times);
 }
+
+/// On-CPU time of this thread in ns (Linux schedstat), immune to waiting on a busy machine.
+fn thread_cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat").ok()?.split_whitespace().next()?.parse().ok()
+}
+
+/// CPU time per thread reconstruction on one core (OpenCV limited to one thread), measured as
+/// the thread's on-CPU time, so that a shared machine's load does not inflate it (the
+/// criterion bench measures wall time):
+/// `cargo test --release -p reel-skills --test reconstruct_debug cpu_time -- --ignored --nocapture`.
+#[test]
+#[ignore = "timing, run by hand"]
+fn cpu_time_per_pair() {
+    let Some(dir) = dataset() else { return };
+    let _ = opencv::core::set_num_threads(1);
+    let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+    let sim = dir.join("simulated");
+    let real = dir.join("real");
+    let cases = [
+        ("blend1_1", Calibration::from_opencv_yaml(sim.join("blend_calibration.yaml")).unwrap(), StereoPair::from_side_by_side_file(sim.join("blend1/blend1_1.jpg")).unwrap()),
+        (
+            "real 1_99",
+            Calibration::from_opencv_yaml(real.join("camera_calibration.yaml")).unwrap(),
+            StereoPair::from_files(real.join("thread_1_seg/thread1_left_99_final.png"), real.join("thread_1_seg/thread1_right_99_final.png")).unwrap(),
+        ),
+    ];
+    for (name, calib, pair) in &cases {
+        let _ = rec.reconstruct_thread(pair, calib, &ThreadHints::default()).unwrap();
+        let n = 40;
+        let t0 = thread_cpu_ns();
+        let mut st = [0.0f64; 6];
+        for _ in 0..n {
+            let e = rec.reconstruct_thread(pair, calib, &ThreadHints::default()).unwrap();
+            let t = e.times;
+            for (a, b) in st.iter_mut().zip([t.segmentation_ms, t.ordering_ms, t.matching_ms, t.regions_ms, t.fit_ms, t.sampling_ms]) {
+                *a += b / n as f64;
+            }
+        }
+        let cpu = match (t0, thread_cpu_ns()) {
+            (Some(a), Some(b)) => format!("{:.2} ms CPU", (b - a) as f64 / 1e6 / n as f64),
+            _ => "CPU time unavailable".into(),
+        };
+        println!("{name}: {cpu} per pair; wall stages segmentation {:.2} ordering {:.2} matching {:.2} regions {:.2} fit {:.2} sampling {:.2} ms", st[0], st[1], st[2], st[3], st[4], st[5]);
+    }
+}

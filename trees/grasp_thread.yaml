@@ -18,14 +18,16 @@ trees:
             max_attempts: 3
             attempt: "{attempt}"
             child:
-              subtree: {tree: grasp_once, ports: {arm: psm1, thread_length: "{thread_length}"}}
+              subtree: {tree: grasp_once, ports: {arm: "{arm}", thread_length: "{thread_length}"}}
   grasp_once:
     try_catch:
       name: grasp_once
       children:
+        - set: {key: "{arm}", value: psm1}
         - capture_stereo: {frame: "{frame}"}
         - reconstruct: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", thread_length: "{thread_length}"}
         - select_grasp: {thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre_grasp}"}
+        - closest_arm: {pose: "{grasp}", arm: "{arm}"}
         - open_jaw: {arm: "{arm}"}
         - move_arm: {name: to_pre_grasp, arm: "{arm}", goal: "{pre_grasp}"}
         - move_arm: {name: to_grasp, arm: "{arm}", goal: "{grasp}"}

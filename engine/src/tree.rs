@@ -201,6 +201,7 @@ impl TreeCore {
     #[inline]
     pub(crate) fn tick(&mut self, id: usize) -> TickResult {
         let st = self.tick_kind(id)?;
+        let quiet = self.observers.is_empty();
         let n = &mut self.nodes[id];
         n.stats.ticks += 1;
         match st {
@@ -209,7 +210,12 @@ impl TreeCore {
             _ => {}
         }
         if st != n.status {
-            self.set_status(id, st);
+            if quiet && st != Status::Running && n.status != Status::Running {
+                // Nothing to time or report: the common case of a finishing condition.
+                n.status = st;
+            } else {
+                self.set_status(id, st);
+            }
         }
         Ok(st)
     }
@@ -434,10 +440,14 @@ impl TreeCore {
     /// Stops a node and everything running under it; finished nodes are reset to idle.
     #[inline]
     pub(crate) fn halt(&mut self, id: usize) {
-        let n = &self.nodes[id];
-        // Conditions have nothing to stop; leaving their last result costs nothing and keeps
-        // reactive re-ticks cheap (their statistics count every tick anyway).
-        if n.status == Status::Idle || matches!(n.kind, Kind::Condition(_) | Kind::Constant(_)) {
+        let n = &mut self.nodes[id];
+        if n.status == Status::Idle {
+            return;
+        }
+        // Conditions have nothing to stop: back to idle without the bookkeeping of a transition
+        // (finished → idle is never reported), so their next tick is a new execution.
+        if matches!(n.kind, Kind::Condition(_) | Kind::Constant(_)) {
+            n.status = Status::Idle;
             return;
         }
         let was_running = self.nodes[id].status == Status::Running;

@@ -1,5 +1,6 @@
-//! Conditions on an arm: `jaw_holds` (the jaw stopped above `min_angle` when closed, so it
-//! holds something) and `arm_pose` (writes the measured camera-frame pose).
+//! Conditions on arms: `jaw_holds` (the jaw stopped above `min_angle` when closed, so it
+//! holds something), `arm_pose` (writes the measured camera-frame pose) and `closest_arm`
+//! (which PSM's base is nearer a target, for choosing the arm that reaches it).
 
 use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, Ports, Registry};
 
@@ -17,6 +18,22 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             let arm = c.arm(p)?;
             let min: f64 = p.get("min_angle")?;
             Ok(arm.jaw_measured().map_err(failure)? > min)
+        }))
+    });
+
+    let spec = NodeSpec::condition("closest_arm", "Write to `arm` the PSM whose base (from its registration) is nearest `pose`.")
+        .port(PortSpec::typed("pose", Direction::In, PortType::Pose).doc("target pose (camera frame)"))
+        .port(PortSpec::typed("arm", Direction::Out, ARM).doc("psm1 or psm2"));
+    let c = ctx.clone();
+    reg.add_condition(spec, move |_| {
+        let c = c.clone();
+        Ok(Box::new(move |p: &Ports| -> Result<bool, ActionError> {
+            let robot = c.robot(p.node_path())?;
+            let target = super::convert::to_isometry(&p.get("pose")?).translation.vector;
+            let dist = |id: crate::robot::ArmId| (robot.arm(id).registration().camera_t_base.translation.vector - target).norm();
+            let best = crate::robot::ArmId::ALL.into_iter().min_by(|a, b| dist(*a).total_cmp(&dist(*b))).unwrap_or(crate::robot::ArmId::Psm1);
+            p.set("arm", best.name().to_ascii_lowercase())?;
+            Ok(true)
         }))
     });
 

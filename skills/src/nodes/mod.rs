@@ -9,7 +9,7 @@
 //! | `enable_arm` | [`enable_arm`] |
 //! | `move_arm`, `move_arm_by` | [`move_arm`] |
 //! | `open_jaw`, `close_jaw` | [`jaw`] |
-//! | `jaw_holds`, `arm_pose` | [`arm_state`] |
+//! | `jaw_holds`, `arm_pose`, `closest_arm` | [`arm_state`] |
 //! | `capture_stereo` | [`capture`] |
 //! | `reconstruct` | [`reconstruct`] |
 //! | `select_grasp` | [`select_grasp`] |
@@ -72,7 +72,7 @@ pub const ARM: PortType = PortType::Choice(&["psm1", "psm2"]);
 /// Reads the `arm` port.
 pub fn arm_id(ports: &Ports) -> Result<ArmId, ActionError> {
     let s: String = ports.get("arm")?;
-    match s.as_str() {
+    match s.to_ascii_lowercase().as_str() {
         "psm1" => Ok(ArmId::Psm1),
         "psm2" => Ok(ArmId::Psm2),
         other => Err(ActionError::fatal(format!("{}: unknown arm `{other}` (psm1 or psm2)", ports.node_path()))),

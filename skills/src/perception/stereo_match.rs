@@ -398,24 +398,24 @@ fn register_shallow(kps: &mut [Keypoint2], r: &Img, cfg: &StereoMatchConfig, min
         let step = 0.1;
         let d_lo = (guess - 2.0).max(cfg.min_disparity);
         let d_hi = guess + 2.0;
-        // the profile lookups of each window point over the columns the search can reach,
-        // filled on first use (the same values as calling `near` for every trial disparity)
-        let mut cache: Vec<(i32, Vec<Option<Option<f64>>>)> = win
+        // the profile lookups of each window point over the columns the search can reach
+        // (the same values as calling `near` for every trial disparity)
+        let cache: Vec<(i32, Vec<Option<f64>>)> = win
             .iter()
-            .map(|&(u, _)| {
+            .map(|&(u, v)| {
                 let base = (u - d_hi).floor() as i32 - 1;
                 let top = (u - d_lo).floor() as i32 + 2;
-                (base, vec![None; (top - base + 1).max(0) as usize])
+                (base, (base..=top).map(|x| prof.near(x, v, 3.0)).collect())
             })
             .collect();
-        let mut lookup = |j: usize, x: i32, v: f64| -> Option<f64> {
-            let (base, vals) = &mut cache[j];
-            match usize::try_from(x - *base).ok().and_then(|k| vals.get_mut(k)) {
-                Some(slot) => *slot.get_or_insert_with(|| prof.near(x, v, 3.0)),
+        let lookup = |j: usize, x: i32, v: f64| -> Option<f64> {
+            let (base, vals) = &cache[j];
+            match usize::try_from(x - *base).ok().and_then(|k| vals.get(k)) {
+                Some(val) => *val,
                 None => prof.near(x, v, 3.0),
             }
         };
-        let mut cost = |d: f64| -> Option<f64> {
+        let cost = |d: f64| -> Option<f64> {
             let mut c = 0.0;
             let mut cnt = 0usize;
             for (j, &(u, v)) in win.iter().enumerate() {

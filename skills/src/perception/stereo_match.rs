@@ -358,6 +358,7 @@ fn register_shallow(kps: &mut [Keypoint2], r: &Img, cfg: &StereoMatchConfig, min
         return Ok(());
     }
     let orig: Vec<Option<f64>> = kps.iter().map(|k| k.disparity).collect();
+    let sorted = kps.windows(2).all(|w| w[0].path_pos <= w[1].path_pos);
     let mut out = kps.to_vec();
     let mut mi = 0usize;
     for i in 0..n {
@@ -379,7 +380,15 @@ fn register_shallow(kps: &mut [Keypoint2], r: &Img, cfg: &StereoMatchConfig, min
             _ => orig[a].unwrap_or(0.0),
         };
         // window of 2D keypoints around i
-        let win: Vec<(f64, f64)> = kps.iter().filter(|k| (k.path_pos - s).abs() <= cfg.shallow_window_px).map(|k| (k.u, k.v)).collect();
+        let near_s = |k: &&Keypoint2| (k.path_pos - s).abs() <= cfg.shallow_window_px;
+        let win: Vec<(f64, f64)> = if sorted {
+            // keypoints are in path order: the window lies in one contiguous range (taken a
+            // pixel wider, then the same test, so rounding cannot drop a keypoint)
+            let lo = kps.partition_point(|k| k.path_pos < s - cfg.shallow_window_px - 1.0);
+            kps[lo..].iter().take_while(|k| k.path_pos <= s + cfg.shallow_window_px + 1.0).filter(near_s).map(|k| (k.u, k.v)).collect()
+        } else {
+            kps.iter().filter(near_s).map(|k| (k.u, k.v)).collect()
+        };
         if win.len() < 5 {
             continue;
         }

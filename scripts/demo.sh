@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The README's main command: set up, build, and run the demo tree on the simulated dVRK.
+# The README's main command: set up, build, and run the thread-grasping tree on the simulated
+# dVRK (Easy setup), printing what happens. Extra arguments go to `reel run` (e.g. --watch,
+# --time-scale 1, --scene scenes/hard-7.yaml, --trace trace.jsonl).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 cargo build --release --bin reel
-exec ./target/release/reel run trees/demo.yaml "$@"
+exec ./target/release/reel run trees/grasp_thread.yaml --scene scenes/easy-7.yaml "$@"

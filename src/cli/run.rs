@@ -66,7 +66,7 @@ pub enum Backend {
 }
 
 /// Starts the chosen backend and returns the skill context for it.
-fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String), CliError> {
+fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String, Option<reel_skills::robot::sim::SimRobot>), CliError> {
     use std::sync::Arc;
     use reel_skills::robot::SafeRobot;
     use reel_skills::robot::sim::{SimRobot, default_scene_path};
@@ -76,7 +76,7 @@ fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String),
             if let Some(p) = &args.perception {
                 ctx = ctx.with_perception(reel_skills::perception::ReconstructConfig::from_file(p).map_err(|e| CliError::msg(e.to_string()))?);
             }
-            Ok((ctx, "no robot".into()))
+            Ok((ctx, "no robot".into(), None))
         }
         Backend::Sim => {
             if let Some(t) = args.time_scale {
@@ -87,11 +87,11 @@ fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String),
             let scene = args.scene.clone().unwrap_or_else(default_scene_path);
             let sim = SimRobot::from_scene_file(&scene, args.seed).map_err(|e| CliError::Rendered(format!("error: {e}")))?;
             sim.set_time_scale(args.time_scale);
-            let robot = SafeRobot::new(Arc::new(sim));
+            let robot = SafeRobot::new(Arc::new(sim.clone()));
             let perception_file = args.perception.clone().unwrap_or_else(|| PathBuf::from(SIM_PERCEPTION));
             let perception = reel_skills::perception::ReconstructConfig::from_file(&perception_file).map_err(|e| CliError::msg(e.to_string()))?;
             let ctx = reel_skills::nodes::SkillContext::new(robot).with_perception(perception);
-            Ok((ctx, format!("simulated dVRK, scene {} seed {}", scene.display(), args.seed)))
+            Ok((ctx, format!("simulated dVRK, scene {} seed {}", scene.display(), args.seed), Some(sim)))
         }
     }
 }
@@ -112,7 +112,7 @@ pub fn run(args: RunArgs) -> CmdResult {
         let diags = reel_engine::check(&lib, &super::registry(), &opts);
         return Err(CliError::Rendered(render_all(&diags, &lib.sources).trim_end().to_string()));
     }
-    let (ctx, backend_name) = backend(&args)?;
+    let (ctx, backend_name, sim) = backend(&args)?;
     let (mut tree, warnings) = reel_engine::build(&lib, &super::registry_with(ctx), &opts).map_err(|e| CliError::Rendered(e.to_string()))?;
     if !warnings.is_empty() && !args.quiet {
         eprint!("{}", render_all(&warnings, &lib.sources));
@@ -149,6 +149,9 @@ pub fn run(args: RunArgs) -> CmdResult {
     if !args.quiet {
         println!("\n{}", format_stats(&tree.stats()));
     }
+    if let (Some(sim), false) = (&sim, args.quiet) {
+        println!("{}", sim_report(sim));
+    }
     let outcome = result.map_err(|e| CliError::msg(format!("tree `{}` stopped: {e}", tree.name())))?;
     if outcome.interrupted {
         println!("interrupted after {} ticks", outcome.ticks);
@@ -156,4 +159,20 @@ pub fn run(args: RunArgs) -> CmdResult {
     }
     println!("tree `{}` finished: {} ({} ticks)", tree.name(), outcome.status, outcome.ticks);
     Ok(if outcome.status == Status::Success { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+/// What happened in the simulated world: grasps, pinches, needle dragging.
+fn sim_report(sim: &reel_skills::robot::sim::SimRobot) -> String {
+    use reel_skills::robot::sim::EventKind;
+    let events = sim.events();
+    let count = |f: fn(&EventKind) -> bool| events.iter().filter(|e| f(&e.kind)).count();
+    let captures = count(|k| matches!(k, EventKind::Capture { .. }));
+    let double = count(|k| matches!(k, EventKind::Capture { strands, .. } if *strands > 1));
+    let empty = count(|k| matches!(k, EventKind::EmptyClose));
+    let pinches = count(|k| matches!(k, EventKind::Pinch { .. }));
+    let (t, drag) = sim.with_world(|w| (w.time_s, w.needle_drag_m)).unwrap_or((0.0, 0.0));
+    format!(
+        "simulation: {t:.2} s simulated; jaw closes on thread {captures} ({double} on two strands), on nothing {empty}; tissue pinched {pinches} times; needle dragged {:.1} mm",
+        drag * 1e3
+    )
 }

@@ -35,6 +35,20 @@ pub fn grasp_pose(p_grasp: Vector3<f64>, p_prev: Vector3<f64>, tissue_normal: Ve
     Some(GraspPose { grasp, pre_grasp })
 }
 
+/// A variant of eq. 13 that approaches along the tissue normal: y = −n made perpendicular to
+/// the thread tangent z, x = y × z. The blades then open parallel to the tissue, which avoids
+/// pinching it with one blade when the camera looks at the tissue obliquely (with eq. 13 the
+/// opening plane follows the view ray).
+pub fn grasp_pose_normal(p_grasp: Vector3<f64>, p_prev: Vector3<f64>, tissue_normal: Vector3<f64>, offset_m: f64) -> Option<GraspPose> {
+    let z = (p_grasp - p_prev).try_normalize(1e-12)?;
+    let down = -tissue_normal.try_normalize(1e-12)?;
+    let y = (down - z * down.dot(&z)).try_normalize(1e-6)?;
+    let x = y.cross(&z);
+    let r = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+    let q = UnitQuaternion::from_rotation_matrix(&r);
+    Some(GraspPose { grasp: Isometry3::from_parts(Translation3::from(p_grasp), q), pre_grasp: Isometry3::from_parts(Translation3::from(p_grasp - offset_m * y), q) })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -52,6 +66,16 @@ mod tests {
         // The pre-grasp point is 20 mm back along y, i.e. towards the camera.
         let d = g.pre_grasp.translation.vector - g.grasp.translation.vector;
         assert!((d.norm() - 0.02).abs() < 1e-12 && d.z < 0.0, "{d}");
+    }
+
+    #[test]
+    fn normal_approach_opens_the_blades_parallel_to_the_tissue() {
+        let n = Vector3::new(0.0, -0.5, -1.0).normalize(); // tilted tissue
+        let g = grasp_pose_normal(Vector3::new(0.01, 0.0, 0.1), Vector3::new(0.009, 0.0, 0.1), n, 0.02).unwrap();
+        let r = g.grasp.rotation.to_rotation_matrix();
+        let x = r.matrix().column(0).into_owned();
+        assert!(x.dot(&n).abs() < 1e-9, "blade opening axis lies in the tissue plane: {x}");
+        assert!((r.matrix().column(1).into_owned() + n).norm() < 1e-9);
     }
 
     #[test]

@@ -6,5 +6,5 @@
 pub mod grasp_pose;
 pub mod grasp_selection;
 
-pub use grasp_pose::{GraspPose, grasp_pose};
+pub use grasp_pose::{GraspPose, grasp_pose, grasp_pose_normal};
 pub use grasp_selection::{GraspCandidate, GraspParams, GraspSelection, GraspSelectionError, Rejections, select_grasp};

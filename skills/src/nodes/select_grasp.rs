@@ -1,5 +1,10 @@
 //! `select_grasp`: the grasp point on the thread (eqs. 9–12) and the gripper pose and
 //! pre-grasp pose (eq. 13), from the `reconstruct` node's estimates.
+//!
+//! With `reach_depth_bound` (default), the grasp pose's tool tip goes along its approach axis
+//! y to the depth of the point's upper depth bound k̄ rather than to the estimated point: the
+//! thread is then between the blades wherever it lies within its reliability region, and
+//! constraint (10) keeps that depth δs in front of the tissue, so the tips do not pinch it.
 
 use nalgebra::Vector3;
 use reel_engine::value::Shared;
@@ -22,6 +27,8 @@ pub fn register(reg: &mut Registry, _ctx: &SkillContext) {
         .port(PortSpec::typed("min_reliability", Direction::In, PortType::Float).default(&d.min_reliability.to_string()).doc("δr"))
         .port(PortSpec::typed("max_depth_step", Direction::In, PortType::Length).default("0.6mm").doc("δv between neighbouring samples"))
         .port(PortSpec::typed("offset", Direction::In, PortType::Length).default("20mm").doc("δoffset of the pre-grasp point along the gripper y axis"))
+        .port(PortSpec::typed("approach", Direction::In, PortType::Choice(&["view", "normal"])).default("view").doc("gripper y axis: eq. 13 (from the view ray) or along the tissue normal (blades parallel to the tissue)"))
+        .port(PortSpec::typed("reach_depth_bound", Direction::In, PortType::Bool).default("true").doc("tips to the upper depth bound k̄ instead of the estimate"))
         .port(PortSpec::typed("grasp", Direction::Out, PortType::Pose).doc("grasp pose (camera frame)"))
         .port(PortSpec::typed("pre_grasp", Direction::Out, PortType::Pose).doc("pre-grasp pose (camera frame)"))
         .port(PortSpec::typed("arc_length", Direction::Out, PortType::Length).doc("thread length from the needle to the grasp point"))
@@ -48,8 +55,17 @@ pub fn register(reg: &mut Registry, _ctx: &SkillContext) {
             let sel = select_grasp(&samples, &tissue_m, &params).map_err(ActionError::failure)?;
             let i = sel.best.index;
             let prev = if i > 0 { samples[i - 1].position } else { 2.0 * samples[i].position - samples[(i + 1).min(samples.len() - 1)].position };
-            let pose = grasp_pose(samples[i].position, prev, tissue.normal, offset)
+            let approach: String = p.get("approach")?;
+            let mut pose = if approach == "normal" { crate::manipulation::grasp_pose_normal(samples[i].position, prev, tissue.normal, offset) } else { grasp_pose(samples[i].position, prev, tissue.normal, offset) }
                 .ok_or_else(|| ActionError::failure("grasp point geometry is degenerate (thread along the line of sight)"))?;
+            if p.get::<bool>("reach_depth_bound")? {
+                let y = pose.grasp.rotation * Vector3::y();
+                let extra_depth = (samples[i].depth_upper - samples[i].position.z).max(0.0);
+                // Along y until the depth (z) has grown by the bound; y points into the tissue.
+                if y.z > 0.2 {
+                    pose.grasp.translation.vector += y * (extra_depth / y.z);
+                }
+            }
             p.set("grasp", from_isometry(&pose.grasp))?;
             p.set("pre_grasp", from_isometry(&pose.pre_grasp))?;
             p.set("arc_length", sel.best.arc_length_m)?;

@@ -231,9 +231,9 @@ impl TreeCore {
                 let m = *memory;
                 controls::sequence::tick(self, id, m)
             }
-            Kind::ReactiveSequence => controls::reactive_sequence::tick(self, id),
+            Kind::ReactiveSequence => controls::reactive::tick(self, id, Status::Success),
             Kind::Fallback { .. } => controls::fallback::tick(self, id),
-            Kind::ReactiveFallback => controls::reactive_fallback::tick(self, id),
+            Kind::ReactiveFallback => controls::reactive::tick(self, id, Status::Failure),
             Kind::Parallel { .. } => controls::parallel::tick(self, id),
             Kind::IfThenElse { .. } => controls::if_then_else::tick(self, id),
             Kind::WhileDoElse => controls::while_do_else::tick(self, id),

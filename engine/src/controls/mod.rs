@@ -4,8 +4,7 @@
 pub(crate) mod fallback;
 pub(crate) mod if_then_else;
 pub(crate) mod parallel;
-pub(crate) mod reactive_fallback;
-pub(crate) mod reactive_sequence;
+pub(crate) mod reactive;
 pub(crate) mod recovery;
 pub(crate) mod sequence;
 pub(crate) mod try_catch;

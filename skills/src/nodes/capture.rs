@@ -2,9 +2,9 @@
 //! blackboard as a `StereoFrame` for perception nodes.
 
 use reel_engine::value::{DomainType, Shared};
-use reel_engine::{Direction, FnAction, NodeSpec, PortSpec, PortValue, Ports, Registry, Status};
+use reel_engine::{Direction, NodeSpec, PortSpec, PortValue, Ports, Registry, Status};
 
-use super::{SkillContext, failure};
+use super::{SkillContext, add_simple_action, failure};
 use crate::robot::StereoFrame;
 
 impl DomainType for StereoFrame {
@@ -15,17 +15,10 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::action("capture_stereo", "Grab the latest rectified stereo pair.")
         .port(PortSpec::typed("frame", Direction::Out, Shared::<StereoFrame>::port_type()).doc("the stereo pair"))
         .resource("camera");
-    let ctx = ctx.clone();
-    reg.add_action(spec, move |_| {
-        let ctx = ctx.clone();
-        Ok(Box::new(FnAction::new(move |ports: Ports| {
-            let ctx = ctx.clone();
-            async move {
-                let robot = ctx.robot(ports.node_path())?;
-                let frame = robot.latest_frame().await.map_err(failure)?;
-                ports.set("frame", Shared::new(frame))?;
-                Ok(Status::Success)
-            }
-        })))
+    add_simple_action(reg, spec, ctx, |ctx: SkillContext, ports: Ports| async move {
+        let robot = ctx.robot(ports.node_path())?;
+        let frame = robot.latest_frame().await.map_err(failure)?;
+        ports.set("frame", Shared::new(frame))?;
+        Ok(Status::Success)
     });
 }

@@ -79,6 +79,19 @@ pub fn arm_id(ports: &Ports) -> Result<ArmId, ActionError> {
     }
 }
 
+/// Registers an action without cleanup whose work gets the context and the ports.
+pub(crate) fn add_simple_action<F, Fut>(reg: &mut Registry, spec: reel_engine::NodeSpec, ctx: &SkillContext, work: F)
+where
+    F: Fn(SkillContext, Ports) -> Fut + Clone + Send + Sync + 'static,
+    Fut: std::future::Future<Output = Result<reel_engine::Status, ActionError>> + Send + 'static,
+{
+    let ctx = ctx.clone();
+    reg.add_action(spec, move |_| {
+        let (ctx, work) = (ctx.clone(), work.clone());
+        Ok(Box::new(reel_engine::FnAction::new(move |ports: Ports| work(ctx.clone(), ports))))
+    });
+}
+
 /// Robot errors are failures of the node (a tree may recover), with the reason in the trace.
 pub(crate) fn failure(e: impl std::fmt::Display) -> ActionError {
     ActionError::failure(e)

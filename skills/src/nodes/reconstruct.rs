@@ -9,9 +9,9 @@ use std::sync::Arc;
 
 use nalgebra::Point3;
 use reel_engine::value::{DomainType, Shared};
-use reel_engine::{ActionError, Direction, FnAction, NodeSpec, PortSpec, PortType, PortValue, Ports, Registry, Status};
+use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, PortValue, Ports, Registry, Status};
 
-use super::{SkillContext, failure};
+use super::{SkillContext, add_simple_action, failure};
 use crate::perception::{Calibration, NeedleEnd, Reconstructor, StereoPair, ThreadEstimate, ThreadHints, TissueEstimate};
 use crate::robot::StereoFrame;
 
@@ -31,40 +31,33 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("tissue", Direction::Out, Shared::<TissueEstimate>::port_type()).doc("the tissue estimate"))
         .port(PortSpec::typed("thread_length", Direction::Out, PortType::Length).doc("arc length of the thread estimate (m)"))
         .resource("camera");
-    let ctx = ctx.clone();
-    reg.add_action(spec, move |_| {
-        let ctx = ctx.clone();
-        Ok(Box::new(FnAction::new(move |ports: Ports| {
-            let ctx = ctx.clone();
-            async move {
-                let robot = ctx.robot(ports.node_path())?;
-                let rec = ctx.reconstructor().map_err(|e| ActionError::fatal(format!("{}: {e}", ports.node_path())))?;
-                let frame: Shared<StereoFrame> = match ports.get_opt("frame")? {
-                    Some(f) => f,
-                    None => Shared::new(robot.latest_frame().await.map_err(failure)?),
-                };
-                let hints = match ports.get_opt::<Vec<f64>>("needle_px")? {
-                    Some(v) if v.len() == 2 => ThreadHints { needle: NeedleEnd::NearPixel(v[0], v[1]), ..Default::default() },
-                    Some(v) => return Err(ActionError::fatal(format!("{}: `needle_px` needs [u, v], got {} values", ports.node_path(), v.len()))),
-                    None => ThreadHints::default(),
-                };
-                let calib = Calibration::from_stereo_calibration(&robot.calibration());
-                let work = tokio::task::spawn_blocking(move || -> Result<(ThreadEstimate, TissueEstimate), String> {
-                    let pair = StereoPair::from_frame(&frame).map_err(|e| e.to_string())?;
-                    let thread = rec.reconstruct_thread(&pair, &calib, &hints).map_err(|e| e.to_string())?;
-                    let tissue = rec.reconstruct_tissue(&pair, &calib, Some(&thread)).map_err(|e| e.to_string())?;
-                    Ok((thread, tissue))
-                });
-                let (thread, tissue) = work.await.map_err(|e| ActionError::fatal(format!("reconstruction task: {e}")))?.map_err(failure)?;
-                let unit = thread.unit_to_m.unwrap_or(1.0);
-                let pts: Vec<Point3<f64>> = tissue.points.iter().map(|p| Point3::from(p * unit)).collect();
-                robot.set_tissue_estimate(crate::robot::TissueEstimate::new(&pts, tissue.normal));
-                ports.set("thread_length", thread.length * unit)?;
-                ports.set("thread", Shared::new(thread))?;
-                ports.set("tissue", Shared::new(tissue))?;
-                Ok(Status::Success)
-            }
-        })))
+    add_simple_action(reg, spec, ctx, |ctx: SkillContext, ports: Ports| async move {
+        let robot = ctx.robot(ports.node_path())?;
+        let rec = ctx.reconstructor().map_err(|e| ActionError::fatal(format!("{}: {e}", ports.node_path())))?;
+        let frame: Shared<StereoFrame> = match ports.get_opt("frame")? {
+            Some(f) => f,
+            None => Shared::new(robot.latest_frame().await.map_err(failure)?),
+        };
+        let hints = match ports.get_opt::<Vec<f64>>("needle_px")? {
+            Some(v) if v.len() == 2 => ThreadHints { needle: NeedleEnd::NearPixel(v[0], v[1]), ..Default::default() },
+            Some(v) => return Err(ActionError::fatal(format!("{}: `needle_px` needs [u, v], got {} values", ports.node_path(), v.len()))),
+            None => ThreadHints::default(),
+        };
+        let calib = Calibration::from_stereo_calibration(&robot.calibration());
+        let work = tokio::task::spawn_blocking(move || -> Result<(ThreadEstimate, TissueEstimate), String> {
+            let pair = StereoPair::from_frame(&frame).map_err(|e| e.to_string())?;
+            let thread = rec.reconstruct_thread(&pair, &calib, &hints).map_err(|e| e.to_string())?;
+            let tissue = rec.reconstruct_tissue(&pair, &calib, Some(&thread)).map_err(|e| e.to_string())?;
+            Ok((thread, tissue))
+        });
+        let (thread, tissue) = work.await.map_err(|e| ActionError::fatal(format!("reconstruction task: {e}")))?.map_err(failure)?;
+        let unit = thread.unit_to_m.unwrap_or(1.0);
+        let pts: Vec<Point3<f64>> = tissue.points.iter().map(|p| Point3::from(p * unit)).collect();
+        robot.set_tissue_estimate(crate::robot::TissueEstimate::new(&pts, tissue.normal));
+        ports.set("thread_length", thread.length * unit)?;
+        ports.set("thread", Shared::new(thread))?;
+        ports.set("tissue", Shared::new(tissue))?;
+        Ok(Status::Success)
     });
 }
 

@@ -111,19 +111,70 @@ pub fn skeletonize(mask: &Mat) -> Result<(Vec<(i32, i32)>, Rect), PerceptionErro
     let x1 = (bb.x + bb.width + pad).min(mask.cols());
     let y1 = (bb.y + bb.height + pad).min(mask.rows());
     let roi = Rect::new(x0, y0, x1 - x0, y1 - y0);
-    let sub = Mat::roi(mask, roi).stage("skeleton")?.try_clone().stage("skeleton")?;
-    let mut thin = Mat::default();
-    opencv::ximgproc::thinning(&sub, &mut thin, opencv::ximgproc::THINNING_ZHANGSUEN).stage("thinning")?;
+    let (w, h) = (roi.width as usize, roi.height as usize);
+    let mut img = vec![0u8; w * h];
+    for y in 0..h {
+        let row = mask.at_row::<u8>(y as i32 + y0).stage("skeleton")?;
+        for x in 0..w {
+            // `thinning` scales the input by 1/255 with rounding: ≥ 128 is foreground
+            img[y * w + x] = u8::from(row[x + x0 as usize] >= 128);
+        }
+    }
+    zhang_suen(&mut img, w, h);
     let mut out = Vec::new();
-    for y in 0..thin.rows() {
-        let row = thin.at_row::<u8>(y).stage("skeleton")?;
-        for (x, &v) in row.iter().enumerate() {
-            if v > 0 {
-                out.push((x as i32 + x0, y + y0));
+    for y in 0..h {
+        for x in 0..w {
+            if img[y * w + x] != 0 {
+                out.push((x as i32 + x0, y as i32 + y0));
             }
         }
     }
     Ok((out, roi))
+}
+
+/// Zhang–Suen thinning of a 0/1 image in place, the same result as OpenCV's
+/// `ximgproc::thinning(THINNING_ZHANGSUEN)` (pixels on the image border are never removed; each
+/// sub-iteration marks from the image as it was at its start, then removes the marks; repeated
+/// until a full iteration removes nothing), visiting only foreground pixels.
+fn zhang_suen(img: &mut [u8], w: usize, h: usize) {
+    if w < 3 || h < 3 {
+        return;
+    }
+    let mut fg: Vec<usize> = (0..w * h).filter(|&i| img[i] != 0 && i % w != 0 && i % w != w - 1 && i / w != 0 && i / w != h - 1).collect();
+    let mut marked = Vec::new();
+    loop {
+        let mut changed = false;
+        for iter in 0..2 {
+            marked.clear();
+            for &i in &fg {
+                let p2 = img[i - w];
+                let p3 = img[i - w + 1];
+                let p4 = img[i + 1];
+                let p5 = img[i + w + 1];
+                let p6 = img[i + w];
+                let p7 = img[i + w - 1];
+                let p8 = img[i - 1];
+                let p9 = img[i - w - 1];
+                let ring = [p2, p3, p4, p5, p6, p7, p8, p9, p2];
+                let a = ring.windows(2).filter(|q| q[0] == 0 && q[1] == 1).count();
+                let b: u32 = ring[..8].iter().map(|&q| q as u32).sum();
+                let (m1, m2) = if iter == 0 { (p2 * p4 * p6, p4 * p6 * p8) } else { (p2 * p4 * p8, p2 * p6 * p8) };
+                if a == 1 && (2..=6).contains(&b) && m1 == 0 && m2 == 0 {
+                    marked.push(i);
+                }
+            }
+            if !marked.is_empty() {
+                changed = true;
+                for &i in &marked {
+                    img[i] = 0;
+                }
+                fg.retain(|&i| img[i] != 0);
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
 }
 
 impl Graph {
@@ -647,6 +698,39 @@ pub fn order_from_waypoints(skel: &[(i32, i32)], waypoints: &[(f64, f64)], snap:
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn thinning_matches_opencv() {
+        // random blobs and thick strokes, touching the image border too
+        let mut state = 99u64;
+        let mut rnd = |n: i32| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 33) % n as u64) as i32
+        };
+        for case in 0..20 {
+            let mut m = Mat::new_rows_cols_with_default(60, 80, core::CV_8U, core::Scalar::all(0.0)).unwrap();
+            for _ in 0..4 {
+                let (a, b) = (core::Point::new(rnd(80), rnd(60)), core::Point::new(rnd(80), rnd(60)));
+                opencv::imgproc::line(&mut m, a, b, core::Scalar::all(255.0), 1 + rnd(6), opencv::imgproc::LINE_8, 0).unwrap();
+            }
+            if case % 3 == 0 {
+                opencv::imgproc::circle(&mut m, core::Point::new(rnd(80), rnd(60)), 3 + rnd(10), core::Scalar::all(255.0), -1, opencv::imgproc::LINE_8, 0).unwrap();
+            }
+            let mut cv = Mat::default();
+            opencv::ximgproc::thinning(&m, &mut cv, opencv::ximgproc::THINNING_ZHANGSUEN).unwrap();
+            let mut expect = Vec::new();
+            for y in 0..cv.rows() {
+                for (x, &v) in cv.at_row::<u8>(y).unwrap().iter().enumerate() {
+                    if v > 0 {
+                        expect.push((x as i32, y));
+                    }
+                }
+            }
+            let (mut ours, _) = skeletonize(&m).unwrap();
+            ours.sort_by_key(|p| (p.1, p.0));
+            assert_eq!(ours, expect, "case {case}");
+        }
+    }
     use opencv::core::{Point, Scalar};
 
     /// Draw a polyline as a 3-px thread mask.

@@ -83,7 +83,8 @@ impl ThresholdSegmenter {
         Self { config }
     }
 
-    fn contrast(&self, bgr: &Mat) -> Result<Mat, PerceptionError> {
+    /// The contrast map (CV_32F) and, for a dark thread, the same values as CV_8U.
+    fn contrast(&self, bgr: &Mat) -> Result<(Mat, Option<Mat>), PerceptionError> {
         let c = &self.config;
         match &c.appearance {
             ThreadAppearance::DarkOnLight => {
@@ -96,7 +97,7 @@ impl ThresholdSegmenter {
                     core::BORDER_REPLICATE, Scalar::all(0.0)).stage("black-hat")?;
                 let mut f = Mat::default();
                 bh.convert_to(&mut f, core::CV_32F, 1.0, 0.0).stage("contrast")?;
-                Ok(f)
+                Ok((f, Some(bh)))
             }
             ThreadAppearance::Coloured { hue_min, hue_max, sat_min, val_min } => {
                 let mut hsv = Mat::default();
@@ -118,7 +119,7 @@ impl ThresholdSegmenter {
                 sat.copy_to_masked(&mut w, &m).stage("weight")?;
                 let mut f = Mat::default();
                 w.convert_to(&mut f, core::CV_32F, 1.0, 0.0).stage("contrast")?;
-                Ok(f)
+                Ok((f, None))
             }
         }
     }
@@ -130,9 +131,12 @@ impl Segmenter for ThresholdSegmenter {
         if c.min_contrast < 0.0 || !c.min_contrast.is_finite() {
             return Err(PerceptionError::Config { field: "segmentation.min_contrast", reason: "must be ≥ 0".into() });
         }
-        let contrast = self.contrast(bgr)?;
+        let (contrast, contrast8) = self.contrast(bgr)?;
         let (high, low) = if matches!(c.appearance, ThreadAppearance::DarkOnLight) {
-            let (med, mad) = median_mad(&contrast)?;
+            let (med, mad) = match &contrast8 {
+                Some(c8) => median_mad_u8(c8)?,
+                None => median_mad(&contrast)?,
+            };
             let high = c.min_contrast.max(med + c.noise_sigmas * 1.4826 * mad);
             tracing::debug!(median = med, mad, high, "segmentation threshold");
             (high, high * c.hysteresis_ratio.clamp(0.0, 1.0))
@@ -191,6 +195,31 @@ impl Segmenter for ThresholdSegmenter {
     }
 }
 
+/// [`median_mad`] of a CV_8U map (the same histogram, without converting each value).
+fn median_mad_u8(m: &Mat) -> Result<(f64, f64), PerceptionError> {
+    let mut hists = [[0usize; 257]; 4];
+    let mut n = 0usize;
+    for y in 0..m.rows() {
+        let row = m.at_row::<u8>(y).stage("contrast statistics")?;
+        let mut chunks = row.chunks_exact(4);
+        for c in &mut chunks {
+            hists[0][c[0] as usize] += 1;
+            hists[1][c[1] as usize] += 1;
+            hists[2][c[2] as usize] += 1;
+            hists[3][c[3] as usize] += 1;
+        }
+        for &v in chunks.remainder() {
+            hists[0][v as usize] += 1;
+        }
+        n += row.len();
+    }
+    let mut hist = [0usize; 257];
+    for (i, h) in hist.iter_mut().enumerate() {
+        *h = hists.iter().map(|x| x[i]).sum();
+    }
+    Ok(median_mad_of_hist(&hist, n))
+}
+
 /// Median and median absolute deviation of a CV_32F map (contrast values are small
 /// integers: a 256-bin histogram of the rounded values is exact enough).
 fn median_mad(m: &Mat) -> Result<(f64, f64), PerceptionError> {
@@ -219,6 +248,11 @@ fn median_mad(m: &Mat) -> Result<(f64, f64), PerceptionError> {
     for (i, h) in hist.iter_mut().enumerate() {
         *h = hists.iter().map(|x| x[i]).sum();
     }
+    Ok(median_mad_of_hist(&hist, n))
+}
+
+/// Median and MAD from a histogram of integer values (bin i = value i) of n samples.
+fn median_mad_of_hist(hist: &[usize; 257], n: usize) -> (f64, f64) {
     let quantile = |h: &[usize], q: f64| -> f64 {
         let target = (q * n as f64).ceil() as usize;
         let mut acc = 0;
@@ -230,12 +264,12 @@ fn median_mad(m: &Mat) -> Result<(f64, f64), PerceptionError> {
         }
         (h.len() - 1) as f64
     };
-    let med = quantile(&hist, 0.5);
+    let med = quantile(hist, 0.5);
     let mut dev = [0usize; 257];
     for (i, &c) in hist.iter().enumerate() {
         dev[((i as f64 - med).abs() as usize).min(256)] += c;
     }
-    Ok((med, quantile(&dev, 0.5)))
+    (med, quantile(&dev, 0.5))
 }
 
 /// Pixels ≥ low that are 8-connected to a pixel ≥ high, as a 0/255 CV_8U mask.

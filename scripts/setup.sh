@@ -2,7 +2,7 @@
 # Installs every system package reel needs on Debian (run as root). Idempotent and quick when
 # everything is already there.
 set -euo pipefail
-PKGS=(build-essential pkg-config libopencv-dev libclang-dev clang graphviz)
+PKGS=(build-essential pkg-config libopencv-dev libclang-dev clang graphviz procps)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

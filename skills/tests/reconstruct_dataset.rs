@@ -23,19 +23,23 @@ fn dataset() -> Result<PathBuf, String> {
     }
 }
 
+/// The evaluation of the shared subset, or `None` (saying why) when it is absent.
+fn report() -> Option<reel_skills::perception::dataset::DatasetReport> {
+    match dataset() {
+        Ok(dir) => Some(evaluate_dataset(&dir, &ReconstructConfig::default(), |_, _, _| {}).expect("dataset evaluates")),
+        Err(why) => {
+            eprintln!("skipping the dataset evaluation: {why}");
+            None
+        }
+    }
+}
+
 /// The acceptance targets of issue 4, exactly. Not all are met yet (see docs/perception.md);
 /// run with `cargo test -p reel-skills --test reconstruct_dataset -- --ignored`.
 #[test]
 #[ignore = "issue 4 targets not all met yet: see docs/perception.md"]
 fn dataset_meets_published_targets() {
-    let dir = match dataset() {
-        Ok(d) => d,
-        Err(why) => {
-            eprintln!("skipping the dataset evaluation: {why}");
-            return;
-        }
-    };
-    let report = evaluate_dataset(&dir, &ReconstructConfig::default(), |_, _, _| {}).expect("dataset evaluates");
+    let Some(report) = report() else { return };
     for r in &report.images {
         eprintln!(
             "{:<10} ok={} mean={:?} max={:?} len_err={:?} reproj L {:?}/{:?} R {:?}/{:?} {}",
@@ -63,14 +67,7 @@ fn dataset_meets_published_targets() {
 /// +0.027 on 2_59 right) and + 0.05 px (max; +0.013 on 2_72 left).
 #[test]
 fn dataset_regression_bounds() {
-    let dir = match dataset() {
-        Ok(d) => d,
-        Err(why) => {
-            eprintln!("skipping the dataset evaluation: {why}");
-            return;
-        }
-    };
-    let report = evaluate_dataset(&dir, &ReconstructConfig::default(), |_, _, _| {}).expect("dataset evaluates");
+    let Some(report) = report() else { return };
     let s = &report.summary;
     assert!(s.simulated_images >= 1 && s.real_pairs >= 1, "the dataset layout was not found in full");
     assert_eq!(s.failures, 0, "failures: {:?}", report.images.iter().filter(|r| !r.ok).map(|r| (&r.name, &r.failure)).collect::<Vec<_>>());

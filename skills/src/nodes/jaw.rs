@@ -4,7 +4,7 @@
 
 use reel_engine::{Direction, FnAction, NodeSpec, PortSpec, PortType, Ports, Registry, Status};
 
-use super::{ARM, SkillContext, failure};
+use super::{ARM, MovingArm, SkillContext, failure};
 
 fn jaw_node(reg: &mut Registry, ctx: &SkillContext, name: &str, doc: &str, default_angle: &str) {
     let spec = NodeSpec::action(name, doc)
@@ -15,7 +15,7 @@ fn jaw_node(reg: &mut Registry, ctx: &SkillContext, name: &str, doc: &str, defau
     let ctx = ctx.clone();
     reg.add_action(spec, move |_| {
         let ctx = ctx.clone();
-        let moving: std::sync::Arc<std::sync::Mutex<Option<crate::robot::SafeArm>>> = Default::default();
+        let moving = MovingArm::default();
         let m2 = moving.clone();
         Ok(Box::new(FnAction::with_cleanup(
             move |ports: Ports| {
@@ -24,22 +24,15 @@ fn jaw_node(reg: &mut Registry, ctx: &SkillContext, name: &str, doc: &str, defau
                 async move {
                     let arm = ctx.arm(&ports)?;
                     let angle: f64 = ports.get("angle")?;
-                    *moving.lock().unwrap_or_else(|p| p.into_inner()) = Some(arm.clone());
+                    moving.start(&arm);
                     let r = arm.jaw_move(angle).await;
-                    moving.lock().unwrap_or_else(|p| p.into_inner()).take();
+                    moving.finish();
                     r.map_err(failure)?;
                     ports.set("measured", arm.jaw_measured().map_err(failure)?)?;
                     Ok(Status::Success)
                 }
             },
-            move || {
-                let arm = m2.lock().unwrap_or_else(|p| p.into_inner()).take();
-                async move {
-                    if let Some(arm) = arm {
-                        let _ = arm.hold();
-                    }
-                }
-            },
+            move || m2.hold_on_halt(),
         )))
     });
 }

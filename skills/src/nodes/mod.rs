@@ -92,6 +92,34 @@ where
     });
 }
 
+/// The arm a running motion command moves, so the action's halt can hold it (stop at the
+/// current setpoint). Shared by the work future and the cleanup.
+#[derive(Clone, Default)]
+pub(crate) struct MovingArm(std::sync::Arc<std::sync::Mutex<Option<SafeArm>>>);
+
+impl MovingArm {
+    fn slot(&self) -> std::sync::MutexGuard<'_, Option<SafeArm>> {
+        self.0.lock().unwrap_or_else(|p| p.into_inner())
+    }
+    /// The command on `arm` starts.
+    pub(crate) fn start(&self, arm: &SafeArm) {
+        *self.slot() = Some(arm.clone());
+    }
+    /// The command finished (nothing to hold on a later halt).
+    pub(crate) fn finish(&self) {
+        self.slot().take();
+    }
+    /// The cleanup: hold the arm if a command was running.
+    pub(crate) fn hold_on_halt(&self) -> impl std::future::Future<Output = ()> + Send + use<> {
+        let arm = self.slot().take();
+        async move {
+            if let Some(arm) = arm {
+                let _ = arm.hold();
+            }
+        }
+    }
+}
+
 /// Robot errors are failures of the node (a tree may recover), with the reason in the trace.
 pub(crate) fn failure(e: impl std::fmt::Display) -> ActionError {
     ActionError::failure(e)

@@ -9,7 +9,7 @@ use reel_engine::{Direction, FnAction, NodeSpec, PortSpec, PortType, Ports, Regi
 
 use super::convert::{from_isometry, to_isometry};
 use crate::geometry::frames::{interpolate, translation_distance};
-use super::{ARM, SkillContext, arm_id, failure};
+use super::{ARM, MovingArm, SkillContext, arm_id, failure};
 
 pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::action("move_arm", "Move an arm's tool tip to a camera-frame pose (safety-filtered).")
@@ -46,7 +46,7 @@ type GoalFn = fn(&Ports, crate::geometry::frames::Pose) -> Result<crate::geometr
 /// A move action: compute the goal from the ports (and the current pose), move, report.
 /// On halt the arm holds its current setpoint.
 fn arm_action(ctx: SkillContext, goal: GoalFn) -> impl reel_engine::Action {
-    let moving: std::sync::Arc<std::sync::Mutex<Option<crate::robot::SafeArm>>> = Default::default();
+    let moving = MovingArm::default();
     let m2 = moving.clone();
     FnAction::with_cleanup(
         move |ports: Ports| {
@@ -70,7 +70,7 @@ fn arm_action(ctx: SkillContext, goal: GoalFn) -> impl reel_engine::Action {
                     robot.filter().check_move(&arm.id().to_string(), &prev, w, None).map_err(failure)?;
                     prev = *w;
                 }
-                *moving.lock().unwrap_or_else(|p| p.into_inner()) = Some(arm.clone());
+                moving.start(&arm);
                 let mut r = Ok(());
                 for waypoint in waypoints {
                     r = arm.move_cp(waypoint).await;
@@ -78,7 +78,7 @@ fn arm_action(ctx: SkillContext, goal: GoalFn) -> impl reel_engine::Action {
                         break;
                     }
                 }
-                moving.lock().unwrap_or_else(|p| p.into_inner()).take();
+                moving.finish();
                 r.map_err(failure)?;
                 if let Ok(p) = arm.measured_cp() {
                     ports.set("reached", from_isometry(&p))?;
@@ -86,13 +86,6 @@ fn arm_action(ctx: SkillContext, goal: GoalFn) -> impl reel_engine::Action {
                 Ok(Status::Success)
             }
         },
-        move || {
-            let arm = m2.lock().unwrap_or_else(|p| p.into_inner()).take();
-            async move {
-                if let Some(arm) = arm {
-                    let _ = arm.hold();
-                }
-            }
-        },
+        move || m2.hold_on_halt(),
     )
 }

@@ -51,6 +51,14 @@ pub struct RectifiedCamera {
 }
 
 impl RectifiedCamera {
+    /// The dataset-like camera unit tests use (fx 889 px, 640×480, baseline 0.5).
+    #[cfg(test)]
+    pub(crate) fn test_camera() -> Self {
+        RectifiedCamera { fx: 889.0, fy: 889.0, cx: 320.0, cy: 240.0, cx_right: 320.0, baseline: 0.5, width: 640, height: 480 }
+    }
+}
+
+impl RectifiedCamera {
     /// Depth from a disparity d = x_left − x_right (pixels).
     pub fn depth_from_disparity(&self, d: f64) -> f64 {
         self.fx * self.baseline / (d - (self.cx - self.cx_right))

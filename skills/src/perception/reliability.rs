@@ -181,7 +181,7 @@ mod tests {
     use super::*;
 
     fn cam() -> RectifiedCamera {
-        RectifiedCamera { fx: 889.0, fy: 889.0, cx: 320.0, cy: 240.0, cx_right: 320.0, baseline: 0.5, width: 640, height: 480 }
+        RectifiedCamera::test_camera()
     }
 
     #[test]

@@ -61,10 +61,11 @@ fn dataset_meets_published_targets() {
 
 /// Always on: no failures, the mean-error target, and per-image bounds at the level reached so
 /// far, so a change that makes any image clearly worse fails CI. Bounds (reached, metrics as the
-/// published fit_eval.py): mean curve error over the subset ≤ 0.042 (0.0391), max curve error at
-/// most 1.35 × published (1.341 on blend4_3), |length error| at most max(|published|, 6.5 % of
-/// the true length) (6.27 % on blend4_4), reprojection at most published + 0.035 px (mean;
-/// +0.027 on 2_59 right) and + 0.05 px (max; +0.013 on 2_72 left).
+/// published fit_eval.py): mean curve error over the subset ≤ 0.040 (0.0378), max curve error at
+/// most 1.25 × published (1.226 on blend4_3), |length error| at most max(|published|, 5.5 % of
+/// the true length) (5.35 % on blend5_3, which has no published figure), reprojection at most
+/// published + 0.03 px (mean; +0.021 on 2_59 right, +0.017 on 2_72 left) and + 0.03 px (max;
+/// +0.012 on 2_72 left).
 #[test]
 fn dataset_regression_bounds() {
     let Some(report) = report() else { return };
@@ -73,7 +74,7 @@ fn dataset_regression_bounds() {
     assert_eq!(s.failures, 0, "failures: {:?}", report.images.iter().filter(|r| !r.ok).map(|r| (&r.name, &r.failure)).collect::<Vec<_>>());
     let (mean, target) = (s.mean_curve_error.expect("simulated mean"), s.target_mean_curve_error.expect("published mean"));
     assert!(mean <= target, "mean curve error {mean:.4} > target {target:.4}");
-    assert!(mean <= 0.042, "mean curve error {mean:.4} > 0.042 (reached: 0.0391)");
+    assert!(mean <= 0.040, "mean curve error {mean:.4} > 0.040 (reached: 0.0378)");
     let mut worse = Vec::new();
     for r in &report.images {
         let Some(p) = &r.published else { continue };
@@ -84,15 +85,15 @@ fn dataset_regression_bounds() {
                 }
             }
         };
-        check(r.max_curve_error, p.max_curve_error.map(|m| 1.35 * m), "max curve error", &mut worse);
+        check(r.max_curve_error, p.max_curve_error.map(|m| 1.25 * m), "max curve error", &mut worse);
         if let (Some(le), Some(tl)) = (r.length_error, r.true_length) {
-            let bound = p.length_error.map(|e| e.abs()).unwrap_or(0.0).max(0.065 * tl);
+            let bound = p.length_error.map(|e| e.abs()).unwrap_or(0.0).max(0.055 * tl);
             check(Some(le.abs()), Some(bound), "|length error|", &mut worse);
         }
-        check(r.reproj_left_mean, p.reproj_left_mean.map(|m| m + 0.035), "left mean px", &mut worse);
-        check(r.reproj_right_mean, p.reproj_right_mean.map(|m| m + 0.035), "right mean px", &mut worse);
-        check(r.reproj_left_max, p.reproj_left_max.map(|m| m + 0.05), "left max px", &mut worse);
-        check(r.reproj_right_max, p.reproj_right_max.map(|m| m + 0.05), "right max px", &mut worse);
+        check(r.reproj_left_mean, p.reproj_left_mean.map(|m| m + 0.03), "left mean px", &mut worse);
+        check(r.reproj_right_mean, p.reproj_right_mean.map(|m| m + 0.03), "right mean px", &mut worse);
+        check(r.reproj_left_max, p.reproj_left_max.map(|m| m + 0.03), "left max px", &mut worse);
+        check(r.reproj_right_max, p.reproj_right_max.map(|m| m + 0.03), "right max px", &mut worse);
     }
     assert!(worse.is_empty(), "regressions:\n{}", worse.join("\n"));
 }

@@ -1,5 +1,8 @@
 //! Diagnostics of the thread reconstruction on one dataset image (ignored; run by hand:
-//! `REEL_IMAGE=blend1_1 cargo test -p reel-skills --test reconstruct_debug -- --ignored --nocapture`).
+//! `REEL_IMAGE=blend1_1 cargo test -p reel-skills --test reconstruct_debug -- --ignored --nocapture`;
+//! `REEL_DUMP=file.csv` writes the fitted curve's pixels and the keypoints for an overlay,
+//! `REEL_ROWS=v0,v1,u0,u1` prints the keypoints in a window, and `skeleton_window` with
+//! `REEL_WIN=x0,y0,x1,y1` draws mask, skeleton and keypoints as text).
 
 use std::path::PathBuf;
 
@@ -77,13 +80,16 @@ fn diagnose_one_image() {
             println!("fit miss {i}: kp ({:.1},{:.1}) z {:.2} fit ({u:.1},{v:.1}) z {:.2} s {s:.4}", r.u, r.v, r.z, p.z);
         }
     }
+    // REEL_ROWS=v0,v1,u0,u1: also print every keypoint in that pixel window
+    let window: Option<Vec<f64>> = std::env::var("REEL_ROWS").ok().map(|w| w.split(',').map(|x| x.parse().expect("REEL_ROWS=v0,v1,u0,u1")).collect());
+    let in_window = |u: f64, v: f64| window.as_ref().is_some_and(|w| v >= w[0] && v <= w[1] && u >= w[2] && u <= w[3]);
     let mut derr = Vec::new();
     for (i, r) in est.regions.iter().enumerate() {
         let (j, d2) = dense.iter().enumerate().map(|(j, g)| (j, (g.0 - r.u).powi(2) + (g.1 - r.v).powi(2))).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
         let zt = dense[j].2;
         let dt = cam.disparity_from_depth(zt);
         let dm = cam.disparity_from_depth(r.z);
-        if i % 25 == 0 || (r.measured && (dm - dt).abs() > 0.5) {
+        if i % 25 == 0 || (r.measured && (dm - dt).abs() > 0.5) || in_window(r.u, r.v) {
             println!("{i:4} u {:7.2} v {:7.2} px-off {:5.2} meas {} z {:7.3} zt {:7.3} d {:7.3} dt {:7.3} [{:.3},{:.3}] pos {:.0}", r.u, r.v, d2.sqrt(), r.measured, r.z, zt, dm, dt, r.z_lower, r.z_upper, r.path_pos);
         }
         if r.measured {
@@ -96,11 +102,23 @@ fn diagnose_one_image() {
     println!("disparity error: mean {mean:.3} rms {rms:.3} n {n}");
     println!("length fit {:.3} gt {:.3}", est.length, gt.length());
     let fitd: Vec<Vector3<f64>> = est.spline.sample_constant_speed(3000).into_iter().map(|x| x.1).collect();
+    if let Ok(path) = std::env::var("REEL_DUMP") {
+        let mut out = String::new();
+        for p in &fitd {
+            let (u, v) = cam.project_left(p);
+            out.push_str(&format!("fit,{u},{v},{}\n", p.z));
+        }
+        for r in &est.regions {
+            out.push_str(&format!("kp,{},{},{},{},{},{}\n", r.u, r.v, r.z, r.measured as u8, r.z_lower, r.z_upper));
+        }
+        std::fs::write(path, out).unwrap();
+    }
     for (s, p) in gt.sample_constant_speed(40) {
         let q = fitd.iter().min_by(|a, b| (*a - p).norm().total_cmp(&(*b - p).norm())).unwrap();
         let (u, v) = cam.project_left(&p);
         let (qu, qv) = cam.project_left(q);
-        println!("gt s {s:.3} px ({u:.0},{v:.0}) dist {:.3} dz {:+.3} dpx {:.2}", (q - p).norm(), q.z - p.z, (qu - u).hypot(qv - v));
+        let d2 = fitd.iter().map(|f| { let (a, b) = cam.project_left(f); (a - u).hypot(b - v) }).fold(f64::INFINITY, f64::min);
+        println!("gt s {s:.3} px ({u:.0},{v:.0}) dist {:.3} dz {:+.3} dpx {:.2} 2d {d2:.2}", (q - p).norm(), q.z - p.z, (qu - u).hypot(qv - v));
     }
     let gtd: Vec<Vector3<f64>> = gt.sample_constant_speed(3000).into_iter().map(|x| x.1).collect();
     let worst = |from: &BSpline, to: &[Vector3<f64>]| {
@@ -155,5 +173,34 @@ fn cpu_time_per_pair() {
             _ => "CPU time unavailable".into(),
         };
         println!("{name}: {cpu} per pair; wall stages segmentation {:.2} ordering {:.2} matching {:.2} regions {:.2} fit {:.2} sampling {:.2} ms", st[0], st[1], st[2], st[3], st[4], st[5]);
+    }
+}
+
+/// ASCII view of the mask, skeleton and keypoints in a window (`REEL_WIN=x0,y0,x1,y1`).
+#[test]
+#[ignore = "diagnostics, run by hand"]
+fn skeleton_window() {
+    let Some(dir) = dataset() else { return };
+    let want = std::env::var("REEL_IMAGE").unwrap_or_else(|_| "blend3_2".into());
+    let win: Vec<i32> = std::env::var("REEL_WIN").unwrap_or_else(|_| "200,55,245,95".into()).split(',').map(|x| x.parse().unwrap()).collect();
+    let items = discover(&dir).unwrap();
+    let item = items.iter().find(|i| i.name() == want).expect("image");
+    let DatasetItem::Simulated { image, calibration, .. } = item else { panic!("simulated only") };
+    let calib = Calibration::from_opencv_yaml(calibration).unwrap();
+    let pair = StereoPair::from_side_by_side_file(image).unwrap();
+    let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+    let est = rec.reconstruct_thread(&pair, &calib, &ThreadHints::default()).unwrap();
+    use opencv::prelude::*;
+    let (skel, _) = reel_skills::perception::ordering::skeletonize(&est.left_mask).unwrap();
+    let skel: std::collections::HashSet<(i32, i32)> = skel.into_iter().collect();
+    let kp: std::collections::HashMap<(i32, i32), usize> = est.regions.iter().enumerate().map(|(i, r)| ((r.u.round() as i32, r.v.round() as i32), i)).collect();
+    for y in win[1]..=win[3] {
+        let mut line = format!("{y:4} ");
+        for x in win[0]..=win[2] {
+            let m = *est.left_mask.at_2d::<u8>(y, x).unwrap() != 0;
+            let c = if kp.contains_key(&(x, y)) { 'K' } else if skel.contains(&(x, y)) { '#' } else if m { '.' } else { ' ' };
+            line.push(c);
+        }
+        println!("{line}");
     }
 }

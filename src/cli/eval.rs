@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use reel_skills::perception::ReconstructConfig;
-use reel_skills::perception::dataset::{DatasetReport, ImageResult, evaluate_dataset};
+use reel_skills::perception::dataset::{DatasetReport, ImageResult, TRUTH_OFFSET_WARN_PX, evaluate_dataset};
 
 use super::{CliError, CmdResult};
 
@@ -50,7 +50,7 @@ fn print_report(r: &DatasetReport) {
     let real: Vec<&ImageResult> = r.images.iter().filter(|i| i.kind == "real").collect();
     if !sim.is_empty() {
         println!("simulated (units of the calibration; published in brackets)");
-        println!("{:<10} {:>8} {:>8} {:>17} {:>17} {:>17} {:>9}  status", "image", "length", "true", "length err", "mean err", "max err", "ms");
+        println!("{:<10} {:>8} {:>8} {:>17} {:>17} {:>17} {:>8} {:>9}  status", "image", "length", "true", "length err", "mean err", "max err", "truth px", "ms");
         for i in &sim {
             let p = i.published;
             let pl = p.and_then(|p| p.length_error);
@@ -63,7 +63,7 @@ fn print_report(r: &DatasetReport) {
                 (None, false) => "ok".to_string(),
             };
             println!(
-                "{:<10} {} {} {} [{}] {} [{}] {} [{}] {}  {}",
+                "{:<10} {} {} {} [{}] {} [{}] {} [{}] {} {}  {}",
                 i.name,
                 f(i.length, 8, 3),
                 f(i.true_length, 8, 3),
@@ -73,6 +73,7 @@ fn print_report(r: &DatasetReport) {
                 f(pm, 7, 3),
                 f(i.max_curve_error, 7, 4),
                 f(px, 7, 3),
+                f(i.truth_offset_px, 8, 1),
                 f(Some(i.times.thread_total_ms()), 9, 1),
                 status
             );
@@ -102,6 +103,12 @@ fn print_report(r: &DatasetReport) {
     }
     println!("\nstage times (ms, mean over images): {}", stage_line(r));
     let s = &r.summary;
+    if !s.truth_off_thread.is_empty() {
+        println!(
+            "ground truth more than {TRUTH_OFFSET_WARN_PX} px off the imaged thread (\"truth px\": farthest point of the projected true curve from our left thread mask; there the errors partly measure the ground truth): {:?}",
+            s.truth_off_thread
+        );
+    }
     println!(
         "summary: {} simulated, {} real, {} failed; mean curve error {} (published {}, target ≤ {}), median {}, mean max {}, median |length err| {}; worse than published: max {:?}, length {:?}, reprojection {:?}; thread {:.1} ms mean, {:.1} ms max; targets {}",
         s.simulated_images,

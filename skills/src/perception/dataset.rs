@@ -60,6 +60,10 @@ pub struct Published {
     pub length_error: Option<f64>,
     pub mean_curve_error: Option<f64>,
     pub max_curve_error: Option<f64>,
+    /// How far the projected ground truth lies from the thread seen in the left image
+    /// (largest distance, px, of 1000 points of the true curve to the nearest pixel of our
+    /// thread mask): a data check, since the comparison is only as good as the ground truth.
+    pub truth_offset_px: Option<f64>,
     pub reproj_left_mean: Option<f64>,
     pub reproj_left_max: Option<f64>,
     pub reproj_right_mean: Option<f64>,
@@ -78,6 +82,10 @@ pub struct ImageResult {
     pub length_error: Option<f64>,
     pub mean_curve_error: Option<f64>,
     pub max_curve_error: Option<f64>,
+    /// How far the projected ground truth lies from the thread seen in the left image
+    /// (largest distance, px, of 1000 points of the true curve to the nearest pixel of our
+    /// thread mask): a data check, since the comparison is only as good as the ground truth.
+    pub truth_offset_px: Option<f64>,
     pub reproj_left_mean: Option<f64>,
     pub reproj_left_max: Option<f64>,
     pub reproj_right_mean: Option<f64>,
@@ -106,6 +114,9 @@ pub struct Summary {
     pub worse_max_error_than_published: Vec<String>,
     pub worse_length_error_than_published: Vec<String>,
     pub worse_reprojection_than_published: Vec<String>,
+    /// Simulated images whose ground truth strays more than [`TRUTH_OFFSET_WARN_PX`] from
+    /// the thread in the image (their curve and length errors partly measure the truth).
+    pub truth_off_thread: Vec<String>,
     pub targets_met: bool,
     pub mean_thread_ms: f64,
     pub max_thread_ms: f64,
@@ -254,6 +265,29 @@ pub fn curve_error(fit: &BSpline, truth: &BSpline) -> (f64, f64) {
     (mean, max)
 }
 
+/// A ground truth farther than this from the imaged thread is reported (pixels).
+pub const TRUTH_OFFSET_WARN_PX: f64 = 2.0;
+
+/// Largest distance (px) from the projected ground truth to the nearest pixel of `mask`
+/// (CV_8U, left rectified image).
+fn truth_offset(truth: &BSpline, mask: &Mat, cam: &super::calibration::RectifiedCamera) -> Result<f64, PerceptionError> {
+    let mut inv = Mat::default();
+    opencv::core::bitwise_not_def(mask, &mut inv).stage("truth offset")?;
+    let mut dist = Mat::default();
+    opencv::imgproc::distance_transform_def(&inv, &mut dist, opencv::imgproc::DIST_L2, opencv::imgproc::DIST_MASK_PRECISE).stage("truth offset")?;
+    let (w, h) = (dist.cols(), dist.rows());
+    let mut worst = 0.0f64;
+    for (_, p) in truth.sample_uniform_param(1000) {
+        let (u, v) = cam.project_left(&p);
+        let (x, y) = (u.round() as i32, v.round() as i32);
+        if p.z <= 0.0 || x < 0 || y < 0 || x >= w || y >= h {
+            continue;
+        }
+        worst = worst.max(*dist.at_2d::<f32>(y, x).stage("truth offset")? as f64);
+    }
+    Ok(worst)
+}
+
 /// Thread pixels (grey ≤ 250) of an image, as a 2-D kd-tree.
 fn thread_pixels(img: &Mat) -> Result<kiddo::ImmutableKdTree<f64, 2>, PerceptionError> {
     let mut g = Mat::default();
@@ -306,6 +340,7 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 res.length_error = Some(est.length - gt.length());
                 res.mean_curve_error = Some(mean);
                 res.max_curve_error = Some(max);
+                res.truth_offset_px = truth_offset(&gt, &est.left_mask, &est.camera).ok();
                 fill_reliability(res, &est);
             }
             DatasetItem::Real { left, right, .. } => {
@@ -390,6 +425,7 @@ pub fn summarise(images: &[ImageResult]) -> Summary {
         s.published_mean_curve_error = Some(m);
         s.target_mean_curve_error = Some(0.5 * m);
     }
+    s.truth_off_thread = sim.iter().filter(|r| r.truth_offset_px.is_some_and(|d| d > TRUTH_OFFSET_WARN_PX)).map(|r| r.name.clone()).collect();
     for r in images {
         let Some(p) = r.published else { continue };
         if let (Some(a), Some(b)) = (r.max_curve_error, p.max_curve_error)

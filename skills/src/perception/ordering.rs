@@ -43,6 +43,10 @@ pub struct OrderingConfig {
     pub min_piece_length: usize,
     /// Smallest cosine between the walking direction and the jump across a gap.
     pub min_gap_cosine: f64,
+    /// A spur is the stem of a hairpin (kept and walked to the fold, not pruned) when the two
+    /// other branches at its junction leave with at least this direction cosine and the spur
+    /// points away from both (> 1 = never).
+    pub hairpin_arm_cosine: f64,
     /// Longest extension of a path end along its tangent while the mask continues (0 = off;
     /// on the dataset it trades shorter ends for overshoot, so it is off by default).
     pub end_extension: usize,
@@ -50,7 +54,7 @@ pub struct OrderingConfig {
 
 impl Default for OrderingConfig {
     fn default() -> Self {
-        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, min_piece_length: 15, min_gap_cosine: 0.0, end_extension: 0 }
+        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, min_piece_length: 15, min_gap_cosine: 0.0, hairpin_arm_cosine: -0.25, end_extension: 0 }
     }
 }
 
@@ -88,6 +92,9 @@ struct Edge {
     b: usize,
     pixels: Vec<(i32, i32)>, // from node a to node b
     alive: bool,
+    /// A short branch to the tip of a hairpin (see [`Graph::simplify`]): walked out to the
+    /// tip, then the walk resumes at its junction.
+    tip: bool,
 }
 
 struct Graph {
@@ -262,14 +269,14 @@ impl Graph {
                             continue;
                         }
                         let e = edges.len();
-                        edges.push(Edge { a: nid, b: other, pixels: vec![p, q], alive: true });
+                        edges.push(Edge { a: nid, b: other, pixels: vec![p, q], alive: true, tip: false });
                         let _ = e;
                         continue;
                     }
                     let path = trace(p, q, &mut visited, &node_of);
                     let last = *path.last().unwrap_or(&p);
                     let b = node_of.get(&last).copied().unwrap_or(nid);
-                    edges.push(Edge { a: nid, b, pixels: path, alive: true });
+                    edges.push(Edge { a: nid, b, pixels: path, alive: true, tip: false });
                 }
             }
         }
@@ -281,7 +288,7 @@ impl Graph {
                 node_of.insert(p, id);
                 let q = adj[&p][0];
                 let path = trace(p, q, &mut visited, &node_of);
-                edges.push(Edge { a: id, b: id, pixels: path, alive: true });
+                edges.push(Edge { a: id, b: id, pixels: path, alive: true, tip: false });
             }
         }
         for (i, e) in edges.iter().enumerate() {
@@ -305,12 +312,54 @@ impl Graph {
         (p.iter().map(|q| q.0 as f64).sum::<f64>() / k, p.iter().map(|q| q.1 as f64).sum::<f64>() / k)
     }
 
+    /// Whether spur `e` at junction `j` is the tip of a hairpin: where a thread folds back on
+    /// itself tighter than it is wide, the two strands merge into one blob near the fold and
+    /// thinning turns the blob into a Y — two arms leaving the junction side by side and a
+    /// short stem running the other way to the fold. That stem is thread, not a spur.
+    fn is_hairpin_tip(&self, e: usize, j: usize, cfg: &OrderingConfig) -> bool {
+        let others: Vec<usize> = self.nodes[j].edges.iter().copied().filter(|&o| o != e && self.edges[o].alive).collect();
+        if others.len() != 2 || others[0] == others[1] {
+            return false;
+        }
+        let k = cfg.direction_length;
+        let ds = direction_out(&oriented(self, e, j), k);
+        let d1 = direction_out(&oriented(self, others[0], j), k);
+        let d2 = direction_out(&oriented(self, others[1], j), k);
+        let cos = |a: (f64, f64), b: (f64, f64)| a.0 * b.0 + a.1 * b.1;
+        // both arms long enough to have a direction, turning back by at least ~75° between
+        // them, and the stem pointing away from both (the bisector of a fold of θ makes
+        // −cos(θ/2) ≤ −0.6 with each arm)
+        let long = others.iter().all(|&o| self.edges[o].pixels.len() >= cfg.spur_length);
+        long && cos(d1, d2) >= cfg.hairpin_arm_cosine && cos(ds, d1) <= -0.5 && cos(ds, d2) <= -0.5
+    }
+
     fn simplify(&mut self, cfg: &OrderingConfig) {
-        // 1. prune short spurs at junctions (repeat: pruning can expose new spurs)
+        // 1. mark the stems of hairpins (also when longer than a spur: where the strands
+        // merge over a longer stretch, a walk into the stem must come back out), up to twice
+        // the spur length: a longer branch is a strand of its own (a free end lying back
+        // along the thread)
+        if cfg.hairpin_arm_cosine <= 1.0 {
+            for e in 0..self.edges.len() {
+                let (a, b) = (self.edges[e].a, self.edges[e].b);
+                if !self.edges[e].alive || a == b || self.edges[e].pixels.len() > 2 * cfg.spur_length {
+                    continue;
+                }
+                let junction = match (self.degree(a), self.degree(b)) {
+                    (1, 3) => b,
+                    (3, 1) => a,
+                    _ => continue,
+                };
+                if self.is_hairpin_tip(e, junction, cfg) {
+                    self.edges[e].tip = true;
+                }
+            }
+        }
+        // 2. prune short spurs at junctions (repeat: pruning can expose new spurs), except the
+        // stems of hairpins
         for _ in 0..3 {
             let mut changed = false;
             for e in 0..self.edges.len() {
-                if !self.edges[e].alive || self.edges[e].pixels.len() >= cfg.spur_length {
+                if !self.edges[e].alive || self.edges[e].tip || self.edges[e].pixels.len() >= cfg.spur_length {
                     continue;
                 }
                 let (a, b) = (self.edges[e].a, self.edges[e].b);
@@ -324,7 +373,7 @@ impl Graph {
                 break;
             }
         }
-        // 2. merge junctions joined by a short branch into one crossing node
+        // 3. merge junctions joined by a short branch into one crossing node
         for e in 0..self.edges.len() {
             let ed = &self.edges[e];
             if !ed.alive || ed.a == ed.b || ed.pixels.len() >= cfg.crossing_merge_length {
@@ -481,6 +530,17 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
             let px = oriented(g, e, node);
             let skip = usize::from(last_px == px.first().copied());
             out.pixels.extend_from_slice(&px[skip..]);
+            if g.edges[e].tip && g.edges[e].a != g.edges[e].b {
+                // out to the fold and back: the walk resumes at the junction, heading away
+                // from the tip (the stem's pixels are not repeated: the spline bridges them)
+                let n = out.pixels.len();
+                let k = cfg.direction_length.min(n - 1).max(1);
+                let (a, b) = (out.pixels[n - 1 - k], out.pixels[n - 1]);
+                incoming = Some(unit(((a.0 - b.0) as f64, (a.1 - b.1) as f64)));
+                last_px = out.pixels.last().copied();
+                crossings.push(out.pixels.len());
+                continue;
+            }
             let n = out.pixels.len();
             let k = cfg.direction_length.min(n - 1).max(1);
             let (a, b) = (out.pixels[n - 1 - k], out.pixels[n - 1]);
@@ -788,6 +848,35 @@ mod tests {
         let rev = order_skeleton(&skel, 200, 220, NeedleEnd::NearPixel(end.0, end.1), &OrderingConfig::default(), None).unwrap();
         let f = rev.pixels[0];
         assert!(((f.0 as f64 - end.0).powi(2) + (f.1 as f64 - end.1).powi(2)).sqrt() < 6.0);
+    }
+
+    #[test]
+    fn hairpin_fold_is_walked_to_its_tip() {
+        // a thread folded back tighter than it is wide: the strands merge into one blob over
+        // the last pixels before the fold at (50, 60), which thinning turns into a Y
+        let curve = [(42.0, 10.0), (50.0, 60.0), (58.0, 10.0)];
+        let m = mask_of(&curve, 100, 80);
+        let (skel, _) = skeletonize(&m).unwrap();
+        let walk_with = |cosine: f64| {
+            let cfg = OrderingConfig { hairpin_arm_cosine: cosine, ..Default::default() };
+            order_skeleton(&skel, 100, 80, NeedleEnd::NearPixel(42.0, 10.0), &cfg, None).unwrap()
+        };
+        let deepest = |p: &OrderedPath| p.pixels.iter().map(|q| q.1).max().unwrap();
+        let path = walk_with(OrderingConfig::default().hairpin_arm_cosine);
+        // from one arm's end, down to the fold, up the other arm
+        let (first, last) = (path.pixels[0], *path.pixels.last().unwrap());
+        assert!(first.0 < 46 && first.1 < 14, "starts at {first:?}");
+        assert!(last.0 > 54 && last.1 < 14, "ends at {last:?}");
+        assert!(deepest(&path) >= 58, "the walk turned {} px before the fold", 60 - deepest(&path));
+        // the fold's pixels come once, between the two arms, and the order stays monotone:
+        // down to the tip, then up
+        let tip = path.pixels.iter().position(|q| q.1 == deepest(&path)).unwrap();
+        assert!(path.pixels[..tip].windows(2).all(|w| w[1].1 >= w[0].1 - 1));
+        assert!(path.pixels[tip + 1..].windows(2).all(|w| w[1].1 <= w[0].1 + 1));
+        // without the rule, the walk runs into the stem and stops at the fold: the second arm
+        // is lost
+        let lost = walk_with(2.0);
+        assert!(lost.pixels.last().unwrap().1 > 50 && 4 * lost.pixels.len() < 3 * path.pixels.len(), "{:?} {} of {}", lost.pixels.last(), lost.pixels.len(), path.pixels.len());
     }
 
     #[test]

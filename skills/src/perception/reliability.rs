@@ -39,6 +39,9 @@ pub struct ReliabilityConfig {
     pub reliability_clip_px: f64,
     /// Fewest measured keypoints accepted.
     pub min_measured: usize,
+    /// Depth across an unmeasured stretch between two measured ones: cubic Hermite with the
+    /// slopes of both sides (true) or linear (false).
+    pub hermite_gaps: bool,
 }
 
 impl Default for ReliabilityConfig {
@@ -52,6 +55,7 @@ impl Default for ReliabilityConfig {
             reliability_sigma_px: 1.5,
             reliability_clip_px: 6.0,
             min_measured: 6,
+            hermite_gaps: true,
         }
     }
 }
@@ -111,6 +115,8 @@ pub fn regions(kps: &[Keypoint2], cam: &RectifiedCamera, cfg: &ReliabilityConfig
         .collect();
     let mut lo = 0usize;
     let mut hi = 0usize;
+    // signed depth slope dz/ds (per path pixel) of the local line at each measured keypoint
+    let mut slope_at = vec![0.0; kps.len()];
     for (m, &i) in measured.iter().enumerate() {
         let (s, z, sz) = zs[m];
         while zs[lo].0 < s - cfg.line_window_px {
@@ -120,7 +126,9 @@ pub fn regions(kps: &[Keypoint2], cam: &RectifiedCamera, cfg: &ReliabilityConfig
             hi += 1;
         }
         let nb: Vec<(f64, f64, f64)> = zs[lo..hi].iter().map(|p| (p.0, p.1, 1.0 / (p.2 * p.2).max(1e-18))).collect();
-        let (resid, slope) = line_at(&nb, s).map(|(l, b)| ((l - z).abs(), b.abs())).unwrap_or((0.0, 0.0));
+        let (resid, signed) = line_at(&nb, s).map(|(l, b)| ((l - z).abs(), b)).unwrap_or((0.0, 0.0));
+        let slope = signed.abs();
+        slope_at[i] = signed;
         let eps = (cfg.residual_factor * resid).max(cfg.noise_floor_sigmas * sz) + slope * cfg.pixel_bound;
         let r = &mut out[i];
         r.z = z;
@@ -149,9 +157,22 @@ pub fn regions(kps: &[Keypoint2], cam: &RectifiedCamera, cfg: &ReliabilityConfig
             (Some(a), Some(b)) => {
                 let (ra, rb) = (out[a], out[b]);
                 let t = if rb.path_pos > ra.path_pos { (s - ra.path_pos) / (rb.path_pos - ra.path_pos) } else { 0.5 };
-                let z = ra.z + t * (rb.z - ra.z);
+                let linear = ra.z + t * (rb.z - ra.z);
                 let half = (ra.z_upper - ra.z).max(rb.z_upper - rb.z);
-                (z, half, (s - ra.path_pos).min(rb.path_pos - s))
+                let dist_px = (s - ra.path_pos).min(rb.path_pos - s);
+                let z = if cfg.hermite_gaps {
+                    // cubic Hermite with the depth slopes of both sides (a fold whose bottom is
+                    // hidden from stereo keeps the trend of its arms), kept within the growth
+                    // of the bound
+                    let span = rb.path_pos - ra.path_pos;
+                    let (t2, t3) = (t * t, t * t * t);
+                    let h = (2.0 * t3 - 3.0 * t2 + 1.0) * ra.z + (t3 - 2.0 * t2 + t) * span * slope_at[a] + (-2.0 * t3 + 3.0 * t2) * rb.z + (t3 - t2) * span * slope_at[b];
+                    let room = 0.5 * cfg.max_depth_slope * dist_px * linear / cam.fx;
+                    linear + (h - linear).clamp(-room, room)
+                } else {
+                    linear
+                };
+                (z, half, dist_px)
             }
             (Some(a), None) | (None, Some(a)) => {
                 let ra = out[a];
@@ -212,6 +233,29 @@ mod tests {
         // bounds contain the estimate and grow away from the last measurement
         assert!(regs.iter().all(|r| r.z_lower <= r.z && r.z <= r.z_upper));
         assert!(width(&regs[290]) > width(&regs[210]));
+    }
+
+    #[test]
+    fn a_hidden_fold_keeps_the_depth_trend_of_its_arms() {
+        // depth rises along the path to a fold at s = 110 and falls after it (a V in depth);
+        // the rows over the fold (s in 100..120) give no disparity
+        let c = cam();
+        let truth = |s: f64| 10.0 + 0.02 * (110.0 - (s - 110.0).abs());
+        let kps: Vec<Keypoint2> = (0..=220)
+            .map(|i| {
+                let s = i as f64;
+                let disparity = if (100..=120).contains(&i) && i != 100 && i != 120 { None } else { Some(c.disparity_from_depth(truth(s))) };
+                Keypoint2 { u: 300.0, v: s, disparity, disparity_sigma: 0.05, path_pos: s, row_sine: 1.0 }
+            })
+            .collect();
+        let at = |cfg: &ReliabilityConfig| regions(&kps, &c, cfg).unwrap()[110];
+        let linear = at(&ReliabilityConfig { hermite_gaps: false, ..Default::default() });
+        let hermite = at(&ReliabilityConfig::default());
+        let (t, lin) = (truth(110.0), truth(100.0));
+        assert!((linear.z - lin).abs() < 1e-6, "linear {}", linear.z);
+        // the arms' slopes carry the fold deeper, towards the truth, never past it
+        assert!(hermite.z > linear.z + 0.05 && hermite.z <= t + 1e-9, "hermite {} linear {} truth {t}", hermite.z, linear.z);
+        assert!(hermite.z_lower <= t && t <= hermite.z_upper);
     }
 
     #[test]

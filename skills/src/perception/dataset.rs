@@ -60,10 +60,6 @@ pub struct Published {
     pub length_error: Option<f64>,
     pub mean_curve_error: Option<f64>,
     pub max_curve_error: Option<f64>,
-    /// How far the projected ground truth lies from the thread seen in the left image
-    /// (largest distance, px, of 1000 points of the true curve to the nearest pixel of our
-    /// thread mask): a data check, since the comparison is only as good as the ground truth.
-    pub truth_offset_px: Option<f64>,
     pub reproj_left_mean: Option<f64>,
     pub reproj_left_max: Option<f64>,
     pub reproj_right_mean: Option<f64>,

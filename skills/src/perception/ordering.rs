@@ -268,9 +268,7 @@ impl Graph {
                         if !seen_pairs.insert((p.min(q), p.max(q))) {
                             continue;
                         }
-                        let e = edges.len();
                         edges.push(Edge { a: nid, b: other, pixels: vec![p, q], alive: true, tip: false });
-                        let _ = e;
                         continue;
                     }
                     let path = trace(p, q, &mut visited, &node_of);
@@ -530,22 +528,19 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
             let px = oriented(g, e, node);
             let skip = usize::from(last_px == px.first().copied());
             out.pixels.extend_from_slice(&px[skip..]);
-            if g.edges[e].tip && g.edges[e].a != g.edges[e].b {
-                // out to the fold and back: the walk resumes at the junction, heading away
-                // from the tip (the stem's pixels are not repeated: the spline bridges them)
-                let n = out.pixels.len();
-                let k = cfg.direction_length.min(n - 1).max(1);
-                let (a, b) = (out.pixels[n - 1 - k], out.pixels[n - 1]);
-                incoming = Some(unit(((a.0 - b.0) as f64, (a.1 - b.1) as f64)));
-                last_px = out.pixels.last().copied();
-                crossings.push(out.pixels.len());
-                continue;
-            }
             let n = out.pixels.len();
             let k = cfg.direction_length.min(n - 1).max(1);
             let (a, b) = (out.pixels[n - 1 - k], out.pixels[n - 1]);
-            incoming = Some(unit(((b.0 - a.0) as f64, (b.1 - a.1) as f64)));
+            let heading = unit(((b.0 - a.0) as f64, (b.1 - a.1) as f64));
             last_px = out.pixels.last().copied();
+            if g.edges[e].tip && g.edges[e].a != g.edges[e].b {
+                // out to the fold and back: the walk resumes at the junction, heading away
+                // from the tip (the stem's pixels are not repeated: the spline bridges them)
+                incoming = Some((-heading.0, -heading.1));
+                crossings.push(n);
+                continue;
+            }
+            incoming = Some(heading);
             let ed = &g.edges[e];
             node = if ed.a == node { ed.b } else { ed.a };
             if ed.a == ed.b {

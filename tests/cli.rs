@@ -122,3 +122,31 @@ fn ctrl_c_halts_the_tree_and_runs_cleanup_before_exit() {
     let cleaned = text.lines().any(|l| l.contains("retract") && l.contains("\"status\":\"success\""));
     assert!(halted && cleaned, "{text}");
 }
+
+#[test]
+fn eval_reconstruct_sim_prints_a_table_and_writes_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("sim.json");
+    let (code, out, err) = reel(&["eval", "reconstruct-sim", "--scene", "scenes/medium-7.yaml", "--noise", "0,5", "--quiet", "--json", json.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("medium-7") && out.contains("summary: 2 cases, 0 failed"), "{out}");
+    let rows: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for r in rows {
+        assert_eq!(r["ok"], true, "{r}");
+        let mean = r["mean_curve_error_mm"].as_f64().unwrap();
+        assert!(mean > 0.0 && mean < 2.0, "{r}");
+    }
+    assert_eq!(rows[1]["noise_std"], 5.0);
+}
+
+#[test]
+fn eval_reconstruct_sim_rejects_bad_input_by_name() {
+    let (code, _, err) = reel(&["eval", "reconstruct-sim", "--scene", "scenes/medium-7.yaml", "--noise", "1,-2"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--noise") && err.contains("-2"), "{err}");
+    let (code, _, err) = reel(&["eval", "reconstruct-sim", "--scene", "tests/data/no-such-scene.yaml"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no-such-scene.yaml") && err.contains("No such file"), "{err}");
+}

@@ -2,7 +2,7 @@
 //! `REEL_IMAGE=blend1_1 cargo test -p reel-skills --test reconstruct_debug -- --ignored --nocapture`;
 //! `REEL_DUMP=file.csv` writes the fitted curve's pixels and the keypoints for an overlay,
 //! `REEL_ROWS=v0,v1,u0,u1` prints the keypoints in a window, and `skeleton_window` with
-//! `REEL_WIN=x0,y0,x1,y1` draws mask, skeleton and keypoints as text).
+//! `REEL_WIN=x0,y0,x1,y1` draws mask, skeleton and keypoints as text; `REEL_CONFIG` a config).
 
 use std::path::PathBuf;
 
@@ -11,6 +11,11 @@ use reel_skills::geometry::spline::BSpline;
 use reel_skills::perception::dataset::{DatasetItem, discover};
 use reel_skills::perception::npy::read_npy;
 use reel_skills::perception::{Calibration, ReconstructConfig, Reconstructor, StereoPair, ThreadHints};
+
+/// `REEL_CONFIG=file.yaml` overrides the default configuration.
+fn config() -> ReconstructConfig {
+    std::env::var("REEL_CONFIG").map(|p| ReconstructConfig::from_file(p).unwrap()).unwrap_or_default()
+}
 
 fn dataset() -> Option<PathBuf> {
     if let Ok(p) = std::env::var("REEL_DATASET") {
@@ -35,7 +40,7 @@ fn diagnose_one_image() {
     let (cam0, _) = calib.rectification().unwrap();
     let (gt0, gt1) = (gt.eval(0.0), gt.eval(1.0));
     use opencv::prelude::*;
-    let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+    let rec = Reconstructor::new(config()).unwrap();
     {
         use reel_skills::perception::segmentation::{Segmenter, ThresholdSegmenter};
         let sg = ThresholdSegmenter::default();
@@ -145,7 +150,7 @@ fn thread_cpu_ns() -> Option<u64> {
 fn cpu_time_per_pair() {
     let Some(dir) = dataset() else { return };
     let _ = opencv::core::set_num_threads(1);
-    let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+    let rec = Reconstructor::new(config()).unwrap();
     let sim = dir.join("simulated");
     let real = dir.join("real");
     let cases = [
@@ -188,7 +193,7 @@ fn skeleton_window() {
     let DatasetItem::Simulated { image, calibration, .. } = item else { panic!("simulated only") };
     let calib = Calibration::from_opencv_yaml(calibration).unwrap();
     let pair = StereoPair::from_side_by_side_file(image).unwrap();
-    let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+    let rec = Reconstructor::new(config()).unwrap();
     let est = rec.reconstruct_thread(&pair, &calib, &ThreadHints::default()).unwrap();
     use opencv::prelude::*;
     let (skel, _) = reel_skills::perception::ordering::skeletonize(&est.left_mask).unwrap();
@@ -203,4 +208,32 @@ fn skeleton_window() {
         }
         println!("{line}");
     }
+}
+
+/// Real pair: the 200 reprojected curve points of the published metric, left and right, with
+/// the keypoints (`REEL_IMAGE=2_59 REEL_DUMP=file.csv`).
+#[test]
+#[ignore = "diagnostics, run by hand"]
+fn dump_real_pair() {
+    let Some(dir) = dataset() else { return };
+    let want = std::env::var("REEL_IMAGE").unwrap_or_else(|_| "2_59".into());
+    let items = discover(&dir).unwrap();
+    let item = items.iter().find(|i| i.name() == want).expect("image");
+    let DatasetItem::Real { left, right, calibration, .. } = item else { panic!("real only") };
+    let calib = Calibration::from_opencv_yaml(calibration).unwrap();
+    let pair = StereoPair::from_files(left, right).unwrap();
+    let rec = Reconstructor::new(config()).unwrap();
+    let est = rec.reconstruct_thread(&pair, &calib, &ThreadHints::default()).unwrap();
+    let mut out = String::new();
+    for (_, p) in est.spline.sample_uniform_param(200) {
+        let (lu, lv) = est.camera.project_left(&p);
+        let (ru, rv) = est.camera.project_right(&p);
+        out.push_str(&format!("pt,{lu},{lv},{ru},{rv},{}\n", p.z));
+    }
+    for r in &est.regions {
+        out.push_str(&format!("kp,{},{},{},{}\n", r.u, r.v, r.z, r.measured as u8));
+    }
+    let path = std::env::var("REEL_DUMP").unwrap_or_else(|_| format!("/tmp/real_{want}.csv"));
+    std::fs::write(&path, out).unwrap();
+    println!("wrote {path}; length {:.3}", est.length);
 }

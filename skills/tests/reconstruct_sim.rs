@@ -1,94 +1,41 @@
 //! Thread reconstruction on the simulated dVRK's renders (issue 4, item 7): the scenes in
-//! scenes/, rendered with increasing image noise, reconstructed with the default
-//! configuration and compared with the simulator's ground-truth centreline (curve error as in
-//! the dataset README: mean of both directions, max of both directions, metres).
+//! scenes/, rendered with increasing camera noise (the simulator's own), reconstructed with
+//! config/reconstruct-sim.yaml and compared with the visible true centreline
+//! (`perception::sim_eval`; `reel eval reconstruct-sim` prints the same table).
 
-use nalgebra::Vector3;
-use reel_skills::geometry::spline::point_polyline_distance;
-use reel_skills::perception::segmentation::ThreadAppearance;
+use reel_skills::perception::sim_eval::evaluate_case;
 use reel_skills::perception::{Calibration, ReconstructConfig, Reconstructor, StereoPair, ThreadHints};
 use reel_skills::robot::sim::SimRobot;
+use reel_skills::robot::sim::scene::SceneConfig;
 
-fn curve_error(fit: &[Vector3<f64>], truth: &[Vector3<f64>]) -> (f64, f64) {
-    let a: Vec<f64> = fit.iter().map(|p| point_polyline_distance(p, truth)).collect();
-    let b: Vec<f64> = truth.iter().map(|p| point_polyline_distance(p, fit)).collect();
-    let mean = 0.5 * (a.iter().sum::<f64>() / a.len() as f64 + b.iter().sum::<f64>() / b.len() as f64);
-    (mean, a.iter().chain(&b).copied().fold(0.0, f64::max))
-}
-
-/// The simulator's thread is blue on pink tissue: the coloured-thread segmenter (OpenCV hue
-/// 0..180; blue ≈ 120) with a 3-px median on the mask, everything else default.
+/// The perception settings shipped for the simulator (blue thread on pink tissue), as
+/// `reel run` and `reel eval reconstruct-sim` use them.
 fn blue_thread_config() -> ReconstructConfig {
-    let mut c = ReconstructConfig::default();
-    c.segmentation.appearance = ThreadAppearance::Coloured { hue_min: 100.0, hue_max: 140.0, sat_min: 80.0, val_min: 30.0 };
-    c.segmentation.median_px = 3;
-    c
+    ReconstructConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/reconstruct-sim.yaml")).expect("config/reconstruct-sim.yaml")
 }
 
-/// Zero-mean Gaussian noise of `std` grey levels on an RGB8 buffer (Box–Muller, seeded).
-fn add_noise(rgb: &mut [u8], std: f64, seed: u64) {
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    for v in rgb.iter_mut() {
-        let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-12), rng.random::<f64>());
-        let n = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos() * std;
-        *v = (*v as f64 + n).round().clamp(0.0, 255.0) as u8;
-    }
-}
-
+/// Every scene at every noise level is reconstructed, and the error stays at the level reached
+/// (mean curve error to the visible centreline, mm; reached with seed 7: easy 0.60 clean,
+/// medium ≤ 0.56 at every level, hard 0.80 clean; noisy easy and occlusion are listed only).
 #[test]
 fn simulated_renders_error_against_noise() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
     let rec = Reconstructor::new(blue_thread_config()).unwrap();
-    let mut rows = Vec::new();
-    let mut easy_clean: Option<f64> = None;
-    for scene in ["easy-7.yaml", "medium-7.yaml", "hard-7.yaml"] {
-        let path = root.join(scene);
-        let robot = match SimRobot::from_scene_file(&path, 7) {
-            Ok(r) => r,
-            Err(e) => {
-                eprintln!("skipping {scene}: {e}");
-                continue;
-            }
-        };
-        let (frame, truth) = robot.render().expect("render");
-        let calib = Calibration::from_stereo_calibration(&truth.calibration);
-        // the visible part of the ground-truth centreline (segments seen in both images)
-        let c = &truth.centerline_camera_m;
-        let gt: Vec<Vector3<f64>> = (0..c.len())
-            .filter(|&i| {
-                let seg = |k: usize| truth.visible_left.get(k).copied().unwrap_or(false) && truth.visible_right.get(k).copied().unwrap_or(false);
-                (i > 0 && seg(i - 1)) || seg(i)
-            })
-            .map(|i| Vector3::new(c[i][0], c[i][1], c[i][2]))
-            .collect();
-        for noise in [0.0, 2.0, 5.0, 10.0] {
-            let mut f = frame.clone();
-            if noise > 0.0 {
-                add_noise(&mut f.left.rgb, noise, 1);
-                add_noise(&mut f.right.rgb, noise, 2);
-            }
-            let pair = StereoPair::from_frame(&f).expect("frame");
-            match rec.reconstruct_thread(&pair, &calib, &ThreadHints::default()) {
-                Ok(est) => {
-                    let pts: Vec<Vector3<f64>> = est.samples.iter().map(|s| s.position).collect();
-                    let (mean, max) = curve_error(&pts, &gt);
-                    if scene == "easy-7.yaml" && noise == 0.0 {
-                        easy_clean = Some(mean);
-                    }
-                    rows.push(format!("{scene:<14} noise σ={noise:>4.1}  mean {:6.2} mm  max {:6.2} mm  length {:6.1} mm (visible {:6.1} mm)", mean * 1e3, max * 1e3, est.length * 1e3, truth.visible_length_left_m * 1e3));
-                }
-                Err(e) => rows.push(format!("{scene:<14} noise σ={noise:>4.1}  failed: {e}")),
+    let mut bad = Vec::new();
+    for (scene, bounds) in [("easy-7", [2.0, f64::INFINITY, f64::INFINITY, f64::INFINITY]), ("medium-7", [1.0; 4]), ("hard-7", [1.5, 1.5, 1.5, 1.5])] {
+        let cfg = SceneConfig::from_file(&root.join(format!("{scene}.yaml"))).expect("scene");
+        for (noise, bound) in [0.0, 2.0, 5.0, 10.0].into_iter().zip(bounds) {
+            let r = evaluate_case(&rec, &cfg, scene, 7, noise, 0);
+            let mm = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.2}"));
+            eprintln!("{scene:<10} noise σ={noise:>4.1}  mean {} mm  max {} mm  length {} mm (visible {:.1} mm) {}", mm(r.mean_curve_error_mm), mm(r.max_curve_error_mm), mm(r.length_mm), r.visible_length_mm, r.failure.as_deref().unwrap_or("ok"));
+            match r.mean_curve_error_mm {
+                None => bad.push(format!("{scene} σ={noise}: failed: {:?}", r.failure)),
+                Some(m) if m > bound => bad.push(format!("{scene} σ={noise}: mean {m:.2} mm > {bound} mm")),
+                _ => {}
             }
         }
     }
-    for r in &rows {
-        eprintln!("{r}");
-    }
-    if let Some(m) = easy_clean {
-        // the easy scene without noise must be reconstructed to within a few millimetres
-        assert!(m < 0.005, "easy scene mean curve error {:.2} mm", m * 1e3);
-    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
 
 #[test]
@@ -107,10 +54,10 @@ fn dump_render() {
 #[ignore = "diagnostics"]
 fn diagnose_noisy_easy() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
-    let robot = SimRobot::from_scene_file(root.join("easy-7.yaml"), 7).unwrap();
-    let (mut frame, truth) = robot.render().unwrap();
-    add_noise(&mut frame.left.rgb, 5.0, 1);
-    add_noise(&mut frame.right.rgb, 5.0, 2);
+    let mut scene = SceneConfig::from_file(&root.join("easy-7.yaml")).unwrap();
+    scene.camera.noise_std = 5.0;
+    let robot = SimRobot::from_scene(scene, 7);
+    let (frame, truth) = robot.render().unwrap();
     let calib = Calibration::from_stereo_calibration(&truth.calibration);
     let rec = Reconstructor::new(blue_thread_config()).unwrap();
     let est = rec.reconstruct_thread(&StereoPair::from_frame(&frame).unwrap(), &calib, &ThreadHints::default()).unwrap();

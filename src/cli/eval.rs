@@ -3,12 +3,18 @@
 //! `reel eval reconstruct --dataset DIR [--json OUT] [--config FILE]` runs the thread
 //! reconstruction on every image of the thread-reconstruction dataset layout and prints a
 //! table beside the published figures, then a summary line (metrics: dataset README).
+//!
+//! `reel eval reconstruct-sim --scene FILE… [--noise 0,2,5,10] [--blur PX] [--seed N]
+//! [--config FILE] [--json OUT]` reconstructs the thread from the simulated dVRK's renders at
+//! each noise level and prints the curve error against the simulator's visible ground truth
+//! (issue 4, item 7; `perception::sim_eval`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use reel_skills::perception::ReconstructConfig;
 use reel_skills::perception::dataset::{DatasetReport, ImageResult, TRUTH_OFFSET_WARN_PX, evaluate_dataset};
+use reel_skills::perception::sim_eval::SimEvalResult;
 
 use super::{CliError, CmdResult};
 
@@ -29,6 +35,87 @@ pub enum EvalCommand {
         #[arg(long)]
         quiet: bool,
     },
+    /// Thread reconstruction on the simulated dVRK's renders against its ground truth, by image noise.
+    ReconstructSim {
+        /// Scene files (YAML), one or more.
+        #[arg(long, required = true)]
+        scene: Vec<PathBuf>,
+        /// Image noise σ in grey levels (0–255), comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "0,2,5,10")]
+        noise: Vec<f64>,
+        /// Box-blur radius of the renders (pixels).
+        #[arg(long, default_value_t = 0)]
+        blur: u32,
+        /// Seed of the scenes (same seed, same thread).
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
+        /// Perception settings (YAML); default: config/reconstruct-sim.yaml.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Write one JSON object per case to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn print_sim_table(rows: &[SimEvalResult]) {
+    println!("simulated dVRK renders: curve error to the visible true centreline (mm)");
+    println!("{:<16} {:>8} {:>5} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}  status", "scene", "noise σ", "blur", "mean", "max", "length", "visible", "min r", "ms");
+    for r in rows {
+        let status = r.failure.as_deref().map(|e| format!("failed: {e}")).unwrap_or_else(|| "ok".into());
+        println!(
+            "{:<16} {:>8.1} {:>5} {} {} {} {:>10.1} {} {:>8.1}  {status}",
+            r.scene,
+            r.noise_std,
+            r.blur_px,
+            f(r.mean_curve_error_mm, 9, 2),
+            f(r.max_curve_error_mm, 9, 2),
+            f(r.length_mm, 10, 1),
+            r.visible_length_mm,
+            f(r.min_reliability, 8, 2),
+            r.thread_ms
+        );
+    }
+    let ok: Vec<&SimEvalResult> = rows.iter().filter(|r| r.ok).collect();
+    let mean = ok.iter().filter_map(|r| r.mean_curve_error_mm).sum::<f64>() / ok.len().max(1) as f64;
+    println!("summary: {} cases, {} failed; mean curve error {:.2} mm over the reconstructed ones", rows.len(), rows.len() - ok.len(), mean);
+}
+
+fn reconstruct_sim(scenes: &[PathBuf], noise: &[f64], blur: u32, seed: u64, config: Option<&PathBuf>, json: Option<&PathBuf>, quiet: bool) -> CmdResult {
+    use reel_skills::robot::sim::scene::SceneConfig;
+    if let Some(bad) = noise.iter().find(|n| !(n.is_finite() && **n >= 0.0)) {
+        return Err(CliError::msg(format!("--noise: each level must be a non-negative number of grey levels, got {bad}")));
+    }
+    let cfg = load_config(config.unwrap_or(&PathBuf::from(super::run::SIM_PERCEPTION)))?;
+    let rec = reel_skills::perception::Reconstructor::new(cfg).map_err(|e| CliError::Other(Box::new(e)))?;
+    // every scene is read (and rejected with its file:line:col) before any work starts
+    let mut loaded = Vec::new();
+    for p in scenes {
+        let sc = SceneConfig::from_file(p).map_err(|e| CliError::Rendered(format!("error: {e}")))?;
+        let name = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| p.display().to_string());
+        loaded.push((name, sc));
+    }
+    let total = (loaded.len() * noise.len()) as u64;
+    let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(total) };
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let mut rows = Vec::new();
+    for (name, sc) in &loaded {
+        for &n in noise {
+            bar.set_message(format!("{name} σ={n}"));
+            rows.push(reel_skills::perception::sim_eval::evaluate_case(&rec, sc, name, seed, n, blur));
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    print_sim_table(&rows);
+    if let Some(out) = json {
+        let text = serde_json::to_string_pretty(&rows).map_err(|e| CliError::msg(format!("JSON: {e}")))?;
+        std::fs::write(out, text).map_err(|source| CliError::Write { path: out.display().to_string(), source })?;
+    }
+    Ok(if rows.iter().all(|r| r.ok) { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
 fn f(v: Option<f64>, w: usize, p: usize) -> String {
@@ -172,5 +259,6 @@ pub fn run(cmd: EvalCommand) -> CmdResult {
             }
             Ok(if report.summary.failures == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
         }
+        EvalCommand::ReconstructSim { scene, noise, blur, seed, config, json, quiet } => reconstruct_sim(&scene, &noise, blur, seed, config.as_ref(), json.as_ref(), quiet),
     }
 }

@@ -55,7 +55,7 @@ pub struct RunArgs {
 }
 
 /// The perception settings shipped for the simulator's renders.
-const SIM_PERCEPTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/reconstruct-sim.yaml");
+pub(super) const SIM_PERCEPTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/reconstruct-sim.yaml");
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {

@@ -10,10 +10,13 @@ pub mod calibration;
 pub mod error;
 pub mod ordering;
 pub mod pair;
+mod profile_disparity;
 pub mod reliability;
 pub mod segmentation;
 pub mod spline_fit;
+pub mod sim_eval;
 pub mod stereo_match;
+pub mod tip_disparity;
 
 pub use calibration::{Calibration, RectifiedCamera};
 pub use error::{CalibrationError, PerceptionError};

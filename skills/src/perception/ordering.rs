@@ -25,7 +25,7 @@ use super::error::{CvContext, PerceptionError};
 
 /// Parameters of the skeleton walk (pixels).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct OrderingConfig {
     /// Spurs (end point → junction) shorter than this are pruned.
     pub spur_length: usize,

@@ -25,7 +25,7 @@ use super::tissue::{self, TissueConfig, TissueEstimate};
 /// All parameters of the reconstruction (serde: every field optional, defaults documented
 /// in docs/perception.md).
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ReconstructConfig {
     pub segmentation: SegmentationConfig,
     pub ordering: OrderingConfig,
@@ -304,6 +304,17 @@ fn ms(t: Instant) -> f64 {
 mod tests {
     use super::*;
     use opencv::core::{self, Point, Scalar};
+
+    #[test]
+    fn a_misspelt_config_field_is_an_error_naming_it_and_its_place() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("perception.yaml");
+        std::fs::write(&path, "stereo:\n  tip_sigm: 0.2\n").unwrap();
+        let e = ReconstructConfig::from_file(&path).unwrap_err().to_string();
+        assert!(e.contains("perception.yaml") && e.contains("unknown field `tip_sigm`") && e.contains("tip_sigma") && e.contains("line 2 column 3"), "{e}");
+        std::fs::write(&path, "stereo:\n  tip_sigma: 0.2\n").unwrap();
+        assert_eq!(ReconstructConfig::from_file(&path).unwrap().stereo.tip_sigma, 0.2);
+    }
 
     fn calib(w: i32, h: i32) -> Calibration {
         Calibration {

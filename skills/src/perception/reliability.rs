@@ -22,7 +22,7 @@ use super::stereo_match::Keypoint2;
 
 /// Parameters of the regions.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ReliabilityConfig {
     /// The paper's factor on the line-fit residual (1.5).
     pub residual_factor: f64,

@@ -46,7 +46,7 @@ pub enum ThreadAppearance {
 
 /// Parameters of the classical segmenter (pixels and grey levels).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SegmentationConfig {
     pub appearance: ThreadAppearance,
     /// Side of the black-hat structuring element: larger than the thread is wide.

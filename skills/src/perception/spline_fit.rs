@@ -27,7 +27,7 @@ use super::reliability::Region;
 
 /// Parameters of the fit.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SplineFitConfig {
     /// One control point per this many pixels of thread (bounded below and above).
     pub control_spacing_px: f64,

@@ -7,13 +7,13 @@
 //! chosen by dynamic programming along the thread so that disparity varies smoothly (a thread
 //! is continuous in depth), which resolves rows where the right image shows several strands.
 //! Where the thread runs nearly along the rows, rows carry no depth (epipolar ambiguity): those
-//! keypoints keep their 2D position (column centroid). There a second pass registers the
-//! thread's height profile instead: within a window along the thread, the right image's
-//! column centroids v_R(x) must equal the left ones shifted by the disparity,
-//! v_R(u_k − d) = v_k, solved for d by a 1D search with parabolic refinement; its σ_d follows
-//! from the profile slopes (σ_d² = 2σ_v² / Σ (dv/du)²), so straight horizontal stretches, where
-//! the disparity is unobservable, are rejected and stay without depth (their depth is bounded
-//! later by the reliability regions). Depth: z = f·b / d (calibration module).
+//! keypoints keep their 2D position (column centroid), and their disparity comes from the
+//! thread's height profile instead: the right image's column centroids v_R(x) must satisfy
+//! v_R(u_k − d_k) = v_k, fitted for all of them at once with the row matches and a smoothness
+//! prior along the path (`profile_disparity`); keypoints where the profile is flat, so the
+//! disparity is unobservable, stay without depth (their depth is bounded
+//! later by the reliability regions). At the path's ends, where a shallow strand ends, the tips'
+//! positions give the disparity (`tip_disparity`). Depth: z = f·b / d (calibration module).
 
 use opencv::core::Mat;
 use opencv::prelude::*;
@@ -24,7 +24,7 @@ use super::segmentation::Segmentation;
 
 /// Parameters of the matcher (pixels).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct StereoMatchConfig {
     /// Smallest and largest disparity searched (pixels).
     pub min_disparity: f64,
@@ -42,14 +42,18 @@ pub struct StereoMatchConfig {
     pub crossing_exclusion: f64,
     /// Steps used for the tangent of the path.
     pub tangent_half_window: usize,
-    /// Half-window (pixels along the thread) of the profile registration of shallow parts.
+    /// Half-window (pixels along the thread) over which the height profile must determine a
+    /// shallow keypoint's disparity (`profile_disparity`).
     pub shallow_window_px: f64,
-    /// Largest accepted disparity σ (pixels) of a shallow-part registration.
+    /// Largest accepted disparity σ (pixels) from the height profile.
     pub shallow_max_sigma: f64,
     /// A row run whose centroid is farther than this from the path pixel gives no row keypoint.
     pub max_run_offset_px: f64,
     /// Runs with another run closer than this gap (pixels of background) give no disparity.
     pub min_run_gap: i32,
+    /// σ (pixels) of the disparity from the tips at shallow ends (`tip_disparity`); ≤ 0: the
+    /// tips are not matched.
+    pub tip_sigma: f64,
 }
 
 impl Default for StereoMatchConfig {
@@ -67,6 +71,7 @@ impl Default for StereoMatchConfig {
             shallow_max_sigma: 0.5,
             max_run_offset_px: 2.0,
             min_run_gap: 3,
+            tip_sigma: 0.3,
         }
     }
 }
@@ -120,7 +125,7 @@ fn row_runs(mask: &[u8], weight: &[f32]) -> Vec<Run> {
     out
 }
 
-struct Img<'a> {
+pub(super) struct Img<'a> {
     mask: &'a Mat,
     weight: &'a Mat,
 }
@@ -300,17 +305,50 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
         tracing::debug!(keypoints = items.len(), rows, with_candidates = with, chosen, "row matching");
     }
     let mut kps: Vec<Keypoint2> = items.into_iter().map(|it| it.kp).collect();
-    register_shallow(&mut kps, &r, cfg, min_sine)?;
+    if cfg.tip_sigma > 0.0 {
+        match_tips(&mut kps, px, left, right, cfg, min_sine)?;
+    }
+    super::profile_disparity::fit_profile_disparities(&mut kps, &ColumnProfiles::new(&r)?, cfg);
     Ok(kps)
 }
 
+/// The two ends of the path, where the thread is shallow there: disparity from the tips
+/// (`tip_disparity`), as a measurement of σ `tip_sigma`.
+fn match_tips(kps: &mut [Keypoint2], px: &[(i32, i32)], left: &Segmentation, right: &Segmentation, cfg: &StereoMatchConfig, min_sine: f64) -> Result<(), PerceptionError> {
+    let (n, m) = (px.len(), kps.len());
+    let k = (2 * cfg.tangent_half_window).max(2).min(n - 1);
+    for at_start in [true, false] {
+        let (end, inner, ki) = if at_start { (px[0], px[k], 0) } else { (px[n - 1], px[n - 1 - k], m - 1) };
+        let (tx, ty) = ((end.0 - inner.0) as f64, (end.1 - inner.1) as f64);
+        let tn = tx.hypot(ty);
+        if tn < 1.0 || (ty / tn).abs() >= min_sine || kps[ki].disparity.is_some() {
+            continue;
+        }
+        // the nearest measured disparity from this end
+        let guess = if at_start { kps.iter().find_map(|k| k.disparity) } else { kps.iter().rev().find_map(|k| k.disparity) };
+        let Some(guess) = guess else { continue };
+        let y = kps[ki].v.round() as i32;
+        if let Some(d) = super::tip_disparity::tip_disparity(&left.mask, &left.weight, &right.mask, &right.weight, end.0, y, tx.signum() as i32, guess, 3.0)? {
+            kps[ki].disparity = Some(d);
+            kps[ki].disparity_sigma = cfg.tip_sigma;
+        }
+    }
+    Ok(())
+}
+
 /// Weighted centroids of the vertical thread runs of every column of an image.
-struct ColumnProfiles {
+pub(super) struct ColumnProfiles {
     cols: Vec<Vec<f64>>,
 }
 
 impl ColumnProfiles {
-    fn new(img: &Img) -> Result<Self, PerceptionError> {
+    /// Profiles from given centroids per column (tests).
+    #[cfg(test)]
+    pub(super) fn from_columns(cols: Vec<Vec<f64>>) -> Self {
+        Self { cols }
+    }
+
+    pub(super) fn new(img: &Img) -> Result<Self, PerceptionError> {
         let (h, w) = (img.mask.rows(), img.mask.cols() as usize);
         let mut on = vec![false; w];
         let mut acc = vec![(0.0f64, 0.0f64); w]; // (Σw, Σw·y) of the open run
@@ -343,136 +381,11 @@ impl ColumnProfiles {
         Ok(Self { cols })
     }
 
-    fn near(&self, x: i32, v: f64, search: f64) -> Option<f64> {
+    /// The centroid of column x nearest to `v`, within `search`.
+    pub(super) fn near(&self, x: i32, v: f64, search: f64) -> Option<f64> {
         let c = self.cols.get(usize::try_from(x).ok()?)?;
         c.iter().copied().filter(|&y| (y - v).abs() <= search).min_by(|a, b| (a - v).abs().total_cmp(&(b - v).abs()))
     }
-}
-
-/// Disparity of shallow keypoints by registering height profiles (see the module doc).
-fn register_shallow(kps: &mut [Keypoint2], r: &Img, cfg: &StereoMatchConfig, min_sine: f64) -> Result<(), PerceptionError> {
-    let prof = ColumnProfiles::new(r)?;
-    let n = kps.len();
-    let measured: Vec<usize> = (0..n).filter(|&i| kps[i].disparity.is_some()).collect();
-    if measured.is_empty() {
-        return Ok(());
-    }
-    let orig: Vec<Option<f64>> = kps.iter().map(|k| k.disparity).collect();
-    let sorted = kps.windows(2).all(|w| w[0].path_pos <= w[1].path_pos);
-    let mut out = kps.to_vec();
-    let mut mi = 0usize;
-    for i in 0..n {
-        if orig[i].is_some() || kps[i].row_sine >= min_sine && kps[i].disparity_sigma.is_finite() {
-            continue;
-        }
-        let s = kps[i].path_pos;
-        while mi + 1 < measured.len() && kps[measured[mi + 1]].path_pos <= s {
-            mi += 1;
-        }
-        // guess: interpolate between the measured neighbours along the path
-        let a = measured[mi];
-        let b = measured.get(mi + 1).copied();
-        let guess = match b {
-            Some(b) if kps[a].path_pos <= s && kps[b].path_pos > kps[a].path_pos => {
-                let t = (s - kps[a].path_pos) / (kps[b].path_pos - kps[a].path_pos);
-                orig[a].unwrap_or(0.0) * (1.0 - t) + orig[b].unwrap_or(0.0) * t
-            }
-            _ => orig[a].unwrap_or(0.0),
-        };
-        // window of 2D keypoints around i
-        let near_s = |k: &&Keypoint2| (k.path_pos - s).abs() <= cfg.shallow_window_px;
-        let win: Vec<(f64, f64)> = if sorted {
-            // keypoints are in path order: the window lies in one contiguous range (taken a
-            // pixel wider, then the same test, so rounding cannot drop a keypoint)
-            let lo = kps.partition_point(|k| k.path_pos < s - cfg.shallow_window_px - 1.0);
-            kps[lo..].iter().take_while(|k| k.path_pos <= s + cfg.shallow_window_px + 1.0).filter(near_s).map(|k| (k.u, k.v)).collect()
-        } else {
-            kps.iter().filter(near_s).map(|k| (k.u, k.v)).collect()
-        };
-        if win.len() < 5 {
-            continue;
-        }
-        // slopes of the left profile, for σ_d
-        let mut slope2 = 0.0;
-        for w in win.windows(2) {
-            let du = w[1].0 - w[0].0;
-            if du.abs() > 1e-6 {
-                slope2 += ((w[1].1 - w[0].1) / du).powi(2);
-            }
-        }
-        let sigma = cfg.centroid_sigma * std::f64::consts::SQRT_2 / slope2.max(1e-12).sqrt();
-        if sigma > cfg.shallow_max_sigma {
-            continue;
-        }
-        let step = 0.1;
-        let d_lo = (guess - 2.0).max(cfg.min_disparity);
-        let d_hi = guess + 2.0;
-        // the profile lookups of each window point over the columns the search can reach
-        // (the same values as calling `near` for every trial disparity)
-        let cache: Vec<(i32, Vec<Option<f64>>)> = win
-            .iter()
-            .map(|&(u, v)| {
-                let base = (u - d_hi).floor() as i32 - 1;
-                let top = (u - d_lo).floor() as i32 + 2;
-                (base, (base..=top).map(|x| prof.near(x, v, 3.0)).collect())
-            })
-            .collect();
-        let lookup = |j: usize, x: i32, v: f64| -> Option<f64> {
-            let (base, vals) = &cache[j];
-            match usize::try_from(x - *base).ok().and_then(|k| vals.get(k)) {
-                Some(val) => *val,
-                None => prof.near(x, v, 3.0),
-            }
-        };
-        let cost = |d: f64| -> Option<f64> {
-            let mut c = 0.0;
-            let mut cnt = 0usize;
-            for (j, &(u, v)) in win.iter().enumerate() {
-                let x = u - d;
-                let x0 = x.floor() as i32;
-                let f = x - x0 as f64;
-                let (Some(v0), Some(v1)) = (lookup(j, x0, v), lookup(j, x0 + 1, v)) else { continue };
-                let vr = v0 * (1.0 - f) + v1 * f;
-                c += (vr - v).powi(2);
-                cnt += 1;
-            }
-            if cnt * 4 >= win.len() * 3 { Some(c / cnt as f64) } else { None }
-        };
-        let mut best: Option<(f64, f64)> = None;
-        let mut costs = Vec::new();
-        let mut d = d_lo;
-        while d <= d_hi {
-            let c = cost(d);
-            costs.push((d, c));
-            if let Some(c) = c
-                && best.is_none_or(|b| c < b.1)
-            {
-                best = Some((d, c));
-            }
-            d += step;
-        }
-        let Some((bd, bc)) = best else { continue };
-        if bc > (3.0 * cfg.centroid_sigma).powi(2) + 0.05 {
-            continue;
-        }
-        // parabolic refinement
-        let k = costs.iter().position(|c| c.0 == bd).unwrap_or(0);
-        let mut dref = bd;
-        if k > 0 && k + 1 < costs.len()
-            && let (Some(cm), Some(cp)) = (costs[k - 1].1, costs[k + 1].1)
-        {
-            let den = cm - 2.0 * bc + cp;
-            if den > 1e-12 {
-                dref = bd + 0.5 * step * (cm - cp) / den;
-            }
-        } else {
-            continue; // minimum at the edge of the search range
-        }
-        out[i].disparity = Some(dref);
-        out[i].disparity_sigma = sigma;
-    }
-    kps.copy_from_slice(&out);
-    Ok(())
 }
 
 #[cfg(test)]

@@ -19,7 +19,7 @@ use super::reconstructor::ThreadEstimate;
 
 /// Parameters of the tissue reconstruction.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct TissueConfig {
     /// Disparity search range in full-resolution pixels (SGBM).
     pub min_disparity: i32,

@@ -387,7 +387,7 @@ impl Default for SimConfig {
 /// Why a scene could not be loaded. Displays as `file:line:col: message`.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
-    #[error("cannot read scene `{path}`")]
+    #[error("cannot read scene `{path}`: {source}")]
     Read { path: String, #[source] source: std::io::Error },
     #[error("{file}:{line}:{col}: {message}")]
     Invalid { file: String, line: usize, col: usize, message: String },

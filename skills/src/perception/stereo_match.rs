@@ -54,6 +54,9 @@ pub struct StereoMatchConfig {
     /// σ (pixels) of the disparity from the tips at shallow ends (`tip_disparity`); ≤ 0: the
     /// tips are not matched.
     pub tip_sigma: f64,
+    /// Path end keypoints whose right-image point is off the right mask are dropped, up to this
+    /// many pixels of path from each end (`trim_ends_to_right_view`); ≤ 0: none.
+    pub end_trim_px: f64,
 }
 
 impl Default for StereoMatchConfig {
@@ -72,6 +75,7 @@ impl Default for StereoMatchConfig {
             max_run_offset_px: 2.0,
             min_run_gap: 3,
             tip_sigma: 0.3,
+            end_trim_px: 10.0,
         }
     }
 }
@@ -309,6 +313,43 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
         match_tips(&mut kps, px, left, right, cfg, min_sine)?;
     }
     super::profile_disparity::fit_profile_disparities(&mut kps, &ColumnProfiles::new(&r)?, cfg);
+    trim_ends_to_right_view(kps, &right.mask, cfg.end_trim_px)
+}
+
+/// The thread's ends as both views see them: keypoints at either end of the path whose point
+/// in the right image, (u − d, v) with d their own disparity or the nearest measured one, is
+/// off the right mask (no mask pixel in its 3×3 neighbourhood) are dropped, up to `max_px` of
+/// path from each end. A left mask that runs a pixel or two past the right one at an end (the
+/// two segmentations differ there) would otherwise put the end where only one view has thread.
+fn trim_ends_to_right_view(mut kps: Vec<Keypoint2>, right: &Mat, max_px: f64) -> Result<Vec<Keypoint2>, PerceptionError> {
+    if max_px <= 0.0 || kps.len() < 3 {
+        return Ok(kps);
+    }
+    let (w, h) = (right.cols(), right.rows());
+    let on_right = |u: f64, v: f64| -> Result<bool, PerceptionError> {
+        let (x, y) = (u.round() as i32, v.round() as i32);
+        for yy in (y - 1).max(0)..=(y + 1).min(h - 1) {
+            for xx in (x - 1).max(0)..=(x + 1).min(w - 1) {
+                if *right.at_2d::<u8>(yy, xx).stage("trim ends")? != 0 {
+                    return Ok(true);
+                }
+            }
+        }
+        Ok(false)
+    };
+    let Some(first_d) = kps.iter().find_map(|k| k.disparity) else { return Ok(kps) };
+    let last_d = kps.iter().rev().find_map(|k| k.disparity).unwrap_or(first_d);
+    let (p0, p1) = (kps[0].path_pos, kps[kps.len() - 1].path_pos);
+    let mut lo = 0;
+    while lo + 2 < kps.len() && kps[lo].path_pos - p0 <= max_px && !on_right(kps[lo].u - kps[lo].disparity.unwrap_or(first_d), kps[lo].v)? {
+        lo += 1;
+    }
+    let mut hi = kps.len();
+    while hi > lo + 2 && p1 - kps[hi - 1].path_pos <= max_px && !on_right(kps[hi - 1].u - kps[hi - 1].disparity.unwrap_or(last_d), kps[hi - 1].v)? {
+        hi -= 1;
+    }
+    kps.truncate(hi);
+    kps.drain(..lo);
     Ok(kps)
 }
 
@@ -391,6 +432,24 @@ impl ColumnProfiles {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ends_only_the_left_view_has_are_trimmed() {
+        use opencv::core::{CV_8U, Scalar};
+        // right mask: row 20, x 10..=40; left keypoints on row 20 at u 15..=55 with d = 5, so
+        // the left end u > 46 has no right thread (the right strand ends at x = 40)
+        let mut right = Mat::new_rows_cols_with_default(40, 80, CV_8U, Scalar::all(0.0)).unwrap();
+        for x in 10..=40 {
+            *right.at_2d_mut::<u8>(20, x).unwrap() = 255;
+        }
+        let kps: Vec<Keypoint2> = (15..=55).map(|u| Keypoint2 { u: u as f64, v: 20.0, disparity: (u <= 40).then_some(5.0), disparity_sigma: 0.1, path_pos: (u - 15) as f64, row_sine: 1.0 }).collect();
+        let kept = trim_ends_to_right_view(kps.clone(), &right, 10.0).unwrap();
+        assert_eq!(kept.first().unwrap().u, 15.0);
+        assert_eq!(kept.last().unwrap().u, 46.0, "x = 46 − 5 = 41 is next to the right strand");
+        // at most max_px of path from an end is trimmed
+        let kept = trim_ends_to_right_view(kps, &right, 4.0).unwrap();
+        assert_eq!(kept.last().unwrap().u, 50.0);
+    }
 
     #[test]
     fn run_centroids_are_subpixel() {

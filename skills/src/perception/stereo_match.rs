@@ -11,9 +11,10 @@
 //! thread's height profile instead: the right image's column centroids v_R(x) must satisfy
 //! v_R(u_k − d_k) = v_k, fitted for all of them at once with the row matches and a smoothness
 //! prior along the path (`profile_disparity`); keypoints where the profile is flat, so the
-//! disparity is unobservable, stay without depth (their depth is bounded
-//! later by the reliability regions). At the path's ends, where a shallow strand ends, the tips'
-//! positions give the disparity (`tip_disparity`). Depth: z = f·b / d (calibration module).
+//! disparity is unobservable, stay without depth (the reliability regions bound it later). At
+//! the path's ends, where a shallow strand ends, the tips' positions give the disparity
+//! (`tip_disparity`), and end keypoints the right view does not see are dropped. Depth:
+//! z = f·b / d (calibration module).
 
 use opencv::core::Mat;
 use opencv::prelude::*;
@@ -357,6 +358,9 @@ fn trim_ends_to_right_view(mut kps: Vec<Keypoint2>, right: &Mat, max_px: f64) ->
 /// (`tip_disparity`), as a measurement of σ `tip_sigma`.
 fn match_tips(kps: &mut [Keypoint2], px: &[(i32, i32)], left: &Segmentation, right: &Segmentation, cfg: &StereoMatchConfig, min_sine: f64) -> Result<(), PerceptionError> {
     let (n, m) = (px.len(), kps.len());
+    if n < 2 || m == 0 {
+        return Ok(());
+    }
     let k = (2 * cfg.tangent_half_window).max(2).min(n - 1);
     for at_start in [true, false] {
         let (end, inner, ki) = if at_start { (px[0], px[k], 0) } else { (px[n - 1], px[n - 1 - k], m - 1) };

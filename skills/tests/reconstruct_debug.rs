@@ -211,7 +211,9 @@ fn skeleton_window() {
 }
 
 /// Real pair: the 200 reprojected curve points of the published metric, left and right, with
-/// the keypoints (`REEL_IMAGE=2_59 REEL_DUMP=file.csv`).
+/// the keypoints (`REEL_IMAGE=2_59 REEL_DUMP=file.csv`), and how much the metric's means move
+/// when the whole curve is translated by a random sub-pixel offset (uniform in ±0.5 px, 400
+/// seeded draws): the metric's sensitivity to where inside the pixels the curve falls.
 #[test]
 #[ignore = "diagnostics, run by hand"]
 fn dump_real_pair() {
@@ -236,4 +238,21 @@ fn dump_real_pair() {
     let path = std::env::var("REEL_DUMP").unwrap_or_else(|_| format!("/tmp/real_{want}.csv"));
     std::fs::write(&path, out).unwrap();
     println!("wrote {path}; length {:.3}", est.length);
+    use rand::{Rng, SeedableRng};
+    use reel_skills::perception::dataset::{reprojection, thread_pixels};
+    let pts: Vec<nalgebra::Vector3<f64>> = est.spline.sample_uniform_param(200).into_iter().map(|x| x.1).collect();
+    for (side, img, proj) in [("left", &pair.left, 0), ("right", &pair.right, 1)] {
+        let tree = thread_pixels(img).unwrap();
+        let uv: Vec<(f64, f64)> = pts.iter().map(|p| if proj == 0 { est.camera.project_left(p) } else { est.camera.project_right(p) }).collect();
+        let (ours, _) = reprojection(&tree, &uv);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let mut means: Vec<f64> = (0..400)
+            .map(|_| {
+                let (du, dv) = (rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5));
+                reprojection(&tree, &uv.iter().map(|&(u, v)| (u + du, v + dv)).collect::<Vec<_>>()).0
+            })
+            .collect();
+        means.sort_by(f64::total_cmp);
+        println!("{side}: mean {ours:.3}; translated by U(±0.5 px): min {:.3}, 5th–95th percentile {:.3}–{:.3}, median {:.3}", means[0], means[20], means[379], means[200]);
+    }
 }

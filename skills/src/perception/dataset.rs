@@ -284,8 +284,9 @@ fn truth_offset(truth: &BSpline, mask: &Mat, cam: &super::calibration::Rectified
     Ok(worst)
 }
 
-/// Thread pixels (grey ≤ 250) of an image, as a 2-D kd-tree.
-fn thread_pixels(img: &Mat) -> Result<kiddo::ImmutableKdTree<f64, 2>, PerceptionError> {
+/// Thread pixels (grey ≤ 250) of an image, as a 2-D kd-tree (the published reprojection
+/// metric's pixel set).
+pub fn thread_pixels(img: &Mat) -> Result<kiddo::ImmutableKdTree<f64, 2>, PerceptionError> {
     let mut g = Mat::default();
     opencv::imgproc::cvt_color_def(img, &mut g, opencv::imgproc::COLOR_BGR2GRAY).stage("reprojection grey")?;
     let mut pts = Vec::new();
@@ -302,7 +303,9 @@ fn thread_pixels(img: &Mat) -> Result<kiddo::ImmutableKdTree<f64, 2>, Perception
     kiddo::ImmutableKdTree::new_from_slice(&pts).map_err(|e| PerceptionError::NoThread { reason: format!("pixel index: {e:?}") })
 }
 
-fn reprojection(tree: &kiddo::ImmutableKdTree<f64, 2>, pts: &[(f64, f64)]) -> (f64, f64) {
+/// Published reprojection error of image points: (mean, max) distance to the nearest thread
+/// pixel centre of `tree` ([`thread_pixels`]).
+pub fn reprojection(tree: &kiddo::ImmutableKdTree<f64, 2>, pts: &[(f64, f64)]) -> (f64, f64) {
     let d: Vec<f64> = pts.iter().map(|&(u, v)| tree.query(&[u, v]).nearest_one::<kiddo::SquaredEuclidean<f64>>().execute().distance.sqrt()).collect();
     (d.iter().sum::<f64>() / d.len().max(1) as f64, d.iter().copied().fold(0.0, f64::max))
 }

@@ -1,6 +1,8 @@
 # Perception settings for the simulated dVRK's renders: a blue thread on pink tissue
-# (OpenCV hue 0..180; blue is about 120). Every other setting keeps its default
+# (OpenCV hue 0..180; blue is about 120). Saturation ≥ 100: the instrument shaft is a
+# blue-grey of saturation ≈ 77 (median), the thread ≥ 122 (5th percentile), and with camera
+# noise a threshold of 80 let the shaft speckle into the mask. Every other setting keeps its default
 # (docs/perception.md lists them).
 segmentation:
-  appearance: {kind: coloured, hue_min: 100, hue_max: 140, sat_min: 80, val_min: 30}
+  appearance: {kind: coloured, hue_min: 100, hue_max: 140, sat_min: 100, val_min: 30}
   median_px: 3

@@ -100,7 +100,7 @@ fn graph_writes_dot() {
 fn ctrl_c_halts_the_tree_and_runs_cleanup_before_exit() {
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.jsonl");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_reel"))
+    let child = Command::new(env!("CARGO_BIN_EXE_reel"))
         .args(["run", "tests/data/long_with_cleanup.yaml", "--trace", trace.to_str().unwrap()])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stdout(std::process::Stdio::piped())

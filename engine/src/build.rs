@@ -438,6 +438,7 @@ impl Builder<'_> {
             info,
             stats: NodeStats::default(),
             executions: 0,
+            note: None,
         });
         self.core.nodes.len() - 1
     }

@@ -134,6 +134,8 @@ pub(crate) struct Node {
     pub(crate) stats: NodeStats,
     /// Executions started (1 = first), reported as `attempt` in traces.
     pub(crate) executions: u32,
+    /// Why a condition's last check failed with an error, reported with its failure transition.
+    pub(crate) note: Option<String>,
 }
 
 /// Everything a tick needs.
@@ -258,12 +260,13 @@ impl TreeCore {
     fn tick_condition(&mut self, id: usize) -> TickResult {
         let n = &mut self.nodes[id];
         let Kind::Condition(c) = &mut n.kind else { unreachable!() };
+        n.note = None;
         match c.check(&n.ports) {
             Ok(true) => Ok(Status::Success),
             Ok(false) => Ok(Status::Failure),
             Err(e) if e.fatal => Err(Box::new(EngineError::ActionFatal { node: n.info.path.to_string(), message: e.message })),
             Err(e) => {
-                self.emit_note(id, &e.message);
+                n.note = Some(e.message);
                 Ok(Status::Failure)
             }
         }
@@ -403,6 +406,7 @@ impl TreeCore {
         }
         let reason = match (&n.kind, to) {
             (Kind::Action(slot), Status::Failure) => slot.reason.clone(),
+            (Kind::Condition(_), Status::Failure) => n.note.clone(),
             _ => None,
         };
         let t = Transition {

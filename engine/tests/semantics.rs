@@ -221,6 +221,35 @@ async fn trace_records_transitions() {
     assert!(lines.iter().all(|l| l["t"].is_number()));
 }
 
+/// A condition that fails with a reason reports it with its failure transition (the console
+/// and the trace show why), not as a separate note.
+#[tokio::test(start_paused = true)]
+async fn a_condition_failure_carries_its_reason() {
+    let log = Log::default();
+    let mut reg = registry(&log);
+    reg.add_condition(reel_engine::NodeSpec::condition("refuse", "fails with a reason"), |_| Ok(Box::new(|_: &reel_engine::Ports| Err(reel_engine::ActionError::failure("no safe grasp point")))));
+    let mut tree = tree_from_str(&file("retry: {max_attempts: 2, child: {refuse: {}}}"), &reg).unwrap();
+    let buf = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    struct W(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+    impl std::io::Write for W {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    tree.add_observer(Box::new(reel_engine::TraceWriter::new(W(buf.clone()))));
+    assert_eq!(tree.run().await.unwrap().status, Status::Failure);
+    let text = String::from_utf8(buf.lock().unwrap().clone()).unwrap();
+    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let fails: Vec<&serde_json::Value> = lines.iter().filter(|l| l["type"] == "refuse" && l["status"] == "failure").collect();
+    assert_eq!(fails.len(), 2, "{text}");
+    assert!(fails.iter().all(|l| l["note"] == "no safe grasp point"), "{text}");
+    assert!(lines.iter().all(|l| !(l["type"] == "refuse" && l["status"] == l["from"])), "no separate note lines: {text}");
+}
+
 /// Per-node statistics count ticks, successes and failures.
 #[tokio::test(start_paused = true)]
 async fn statistics_count() {

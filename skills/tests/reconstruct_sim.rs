@@ -16,13 +16,14 @@ fn blue_thread_config() -> ReconstructConfig {
 
 /// Every scene at every noise level is reconstructed, and the error stays at the level reached
 /// (mean curve error to the visible centreline, mm; reached with seed 7 at σ = 0, 2, 5, 10 grey
-/// levels: easy ≤ 0.74, medium ≤ 0.44, hard ≤ 0.90).
+/// levels: easy ≤ 0.74, medium ≤ 0.44, hard ≤ 0.90, occlusion ≤ 0.64, its thread bridged under
+/// the gauze).
 #[test]
 fn simulated_renders_error_against_noise() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
     let rec = Reconstructor::new(blue_thread_config()).unwrap();
     let mut bad = Vec::new();
-    for (scene, bounds) in [("easy-7", [1.5; 4]), ("medium-7", [1.0; 4]), ("hard-7", [1.5; 4])] {
+    for (scene, bounds) in [("easy-7", [1.5; 4]), ("medium-7", [1.0; 4]), ("hard-7", [1.5; 4]), ("occlusion-7", [1.0; 4])] {
         let cfg = SceneConfig::from_file(&root.join(format!("{scene}.yaml"))).expect("scene");
         for (noise, bound) in [0.0, 2.0, 5.0, 10.0].into_iter().zip(bounds) {
             let r = evaluate_case(&rec, &cfg, scene, 7, noise, 0);

@@ -37,7 +37,7 @@ pub enum EvalCommand {
     },
     /// Thread reconstruction on the simulated dVRK's renders against its ground truth, by image noise.
     ReconstructSim {
-        /// Scene files (YAML), one or more.
+        /// Scene file (YAML); repeat the flag for more scenes.
         #[arg(long, required = true)]
         scene: Vec<PathBuf>,
         /// Image noise σ in grey levels (0–255), comma-separated.

@@ -43,6 +43,13 @@ pub struct OrderingConfig {
     pub min_piece_length: usize,
     /// Smallest cosine between the walking direction and the jump across a gap.
     pub min_gap_cosine: f64,
+    /// Largest gap bridged where the thread passes under an occluder (an instrument, gauze):
+    /// gaps longer than `max_gap` and up to this are bridged only when both ends point across
+    /// the gap (`min_occluded_gap_cosine`); 0 = never.
+    pub max_occluded_gap: f64,
+    /// Smallest cosine between the jump across a long gap and, on both sides, the thread's
+    /// direction at the gap (walking direction in, the far piece's direction out).
+    pub min_occluded_gap_cosine: f64,
     /// A spur is the stem of a hairpin (kept and walked to the fold, not pruned) when the two
     /// other branches at its junction leave with at least this direction cosine and the spur
     /// points away from both (> 1 = never).
@@ -54,7 +61,7 @@ pub struct OrderingConfig {
 
 impl Default for OrderingConfig {
     fn default() -> Self {
-        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, min_piece_length: 15, min_gap_cosine: 0.0, hairpin_arm_cosine: -0.25, end_extension: 0 }
+        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, min_piece_length: 15, min_gap_cosine: 0.0, max_occluded_gap: 160.0, min_occluded_gap_cosine: 0.5, hairpin_arm_cosine: -0.25, end_extension: 0 }
     }
 }
 
@@ -566,13 +573,21 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
             let c = g.centroid(n);
             let d = (c.0 - here.0 as f64, c.1 - here.1 as f64);
             let dist = (d.0 * d.0 + d.1 * d.1).sqrt();
-            if dist > cfg.max_gap {
+            if dist > cfg.max_gap.max(cfg.max_occluded_gap) {
                 continue;
             }
             let u = unit(d);
             let cosv = u.0 * dir.0 + u.1 * dir.1;
             if cosv < cfg.min_gap_cosine {
                 continue;
+            }
+            if dist > cfg.max_gap {
+                // under an occluder: the thread must run on across the gap on both sides
+                let Some(&e) = g.nodes[n].edges.iter().find(|&&e| g.edges[e].alive) else { continue };
+                let onward = direction_out(&oriented(g, e, n), cfg.direction_length);
+                if cosv < cfg.min_occluded_gap_cosine || onward.0 * u.0 + onward.1 * u.1 < cfg.min_occluded_gap_cosine {
+                    continue;
+                }
             }
             let cost = dist * (2.0 - cosv);
             if best.is_none_or(|b| cost < b.1) {
@@ -888,6 +903,35 @@ mod tests {
         assert!(path.pixels[0].0 < 25, "{:?}", path.pixels[0]);
         assert!(path.pixels.last().unwrap().0 > 190);
         assert_eq!(path.gaps.len(), 1);
+    }
+
+    /// A thread passing under an occluder: two pieces 100 px apart in line are joined; when the
+    /// far piece leaves at a right angle (no thread runs on like that) they are not.
+    #[test]
+    fn a_long_gap_is_bridged_only_where_the_thread_runs_on_across_it() {
+        let walk = |far: &[(f64, f64)]| {
+            let m1 = mask_of(&[(10.0, 50.0), (90.0, 50.0)], 320, 200);
+            let m2 = mask_of(far, 320, 200);
+            let mut m = Mat::default();
+            core::bitwise_or_def(&m1, &m2, &mut m).unwrap();
+            let (skel, _) = skeletonize(&m).unwrap();
+            order_skeleton(&skel, 320, 200, NeedleEnd::NearPixel(10.0, 50.0), &OrderingConfig::default(), None).unwrap()
+        };
+        let joined = walk(&[(190.0, 52.0), (300.0, 55.0)]);
+        assert_eq!(joined.gaps.len(), 1);
+        assert!(joined.pixels.last().unwrap().0 > 290, "{:?}", joined.pixels.last());
+        let apart = walk(&[(190.0, 52.0), (190.0, 190.0)]);
+        assert!(apart.gaps.is_empty() && apart.pixels.iter().all(|p| p.0 < 100), "{:?}", apart.pixels.last());
+        // the same in-line pieces with long gaps switched off
+        let m = {
+            let (a, b) = (mask_of(&[(10.0, 50.0), (90.0, 50.0)], 320, 200), mask_of(&[(190.0, 52.0), (300.0, 55.0)], 320, 200));
+            let mut m = Mat::default();
+            core::bitwise_or_def(&a, &b, &mut m).unwrap();
+            m
+        };
+        let (skel, _) = skeletonize(&m).unwrap();
+        let cfg = OrderingConfig { max_occluded_gap: 0.0, ..Default::default() };
+        assert!(order_skeleton(&skel, 320, 200, NeedleEnd::NearPixel(10.0, 50.0), &cfg, None).unwrap().gaps.is_empty());
     }
 
     #[test]

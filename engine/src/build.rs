@@ -394,7 +394,7 @@ impl Builder<'_> {
             Factory::Condition(_) if ty == "always_success" => Kind::Constant(Status::Success),
             Factory::Condition(_) if ty == "always_failure" => Kind::Constant(Status::Failure),
             Factory::Condition(f) => match f(&NodeConfig { path: &path, name: name.as_deref() }) {
-                Ok(c) => Kind::Condition(c),
+                Ok(c) => Kind::Condition(c, None),
                 Err(e) => {
                     self.err(file, ty_span, format!("cannot create `{ty}`: {e}"));
                     return None;
@@ -438,7 +438,6 @@ impl Builder<'_> {
             info,
             stats: NodeStats::default(),
             executions: 0,
-            note: None,
         });
         self.core.nodes.len() - 1
     }

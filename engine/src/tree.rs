@@ -107,7 +107,9 @@ pub(crate) enum Kind {
     Subtree,
     /// `always_success` / `always_failure`: built in so they cost no call.
     Constant(Status),
-    Condition(Box<dyn Condition>),
+    /// A condition, and why its last check failed with an error (reported with the failure
+    /// transition).
+    Condition(Box<dyn Condition>, Option<String>),
     Action(Box<ActionSlot>),
 }
 
@@ -134,8 +136,6 @@ pub(crate) struct Node {
     pub(crate) stats: NodeStats,
     /// Executions started (1 = first), reported as `attempt` in traces.
     pub(crate) executions: u32,
-    /// Why a condition's last check failed with an error, reported with its failure transition.
-    pub(crate) note: Option<String>,
 }
 
 /// Everything a tick needs.
@@ -252,21 +252,23 @@ impl TreeCore {
                 let c = self.nodes[id].children[0];
                 self.tick(c)
             }
-            Kind::Condition(_) => self.tick_condition(id),
+            Kind::Condition(..) => self.tick_condition(id),
             Kind::Action(_) => self.tick_action(id),
         }
     }
 
     fn tick_condition(&mut self, id: usize) -> TickResult {
         let n = &mut self.nodes[id];
-        let Kind::Condition(c) = &mut n.kind else { unreachable!() };
-        n.note = None;
+        let Kind::Condition(c, note) = &mut n.kind else { unreachable!() };
+        if note.is_some() {
+            *note = None;
+        }
         match c.check(&n.ports) {
             Ok(true) => Ok(Status::Success),
             Ok(false) => Ok(Status::Failure),
             Err(e) if e.fatal => Err(Box::new(EngineError::ActionFatal { node: n.info.path.to_string(), message: e.message })),
             Err(e) => {
-                n.note = Some(e.message);
+                *note = Some(e.message);
                 Ok(Status::Failure)
             }
         }
@@ -406,7 +408,7 @@ impl TreeCore {
         }
         let reason = match (&n.kind, to) {
             (Kind::Action(slot), Status::Failure) => slot.reason.clone(),
-            (Kind::Condition(_), Status::Failure) => n.note.clone(),
+            (Kind::Condition(_, note), Status::Failure) => note.clone(),
             _ => None,
         };
         let t = Transition {
@@ -450,7 +452,7 @@ impl TreeCore {
         }
         // Conditions have nothing to stop: back to idle without the bookkeeping of a transition
         // (finished → idle is never reported), so their next tick is a new execution.
-        if matches!(n.kind, Kind::Condition(_) | Kind::Constant(_)) {
+        if matches!(n.kind, Kind::Condition(..) | Kind::Constant(_)) {
             n.status = Status::Idle;
             return;
         }
@@ -481,7 +483,7 @@ impl TreeCore {
         match &mut self.nodes[id].kind {
             Kind::Action(_) => self.halt_action(id),
             Kind::TryCatch(_) => controls::try_catch::halt(self, id),
-            Kind::Condition(_) | Kind::Constant(_) => {}
+            Kind::Condition(..) | Kind::Constant(_) => {}
             _ => {
                 self.reset_kind(id);
                 self.halt_children(id, 0);

@@ -189,12 +189,8 @@ async fn retry_attempt_is_visible_to_the_child() {
     assert_eq!(bb.get(bb.find("n").unwrap()).unwrap().display(), "3");
 }
 
-/// Trace lines are JSON with time, node path, status and attempt.
-#[tokio::test(start_paused = true)]
-async fn trace_records_transitions() {
-    let log = Log::default();
-    let reg = registry(&log);
-    let mut tree = tree_from_str(&file("retry: {max_attempts: 2, child: {act: {name: a, id: a, result: failure}}}"), &reg).unwrap();
+/// Runs a tree with a trace writer; returns the final status, the trace text and its lines.
+async fn run_traced(tree: &mut reel_engine::Tree) -> (Status, String, Vec<serde_json::Value>) {
     let buf = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     struct W(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
     impl std::io::Write for W {
@@ -207,9 +203,19 @@ async fn trace_records_transitions() {
         }
     }
     tree.add_observer(Box::new(reel_engine::TraceWriter::new(W(buf.clone()))));
-    tree.run().await.unwrap();
+    let status = tree.run().await.unwrap().status;
     let text = String::from_utf8(buf.lock().unwrap().clone()).unwrap();
-    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let lines = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    (status, text, lines)
+}
+
+/// Trace lines are JSON with time, node path, status and attempt.
+#[tokio::test(start_paused = true)]
+async fn trace_records_transitions() {
+    let log = Log::default();
+    let reg = registry(&log);
+    let mut tree = tree_from_str(&file("retry: {max_attempts: 2, child: {act: {name: a, id: a, result: failure}}}"), &reg).unwrap();
+    let (_, _, lines) = run_traced(&mut tree).await;
     let a: Vec<(String, u64)> = lines
         .iter()
         .filter(|l| l["node"] == "t/a" && l["status"] != l["from"])
@@ -229,21 +235,8 @@ async fn a_condition_failure_carries_its_reason() {
     let mut reg = registry(&log);
     reg.add_condition(reel_engine::NodeSpec::condition("refuse", "fails with a reason"), |_| Ok(Box::new(|_: &reel_engine::Ports| Err(reel_engine::ActionError::failure("no safe grasp point")))));
     let mut tree = tree_from_str(&file("retry: {max_attempts: 2, child: {refuse: {}}}"), &reg).unwrap();
-    let buf = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
-    struct W(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
-    impl std::io::Write for W {
-        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-            self.0.lock().unwrap().extend_from_slice(b);
-            Ok(b.len())
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            Ok(())
-        }
-    }
-    tree.add_observer(Box::new(reel_engine::TraceWriter::new(W(buf.clone()))));
-    assert_eq!(tree.run().await.unwrap().status, Status::Failure);
-    let text = String::from_utf8(buf.lock().unwrap().clone()).unwrap();
-    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let (status, text, lines) = run_traced(&mut tree).await;
+    assert_eq!(status, Status::Failure);
     let fails: Vec<&serde_json::Value> = lines.iter().filter(|l| l["type"] == "refuse" && l["status"] == "failure").collect();
     assert_eq!(fails.len(), 2, "{text}");
     assert!(fails.iter().all(|l| l["note"] == "no safe grasp point"), "{text}");

@@ -226,10 +226,11 @@ fn dump_real_pair() {
     let pair = StereoPair::from_files(left, right).unwrap();
     let rec = Reconstructor::new(config()).unwrap();
     let est = rec.reconstruct_thread(&pair, &calib, &ThreadHints::default()).unwrap();
+    let pts: Vec<nalgebra::Vector3<f64>> = est.spline.sample_uniform_param(200).into_iter().map(|x| x.1).collect();
     let mut out = String::new();
-    for (_, p) in est.spline.sample_uniform_param(200) {
-        let (lu, lv) = est.camera.project_left(&p);
-        let (ru, rv) = est.camera.project_right(&p);
+    for p in &pts {
+        let (lu, lv) = est.camera.project_left(p);
+        let (ru, rv) = est.camera.project_right(p);
         out.push_str(&format!("pt,{lu},{lv},{ru},{rv},{}\n", p.z));
     }
     for r in &est.regions {
@@ -240,7 +241,6 @@ fn dump_real_pair() {
     println!("wrote {path}; length {:.3}", est.length);
     use rand::{Rng, SeedableRng};
     use reel_skills::perception::dataset::{reprojection, thread_pixels};
-    let pts: Vec<nalgebra::Vector3<f64>> = est.spline.sample_uniform_param(200).into_iter().map(|x| x.1).collect();
     for (side, img, proj) in [("left", &pair.left, 0), ("right", &pair.right, 1)] {
         let tree = thread_pixels(img).unwrap();
         let uv: Vec<(f64, f64)> = pts.iter().map(|p| if proj == 0 { est.camera.project_left(p) } else { est.camera.project_right(p) }).collect();

@@ -102,10 +102,11 @@ fn reconstruct_sim(scenes: &[PathBuf], noise: &[f64], blur: u32, seed: u64, conf
     let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(total) };
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
     let mut rows = Vec::new();
-    for (name, sc) in &loaded {
+    for (name, sc) in loaded {
+        let world = reel_skills::robot::sim::SimRobot::settled_world(sc, seed);
         for &n in noise {
             bar.set_message(format!("{name} σ={n}"));
-            rows.push(reel_skills::perception::sim_eval::evaluate_case(&rec, sc, name, seed, n, blur));
+            rows.push(reel_skills::perception::sim_eval::evaluate_case(&rec, &world, &name, seed, n, blur));
             bar.inc(1);
         }
     }

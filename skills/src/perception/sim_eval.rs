@@ -1,9 +1,10 @@
 //! Thread reconstruction on the simulated dVRK's renders, against the simulator's ground truth,
 //! at chosen levels of image noise and blur (what `reel eval reconstruct-sim` prints).
 //!
-//! Each case builds the scene with its seed (the same seed gives the same thread), sets the
-//! camera's `noise_std` / `blur_px` (the simulator's own image degradation, seeded per frame),
-//! renders one stereo pair and reconstructs the thread. The error is the dataset README's curve
+//! Each scene is built and settled once with its seed (the same seed gives the same thread);
+//! each case sets the camera's `noise_std` / `blur_px` on a copy of that world (the
+//! simulator's own image degradation, seeded per frame), renders one stereo pair and
+//! reconstructs the thread. The error is the dataset README's curve
 //! error between the reconstruction's samples and the *visible* part of the true centreline
 //! (segments that own a pixel in both images; a thread that leaves the view or hides under an
 //! instrument cannot be reconstructed there): the mean of the two directions' mean point-to-curve
@@ -17,7 +18,7 @@ use super::{Calibration, Reconstructor, StereoPair, ThreadHints};
 use crate::geometry::spline::point_polyline_distance;
 use crate::robot::sim::SimRobot;
 use crate::robot::sim::ground_truth::GroundTruth;
-use crate::robot::sim::scene::SceneConfig;
+use crate::robot::sim::world::World;
 
 /// One evaluated render. Field names are stable (scripts read the JSON).
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
@@ -53,13 +54,14 @@ pub fn polyline_curve_error(fit: &[Vector3<f64>], truth: &[Vector3<f64>]) -> (f6
     (0.5 * (mean(&a) + mean(&b)), a.iter().chain(&b).copied().fold(0.0, f64::max))
 }
 
-/// Render `scene` (seed, noise, blur) and reconstruct its thread. `name` labels the result.
-pub fn evaluate_case(rec: &Reconstructor, scene: &SceneConfig, name: &str, seed: u64, noise_std: f64, blur_px: u32) -> SimEvalResult {
+/// Render a settled world ([`SimRobot::settled_world`] of the scene and `seed`) with the given
+/// noise and blur, and reconstruct its thread. `name` labels the result.
+pub fn evaluate_case(rec: &Reconstructor, settled: &World, name: &str, seed: u64, noise_std: f64, blur_px: u32) -> SimEvalResult {
     let mut res = SimEvalResult { scene: name.to_string(), seed, noise_std, blur_px, ..Default::default() };
-    let mut scene = scene.clone();
-    scene.camera.noise_std = noise_std;
-    scene.camera.blur_px = blur_px;
-    let robot = SimRobot::from_scene(scene, seed);
+    let mut world = settled.clone();
+    world.scene.camera.noise_std = noise_std;
+    world.scene.camera.blur_px = blur_px;
+    let robot = SimRobot::from_world(world, seed);
     let run = |res: &mut SimEvalResult| -> Result<(), String> {
         let (frame, truth) = robot.render().map_err(|e| format!("render: {e}"))?;
         res.visible_length_mm = truth.visible_length_left_m * 1e3;

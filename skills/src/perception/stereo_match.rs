@@ -130,7 +130,7 @@ fn row_runs(mask: &[u8], weight: &[f32]) -> Vec<Run> {
     out
 }
 
-pub(super) struct Img<'a> {
+struct Img<'a> {
     mask: &'a Mat,
     weight: &'a Mat,
 }
@@ -373,7 +373,7 @@ fn match_tips(kps: &mut [Keypoint2], px: &[(i32, i32)], left: &Segmentation, rig
         let guess = if at_start { kps.iter().find_map(|k| k.disparity) } else { kps.iter().rev().find_map(|k| k.disparity) };
         let Some(guess) = guess else { continue };
         let y = kps[ki].v.round() as i32;
-        if let Some(d) = super::tip_disparity::tip_disparity(&left.mask, &left.weight, &right.mask, &right.weight, end.0, y, tx.signum() as i32, guess, 3.0)? {
+        if let Some(d) = super::tip_disparity::tip_disparity(left, right, end.0, y, tx.signum() as i32, guess, 3.0)? {
             kps[ki].disparity = Some(d);
             kps[ki].disparity_sigma = cfg.tip_sigma;
         }
@@ -393,7 +393,7 @@ impl ColumnProfiles {
         Self { cols }
     }
 
-    pub(super) fn new(img: &Img) -> Result<Self, PerceptionError> {
+    fn new(img: &Img) -> Result<Self, PerceptionError> {
         let (h, w) = (img.mask.rows(), img.mask.cols() as usize);
         let mut on = vec![false; w];
         let mut acc = vec![(0.0f64, 0.0f64); w]; // (Σw, Σw·y) of the open run

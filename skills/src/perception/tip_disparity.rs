@@ -19,6 +19,7 @@ use opencv::core::Mat;
 use opencv::prelude::*;
 
 use super::error::{CvContext, PerceptionError};
+use super::segmentation::Segmentation;
 
 /// Rows above and below the end row summed into a cross-section.
 const HALF_HEIGHT_PX: i32 = 3;
@@ -88,15 +89,14 @@ fn tip_x(mask: &Mat, weight: &Mat, x_end: i32, y: i32, dir: i32) -> Result<Optio
 /// `dir` (±1 along x), `guess` a disparity from the nearest measurements (the right tip is
 /// looked for around x − guess, within ± `max_offset_px`). None when a condition of the module
 /// doc fails.
-#[allow(clippy::too_many_arguments)]
-pub fn tip_disparity(left_mask: &Mat, left_weight: &Mat, right_mask: &Mat, right_weight: &Mat, x: i32, y: i32, dir: i32, guess: f64, max_offset_px: f64) -> Result<Option<f64>, PerceptionError> {
-    let w = left_mask.cols();
-    let Some((tl, cl)) = tip_x(left_mask, left_weight, x, y, dir)? else { return Ok(None) };
+pub fn tip_disparity(left: &Segmentation, right: &Segmentation, x: i32, y: i32, dir: i32, guess: f64, max_offset_px: f64) -> Result<Option<f64>, PerceptionError> {
+    let w = left.mask.cols();
+    let Some((tl, cl)) = tip_x(&left.mask, &left.weight, x, y, dir)? else { return Ok(None) };
     if tl < 3.0 || tl > (w - 4) as f64 {
         return Ok(None);
     }
     let xr = (x as f64 - guess).round() as i32;
-    let Some((tr, cr)) = tip_x(right_mask, right_weight, xr, y, dir)? else { return Ok(None) };
+    let Some((tr, cr)) = tip_x(&right.mask, &right.weight, xr, y, dir)? else { return Ok(None) };
     if tr < 3.0 || tr > (w - 4) as f64 || cr < 0.5 * cl || cr > 2.0 * cl {
         return Ok(None);
     }
@@ -111,7 +111,7 @@ mod tests {
 
     /// A horizontal strand of rows 20..=22 from x0 to x1 (inclusive, partial coverage `frac`
     /// of the pixel x1 + 1).
-    fn strand(x0: i32, x1: i32, frac: f32) -> (Mat, Mat) {
+    fn strand(x0: i32, x1: i32, frac: f32) -> Segmentation {
         let mut m = Mat::new_rows_cols_with_default(40, 80, CV_8U, Scalar::all(0.0)).unwrap();
         let mut w = Mat::new_rows_cols_with_default(40, 80, CV_32F, Scalar::all(0.0)).unwrap();
         for y in 20..=22 {
@@ -121,25 +121,24 @@ mod tests {
             }
             *w.at_2d_mut::<f32>(y, x1 + 1).unwrap() = 100.0 * frac;
         }
-        (m, w)
+        Segmentation { mask: m, weight: w }
     }
 
     #[test]
     fn tips_are_located_to_a_fraction_of_a_pixel() {
-        let (m, w) = strand(10, 50, 0.4);
-        let (t, _) = tip_x(&m, &w, 49, 21, 1).unwrap().unwrap();
+        let s = strand(10, 50, 0.4);
+        let (t, _) = tip_x(&s.mask, &s.weight, 49, 21, 1).unwrap().unwrap();
         assert!((t - 50.9).abs() < 1e-9, "{t}");
     }
 
     #[test]
     fn the_disparity_of_a_shallow_end_is_the_tip_shift() {
-        let (lm, lw) = strand(10, 50, 0.4);
-        let (rm, rw) = strand(2, 42, 0.1);
-        let d = tip_disparity(&lm, &lw, &rm, &rw, 49, 21, 1, 7.0, 3.0).unwrap().unwrap();
+        let left = strand(10, 50, 0.4);
+        let mut right = strand(2, 42, 0.1);
+        let d = tip_disparity(&left, &right, 49, 21, 1, 7.0, 3.0).unwrap().unwrap();
         assert!((d - 8.3).abs() < 1e-9, "{d}");
         // a second strand in the window: no tip
-        let (mut rm2, rw2) = strand(2, 42, 0.1);
-        *rm2.at_2d_mut::<u8>(18, 40).unwrap() = 255;
-        assert_eq!(tip_disparity(&lm, &lw, &rm2, &rw2, 49, 21, 1, 7.0, 3.0).unwrap(), None);
+        *right.mask.at_2d_mut::<u8>(18, 40).unwrap() = 255;
+        assert_eq!(tip_disparity(&left, &right, 49, 21, 1, 7.0, 3.0).unwrap(), None);
     }
 }

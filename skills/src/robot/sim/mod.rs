@@ -332,12 +332,18 @@ impl SimRobot {
 
     /// Builds from a validated scene and lets the thread settle (`sim.settle_s`).
     pub fn from_scene(scene: SceneConfig, seed: u64) -> SimRobot {
+        Self::from_world(Self::settled_world(scene, seed), seed)
+    }
+
+    /// The world of a scene after the thread has settled, with no events yet (what
+    /// [`SimRobot::from_scene`] starts from; clone it to start several robots from one settling).
+    pub fn settled_world(scene: SceneConfig, seed: u64) -> World {
         let mut world = World::new(scene, seed);
         let settle = world.scene.sim.settle_s;
         world.run_for(settle);
         world.events.clear();
         world.needle_drag_m = 0.0;
-        Self::from_world(world, seed)
+        world
     }
 
     /// Wraps an already built world (no settling).

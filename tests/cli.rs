@@ -127,7 +127,8 @@ fn ctrl_c_halts_the_tree_and_runs_cleanup_before_exit() {
 fn eval_reconstruct_sim_prints_a_table_and_writes_json() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("sim.json");
-    let (code, out, err) = reel(&["eval", "reconstruct-sim", "--scene", "scenes/medium-7.yaml", "--noise", "0,5", "--quiet", "--json", json.to_str().unwrap()]);
+    let pictures = dir.path().join("pictures/sim");
+    let (code, out, err) = reel(&["eval", "reconstruct-sim", "--scene", "scenes/medium-7.yaml", "--noise", "0,5", "--quiet", "--json", json.to_str().unwrap(), "--pictures", pictures.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("medium-7") && out.contains("summary: 2 cases, 0 failed"), "{out}");
     let rows: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
@@ -139,6 +140,37 @@ fn eval_reconstruct_sim_prints_a_table_and_writes_json() {
         assert!(mean > 0.0 && mean < 2.0, "{r}");
     }
     assert_eq!(rows[1]["noise_std"], 5.0);
+    // one picture per case, named in the JSON, a PNG
+    for (r, name) in rows.iter().zip(["medium-7_noise0_blur0.png", "medium-7_noise5_blur0.png"]) {
+        let p = pictures.join(name);
+        assert_eq!(r["picture"].as_str(), Some(p.to_str().unwrap()), "{r}");
+        assert!(is_png(&p), "{}", p.display());
+    }
+}
+
+fn is_png(p: &std::path::Path) -> bool {
+    std::fs::read(p).is_ok_and(|b| b.len() > 1000 && b.starts_with(b"\x89PNG"))
+}
+
+#[test]
+fn run_records_a_picture_of_every_reconstruction_attempt() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let (code, out, err) = reel(&["run", "trees/grasp_thread.yaml", "--scene", "scenes/easy-7.yaml", "--record", rec.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let attempts = out.lines().filter(|l| l.contains("success") && l.trim_end().ends_with("grasp_once/reconstruct")).count();
+    assert!(attempts >= 1, "{out}");
+    assert!(out.contains(&format!("perception: {attempts} picture(s) of reconstruction attempts in {}", rec.display())), "{out}");
+    for n in 1..=attempts {
+        assert!(is_png(&rec.join(format!("reconstruct_{n:03}.png"))), "picture {n}");
+    }
+    // a directory that cannot be made is refused, by name, before the tree starts
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let bad = file.join("rec");
+    let (code, out, err) = reel(&["run", "trees/grasp_thread.yaml", "--scene", "scenes/easy-7.yaml", "--record", bad.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(err.contains(bad.to_str().unwrap()) && !out.contains("running tree"), "{out}\n{err}");
 }
 
 #[test]

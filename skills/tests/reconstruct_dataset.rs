@@ -23,10 +23,11 @@ fn dataset() -> Result<PathBuf, String> {
     }
 }
 
-/// The evaluation of the shared subset, or `None` (saying why) when it is absent.
-fn report() -> Option<reel_skills::perception::dataset::DatasetReport> {
+/// The evaluation of the shared subset (pictures into `pictures` when given), or `None`
+/// (saying why) when it is absent.
+fn report(pictures: Option<&std::path::Path>) -> Option<reel_skills::perception::dataset::DatasetReport> {
     match dataset() {
-        Ok(dir) => Some(evaluate_dataset(&dir, &ReconstructConfig::default(), |_, _, _| {}).expect("dataset evaluates")),
+        Ok(dir) => Some(evaluate_dataset(&dir, &ReconstructConfig::default(), pictures, |_, _, _| {}).expect("dataset evaluates")),
         Err(why) => {
             eprintln!("skipping the dataset evaluation: {why}");
             None
@@ -39,7 +40,7 @@ fn report() -> Option<reel_skills::perception::dataset::DatasetReport> {
 #[test]
 #[ignore = "issue 4 targets not all met yet: see docs/perception.md"]
 fn dataset_meets_published_targets() {
-    let Some(report) = report() else { return };
+    let Some(report) = report(None) else { return };
     for r in &report.images {
         eprintln!(
             "{:<10} ok={} mean={:?} max={:?} len_err={:?} reproj L {:?}/{:?} R {:?}/{:?} {}",
@@ -66,9 +67,17 @@ fn dataset_meets_published_targets() {
 /// the true length) (4.8 % on blend1_2), and 7.5 % where the published fit failed (7.0 % on
 /// blend5_3, whose faint last 22 px are not segmented), reprojection at most published + 0.03 px
 /// (mean; +0.015 on 2_72 left, +0.005 on 2_59 right) and + 0.03 px (max; none above published).
+/// Every image also leaves its picture (`--pictures`).
 #[test]
 fn dataset_regression_bounds() {
-    let Some(report) = report() else { return };
+    let pictures = tempfile::tempdir().unwrap();
+    let Some(report) = report(Some(pictures.path())) else { return };
+    for r in &report.images {
+        let p = pictures.path().join(format!("{}.png", r.name));
+        assert_eq!(r.picture.as_deref(), Some(p.to_str().unwrap()), "{}: picture", r.name);
+        let img = opencv::imgcodecs::imread(p.to_str().unwrap(), opencv::imgcodecs::IMREAD_COLOR).unwrap();
+        assert!(opencv::prelude::MatTraitConst::cols(&img) > 100, "{}: picture unreadable", r.name);
+    }
     let s = &report.summary;
     assert!(s.simulated_images >= 1 && s.real_pairs >= 1, "the dataset layout was not found in full");
     assert_eq!(s.failures, 0, "failures: {:?}", report.images.iter().filter(|r| !r.ok).map(|r| (&r.name, &r.failure)).collect::<Vec<_>>());

@@ -26,7 +26,7 @@ fn simulated_renders_error_against_noise() {
     for (scene, bounds) in [("easy-7", [1.5; 4]), ("medium-7", [1.0; 4]), ("hard-7", [1.5; 4]), ("occlusion-7", [1.0; 4])] {
         let world = SimRobot::settled_world(SceneConfig::from_file(&root.join(format!("{scene}.yaml"))).expect("scene"), 7);
         for (noise, bound) in [0.0, 2.0, 5.0, 10.0].into_iter().zip(bounds) {
-            let r = evaluate_case(&rec, &world, scene, 7, noise, 0);
+            let r = evaluate_case(&rec, &world, scene, 7, noise, 0, None);
             let mm = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.2}"));
             eprintln!("{scene:<10} noise σ={noise:>4.1}  mean {} mm  max {} mm  length {} mm (visible {:.1} mm) {}", mm(r.mean_curve_error_mm), mm(r.max_curve_error_mm), mm(r.length_mm), r.visible_length_mm, r.failure.as_deref().unwrap_or("ok"));
             match r.mean_curve_error_mm {

@@ -1,13 +1,15 @@
 //! `reel eval …`: evaluations against datasets (owned by the perception work).
 //!
-//! `reel eval reconstruct --dataset DIR [--json OUT] [--config FILE]` runs the thread
+//! `reel eval reconstruct --dataset DIR [--json OUT] [--config FILE] [--pictures DIR]` runs the thread
 //! reconstruction on every image of the thread-reconstruction dataset layout and prints a
 //! table beside the published figures, then a summary line (metrics: dataset README).
 //!
 //! `reel eval reconstruct-sim --scene FILE… [--noise 0,2,5,10] [--blur PX] [--seed N]
-//! [--config FILE] [--json OUT]` reconstructs the thread from the simulated dVRK's renders at
+//! [--config FILE] [--json OUT] [--pictures DIR]` reconstructs the thread from the simulated dVRK's renders at
 //! each noise level and prints the curve error against the simulator's visible ground truth
 //! (issue 4, item 7; `perception::sim_eval`).
+//!
+//! `--pictures DIR` writes a picture of every attempt (`perception::overlay`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,6 +33,10 @@ pub enum EvalCommand {
         /// A YAML or JSON reconstruction configuration (defaults otherwise).
         #[arg(long)]
         config: Option<PathBuf>,
+        /// Write a picture of every reconstruction (fit by reliability, keypoints, ground
+        /// truth, the fit reprojected into the right view) to this directory, as NAME.png.
+        #[arg(long, value_name = "DIR")]
+        pictures: Option<PathBuf>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -55,6 +61,9 @@ pub enum EvalCommand {
         /// Write one JSON object per case to this file.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Write a picture of every reconstruction to this directory, as SCENE_noiseσ_blurPX.png.
+        #[arg(long, value_name = "DIR")]
+        pictures: Option<PathBuf>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -84,7 +93,16 @@ fn print_sim_table(rows: &[SimEvalResult]) {
     println!("summary: {} cases, {} failed; mean curve error {:.2} mm over the reconstructed ones", rows.len(), rows.len() - ok.len(), mean);
 }
 
-fn reconstruct_sim(scenes: &[PathBuf], noise: &[f64], blur: u32, seed: u64, config: Option<&PathBuf>, json: Option<&PathBuf>, quiet: bool) -> CmdResult {
+/// Make the pictures directory (and its parents) before any work, so a bad path costs nothing.
+fn pictures_dir(dir: Option<&PathBuf>) -> Result<(), CliError> {
+    match dir {
+        Some(d) => std::fs::create_dir_all(d).map_err(|source| CliError::Write { path: d.display().to_string(), source }),
+        None => Ok(()),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn reconstruct_sim(scenes: &[PathBuf], noise: &[f64], blur: u32, seed: u64, config: Option<&PathBuf>, json: Option<&PathBuf>, pictures: Option<&PathBuf>, quiet: bool) -> CmdResult {
     use reel_skills::robot::sim::scene::SceneConfig;
     if let Some(bad) = noise.iter().find(|n| !(n.is_finite() && **n >= 0.0)) {
         return Err(CliError::msg(format!("--noise: each level must be a non-negative number of grey levels, got {bad}")));
@@ -98,6 +116,7 @@ fn reconstruct_sim(scenes: &[PathBuf], noise: &[f64], blur: u32, seed: u64, conf
         let name = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| p.display().to_string());
         loaded.push((name, sc));
     }
+    pictures_dir(pictures)?;
     let total = (loaded.len() * noise.len()) as u64;
     let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(total) };
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
@@ -106,7 +125,7 @@ fn reconstruct_sim(scenes: &[PathBuf], noise: &[f64], blur: u32, seed: u64, conf
         let world = reel_skills::robot::sim::SimRobot::settled_world(sc, seed);
         for &n in noise {
             bar.set_message(format!("{name} σ={n}"));
-            rows.push(reel_skills::perception::sim_eval::evaluate_case(&rec, &world, &name, seed, n, blur));
+            rows.push(reel_skills::perception::sim_eval::evaluate_case(&rec, &world, &name, seed, n, blur, pictures.map(|p| p.as_path())));
             bar.inc(1);
         }
     }
@@ -239,14 +258,15 @@ fn load_config(path: &PathBuf) -> Result<ReconstructConfig, CliError> {
 
 pub fn run(cmd: EvalCommand) -> CmdResult {
     match cmd {
-        EvalCommand::Reconstruct { dataset, json, config, quiet } => {
+        EvalCommand::Reconstruct { dataset, json, config, pictures, quiet } => {
             let cfg = match &config {
                 Some(p) => load_config(p)?,
                 None => ReconstructConfig::default(),
             };
+            pictures_dir(pictures.as_ref())?;
             let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(0) };
             bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
-            let report = evaluate_dataset(&dataset, &cfg, |i, n, r| {
+            let report = evaluate_dataset(&dataset, &cfg, pictures.as_deref(), |i, n, r| {
                 bar.set_length(n as u64);
                 bar.set_position(i as u64);
                 bar.set_message(r.name.clone());
@@ -260,6 +280,6 @@ pub fn run(cmd: EvalCommand) -> CmdResult {
             }
             Ok(if report.summary.failures == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
         }
-        EvalCommand::ReconstructSim { scene, noise, blur, seed, config, json, quiet } => reconstruct_sim(&scene, &noise, blur, seed, config.as_ref(), json.as_ref(), quiet),
+        EvalCommand::ReconstructSim { scene, noise, blur, seed, config, json, pictures, quiet } => reconstruct_sim(&scene, &noise, blur, seed, config.as_ref(), json.as_ref(), pictures.as_ref(), quiet),
     }
 }

@@ -1,5 +1,6 @@
 //! `reel run FILE`: run a tree, printing what happens (or a live view with `--watch`),
-//! with an optional JSON-lines trace, substitution rules, and per-node statistics at the end.
+//! with an optional JSON-lines trace, substitution rules, a picture of every reconstruction
+//! attempt (`--record DIR`), and per-node statistics at the end.
 //! Ctrl-C halts the tree cleanly (running actions halted, cleanups run) before exiting.
 
 use std::fs::File;
@@ -52,6 +53,9 @@ pub struct RunArgs {
     /// config/reconstruct-sim.yaml (its blue thread on pink tissue).
     #[arg(long, value_name = "FILE")]
     pub perception: Option<PathBuf>,
+    /// Write a picture of every reconstruction attempt (reconstruct_001.png, …) to this directory.
+    #[arg(long, value_name = "DIR")]
+    pub record: Option<PathBuf>,
 }
 
 /// The perception settings shipped for the simulator's renders.
@@ -112,7 +116,12 @@ pub fn run(args: RunArgs) -> CmdResult {
         let diags = reel_engine::check(&lib, &super::registry(), &opts);
         return Err(CliError::Rendered(render_all(&diags, &lib.sources).trim_end().to_string()));
     }
-    let (ctx, backend_name, sim) = backend(&args)?;
+    let (mut ctx, backend_name, sim) = backend(&args)?;
+    if let Some(dir) = &args.record {
+        std::fs::create_dir_all(dir).map_err(|source| CliError::Write { path: dir.display().to_string(), source })?;
+        ctx = ctx.with_recording(dir);
+    }
+    let recording = ctx.recording.clone();
     let (mut tree, warnings) = reel_engine::build(&lib, &super::registry_with(ctx), &opts).map_err(|e| CliError::Rendered(e.to_string()))?;
     if !warnings.is_empty() && !args.quiet {
         eprint!("{}", render_all(&warnings, &lib.sources));
@@ -151,6 +160,9 @@ pub fn run(args: RunArgs) -> CmdResult {
     }
     if let (Some(sim), false) = (&sim, args.quiet) {
         println!("{}", sim_report(sim));
+    }
+    if let (Some(r), false) = (&recording, args.quiet) {
+        println!("perception: {} picture(s) of reconstruction attempts in {}", r.count(), r.dir.display());
     }
     let outcome = result.map_err(|e| CliError::msg(format!("tree `{}` stopped: {e}", tree.name())))?;
     if outcome.interrupted {

@@ -35,6 +35,33 @@ pub struct SkillContext {
     /// Perception settings (thread appearance etc.) for `reconstruct`.
     pub perception: crate::perception::ReconstructConfig,
     reconstructor: std::sync::Arc<std::sync::OnceLock<Result<std::sync::Arc<crate::perception::Reconstructor>, String>>>,
+    /// Where `reconstruct` writes a picture of every attempt (`reel run --record DIR`).
+    pub recording: Option<std::sync::Arc<PerceptionRecording>>,
+}
+
+/// A directory receiving one numbered picture per reconstruction attempt
+/// (`reconstruct_001.png`, …; see [`crate::perception::overlay`]).
+#[derive(Debug)]
+pub struct PerceptionRecording {
+    pub dir: std::path::PathBuf,
+    written: std::sync::atomic::AtomicUsize,
+}
+
+impl PerceptionRecording {
+    pub fn new(dir: impl Into<std::path::PathBuf>) -> Self {
+        PerceptionRecording { dir: dir.into(), written: Default::default() }
+    }
+
+    /// The next picture's file stem (numbered from 1).
+    pub fn next_stem(&self) -> String {
+        let n = self.written.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        format!("reconstruct_{n:03}")
+    }
+
+    /// How many attempts were recorded.
+    pub fn count(&self) -> usize {
+        self.written.load(std::sync::atomic::Ordering::Relaxed)
+    }
 }
 
 impl SkillContext {
@@ -46,6 +73,12 @@ impl SkillContext {
     pub fn with_perception(mut self, config: crate::perception::ReconstructConfig) -> Self {
         self.perception = config;
         self.reconstructor = Default::default();
+        self
+    }
+
+    /// With a picture of every reconstruction attempt written to `dir`.
+    pub fn with_recording(mut self, dir: impl Into<std::path::PathBuf>) -> Self {
+        self.recording = Some(std::sync::Arc::new(PerceptionRecording::new(dir)));
         self
     }
 

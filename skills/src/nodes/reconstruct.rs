@@ -2,6 +2,9 @@
 //! blackboard, and the tissue estimate into the safety filter (minimum clearance above the
 //! tissue is then checked against what was seen, not a configured plane).
 //!
+//! With a recording in the context (`reel run --record DIR`), every attempt leaves a picture
+//! (`perception::overlay`): the fit by reliability in both views, or the pair and why it failed.
+//!
 //! The image work runs on tokio's blocking pool so the tree keeps ticking (other arms,
 //! Ctrl-C) meanwhile.
 
@@ -44,9 +47,19 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             None => ThreadHints::default(),
         };
         let calib = Calibration::from_stereo_calibration(&robot.calibration());
+        let recording = ctx.recording.clone();
+        let node = ports.node_path().to_string();
         let work = tokio::task::spawn_blocking(move || -> Result<(ThreadEstimate, TissueEstimate), String> {
             let pair = StereoPair::from_frame(&frame).map_err(|e| e.to_string())?;
-            let thread = rec.reconstruct_thread(&pair, &calib, &hints).map_err(|e| e.to_string())?;
+            let thread = rec.reconstruct_thread(&pair, &calib, &hints);
+            if let Some(r) = &recording {
+                // A picture that cannot be written is reported, never a reason to stop the task.
+                let stem = r.next_stem();
+                if let Err(e) = crate::perception::overlay::record(&r.dir, &stem, &rec, &pair, &calib, thread.as_ref(), None, &format!("{stem} {node}")) {
+                    tracing::warn!("{node}: {e}");
+                }
+            }
+            let thread = thread.map_err(|e| e.to_string())?;
             let tissue = rec.reconstruct_tissue(&pair, &calib, Some(&thread)).map_err(|e| e.to_string())?;
             Ok((thread, tissue))
         });

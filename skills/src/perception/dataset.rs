@@ -92,6 +92,8 @@ pub struct ImageResult {
     pub times: StageTimes,
     pub thread_ms: f64,
     pub published: Option<Published>,
+    /// The picture of this image's reconstruction, when pictures were asked for.
+    pub picture: Option<String>,
 }
 
 /// Summary over all images, with the acceptance targets of issue 4.
@@ -310,8 +312,9 @@ pub fn reprojection(tree: &kiddo::ImmutableKdTree<f64, 2>, pts: &[(f64, f64)]) -
     (d.iter().sum::<f64>() / d.len().max(1) as f64, d.iter().copied().fold(0.0, f64::max))
 }
 
-/// Evaluate one item.
-pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTreeMap<PathBuf, Calibration>) -> ImageResult {
+/// Evaluate one item; with `pictures`, also write `pictures/<name>.png`
+/// ([`super::overlay::record`]: the fit, its reliability, and the ground truth where there is one).
+pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTreeMap<PathBuf, Calibration>, pictures: Option<&Path>) -> ImageResult {
     let mut res = ImageResult { name: item.name().to_string(), ..Default::default() };
     let run = |res: &mut ImageResult, calibs: &mut BTreeMap<PathBuf, Calibration>| -> Result<(), String> {
         let calib_path = match item {
@@ -330,8 +333,11 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 let gt = BSpline::clamped_cubic(rows.iter().map(|r| Vector3::new(r[0], r[1], r[2])).collect()).map_err(|e| format!("`{}`: {e}", truth.display()))?;
                 let pair = StereoPair::from_side_by_side_file(image).map_err(|e| e.to_string())?;
                 let t0 = Instant::now();
-                let est = rec.reconstruct_thread(&pair, calib, &ThreadHints::default()).map_err(|e| e.to_string())?;
+                let est = rec.reconstruct_thread(&pair, calib, &ThreadHints::default());
                 res.thread_ms = t0.elapsed().as_secs_f64() * 1e3;
+                let truth: Option<Vec<Vector3<f64>>> = pictures.map(|_| gt.sample_constant_speed(400).into_iter().map(|x| x.1).collect());
+                picture(res, pictures, rec, &pair, calib, est.as_ref(), truth.as_deref())?;
+                let est = est.map_err(|e| e.to_string())?;
                 res.times = est.times;
                 let (mean, max) = curve_error(&est.spline, &gt);
                 res.length = Some(est.length);
@@ -346,8 +352,10 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 res.kind = "real".into();
                 let pair = StereoPair::from_files(left, right).map_err(|e| e.to_string())?;
                 let t0 = Instant::now();
-                let est = rec.reconstruct_thread(&pair, calib, &ThreadHints::default()).map_err(|e| e.to_string())?;
+                let est = rec.reconstruct_thread(&pair, calib, &ThreadHints::default());
                 res.thread_ms = t0.elapsed().as_secs_f64() * 1e3;
+                picture(res, pictures, rec, &pair, calib, est.as_ref(), None)?;
+                let est = est.map_err(|e| e.to_string())?;
                 res.times = est.times;
                 res.length = Some(est.length);
                 // Published `reprojection_error`: 200 points at uniform parameter steps.
@@ -381,6 +389,18 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
         }
     }
     res
+}
+
+/// Write the picture of one attempt when asked; a failed reconstruction is the error that
+/// counts, so a picture that cannot be written only fails an image that reconstructed.
+fn picture(res: &mut ImageResult, dir: Option<&Path>, rec: &Reconstructor, pair: &StereoPair, calib: &Calibration, est: Result<&super::reconstructor::ThreadEstimate, &PerceptionError>, truth: Option<&[Vector3<f64>]>) -> Result<(), String> {
+    let Some(dir) = dir else { return Ok(()) };
+    match super::overlay::record(dir, &res.name, rec, pair, calib, est, truth, &res.name) {
+        Ok(p) => res.picture = Some(p.display().to_string()),
+        Err(e) if est.is_ok() => return Err(e.to_string()),
+        Err(e) => tracing::warn!("{e}"),
+    }
+    Ok(())
 }
 
 fn fill_reliability(res: &mut ImageResult, est: &super::reconstructor::ThreadEstimate) {
@@ -463,15 +483,16 @@ pub fn summarise(images: &[ImageResult]) -> Summary {
     s
 }
 
-/// Evaluate every image of a dataset directory; `progress` is called after each image.
-pub fn evaluate_dataset(dir: &Path, config: &ReconstructConfig, mut progress: impl FnMut(usize, usize, &ImageResult)) -> Result<DatasetReport, DatasetError> {
+/// Evaluate every image of a dataset directory (pictures into `pictures` when given);
+/// `progress` is called after each image.
+pub fn evaluate_dataset(dir: &Path, config: &ReconstructConfig, pictures: Option<&Path>, mut progress: impl FnMut(usize, usize, &ImageResult)) -> Result<DatasetReport, DatasetError> {
     let items = discover(dir)?;
     let published = published_figures(&dir.join("README.md"));
     let rec = Reconstructor::new(config.clone())?;
     let mut calibs = BTreeMap::new();
     let mut images = Vec::with_capacity(items.len());
     for (i, item) in items.iter().enumerate() {
-        let mut r = evaluate_item(&rec, item, &mut calibs);
+        let mut r = evaluate_item(&rec, item, &mut calibs, pictures);
         r.published = published.get(item.name()).copied();
         progress(i + 1, items.len(), &r);
         images.push(r);

@@ -24,6 +24,8 @@ pub enum PerceptionError {
     Calibration(#[from] CalibrationError),
     #[error("cannot read image `{path}`: {reason}")]
     ImageRead { path: PathBuf, reason: String },
+    #[error("cannot write image `{path}`: {reason}")]
+    ImageWrite { path: PathBuf, reason: String },
     #[error("image buffer `{what}`: {reason}")]
     BadBuffer { what: String, reason: String },
     #[error("left and right images differ in size: left {left_w}x{left_h}, right {right_w}x{right_h} ({what})")]

@@ -9,6 +9,7 @@
 pub mod calibration;
 pub mod error;
 pub mod ordering;
+pub mod overlay;
 pub mod pair;
 mod profile_disparity;
 pub mod reliability;

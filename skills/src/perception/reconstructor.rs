@@ -108,6 +108,8 @@ pub struct ThreadEstimate {
     pub unit_to_m: Option<f64>,
     /// Left rectified thread mask (CV_8U), used to drop thread pixels from the tissue cloud.
     pub left_mask: Mat,
+    /// Right rectified thread mask (CV_8U), for pictures of the estimate.
+    pub right_mask: Mat,
     pub fit_status: String,
     pub times: StageTimes,
 }
@@ -272,6 +274,7 @@ impl Reconstructor {
             camera: cam,
             unit_to_m,
             left_mask: seg_l.mask.clone(),
+            right_mask: seg_r.mask.clone(),
             fit_status: fit.status,
             times,
         })
@@ -301,7 +304,7 @@ fn ms(t: Instant) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use opencv::core::{self, Point, Scalar};
 
@@ -367,12 +370,17 @@ mod tests {
         assert!(matches!(Reconstructor::new(cfg), Err(PerceptionError::Config { .. })));
     }
 
-    #[test]
-    fn synthetic_pair_gives_samples_with_bounds() {
-        // a curved dark thread at depth 0.1 m rendered into both images of a 640x480 pair
+    /// The synthetic thread of these tests: a curve at depth 0.1–0.11 m.
+    pub(crate) fn synthetic_curve(t: f64) -> Vector3<f64> {
+        Vector3::new(-0.02 + 0.04 * t, -0.012 + 0.02 * (3.0 * t).sin() * 0.5 + 0.02 * t, 0.1 + 0.01 * t)
+    }
+
+    /// [`synthetic_curve`] rendered as a dark thread into both images of a 640x480 pair,
+    /// with its calibration.
+    pub(crate) fn synthetic_pair() -> (StereoPair, Calibration) {
         let c = calib(640, 480);
         let (cam, _) = c.rectification().unwrap();
-        let curve = |t: f64| Vector3::new(-0.02 + 0.04 * t, -0.012 + 0.02 * (3.0 * t).sin() * 0.5 + 0.02 * t, 0.1 + 0.01 * t);
+        let curve = synthetic_curve;
         let mut l = blank(640, 480);
         let mut r = blank(640, 480);
         for i in 0..400 {
@@ -383,7 +391,13 @@ mod tests {
             opencv::imgproc::line(&mut l, p(la), p(lb), Scalar::all(60.0), 2, opencv::imgproc::LINE_AA, 4).unwrap();
             opencv::imgproc::line(&mut r, p(ra), p(rb), Scalar::all(60.0), 2, opencv::imgproc::LINE_AA, 4).unwrap();
         }
-        let pair = StereoPair::from_mats(l, r, "synthetic").unwrap();
+        (StereoPair::from_mats(l, r, "synthetic").unwrap(), c)
+    }
+
+    #[test]
+    fn synthetic_pair_gives_samples_with_bounds() {
+        let (pair, c) = synthetic_pair();
+        let curve = synthetic_curve;
         let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
         let est = rec.reconstruct_thread(&pair, &c, &ThreadHints::default()).unwrap();
         assert_eq!(est.samples.len(), 100);

@@ -37,6 +37,8 @@ pub struct SimEvalResult {
     pub visible_length_mm: f64,
     pub min_reliability: Option<f64>,
     pub thread_ms: f64,
+    /// The picture of this case's reconstruction, when pictures were asked for.
+    pub picture: Option<String>,
 }
 
 /// The part of the true centreline seen in both images (left camera frame, metres).
@@ -55,8 +57,9 @@ pub fn polyline_curve_error(fit: &[Vector3<f64>], truth: &[Vector3<f64>]) -> (f6
 }
 
 /// Render a settled world ([`SimRobot::settled_world`] of the scene and `seed`) with the given
-/// noise and blur, and reconstruct its thread. `name` labels the result.
-pub fn evaluate_case(rec: &Reconstructor, settled: &World, name: &str, seed: u64, noise_std: f64, blur_px: u32) -> SimEvalResult {
+/// noise and blur, and reconstruct its thread. `name` labels the result; with `pictures`, the
+/// picture of the attempt goes to `pictures/<name>_noise<σ>_blur<px>.png` (true centreline in yellow).
+pub fn evaluate_case(rec: &Reconstructor, settled: &World, name: &str, seed: u64, noise_std: f64, blur_px: u32, pictures: Option<&std::path::Path>) -> SimEvalResult {
     let mut res = SimEvalResult { scene: name.to_string(), seed, noise_std, blur_px, ..Default::default() };
     let mut world = settled.clone();
     world.scene.camera.noise_std = noise_std;
@@ -72,8 +75,17 @@ pub fn evaluate_case(rec: &Reconstructor, settled: &World, name: &str, seed: u64
         let calib = Calibration::from_stereo_calibration(&truth.calibration);
         let pair = StereoPair::from_frame(&frame).map_err(|e| e.to_string())?;
         let t0 = Instant::now();
-        let est = rec.reconstruct_thread(&pair, &calib, &ThreadHints::default()).map_err(|e| e.to_string())?;
+        let est = rec.reconstruct_thread(&pair, &calib, &ThreadHints::default());
         res.thread_ms = t0.elapsed().as_secs_f64() * 1e3;
+        if let Some(dir) = pictures {
+            let stem = format!("{name}_noise{noise_std}_blur{blur_px}");
+            match super::overlay::record(dir, &stem, rec, &pair, &calib, est.as_ref(), Some(&gt), &format!("{name} σ={noise_std} blur={blur_px}")) {
+                Ok(p) => res.picture = Some(p.display().to_string()),
+                Err(e) if est.is_ok() => return Err(e.to_string()),
+                Err(e) => tracing::warn!("{e}"),
+            }
+        }
+        let est = est.map_err(|e| e.to_string())?;
         let pts: Vec<Vector3<f64>> = est.samples.iter().map(|s| s.position).collect();
         let (mean, max) = polyline_curve_error(&pts, &gt);
         res.mean_curve_error_mm = Some(mean * 1e3);

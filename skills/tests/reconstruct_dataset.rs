@@ -62,12 +62,12 @@ fn dataset_meets_published_targets() {
 
 /// Always on: no failures, the mean-error target, and per-image bounds at the level reached so
 /// far, so a change that makes any image clearly worse fails CI. Bounds (reached, metrics as the
-/// published fit_eval.py): mean curve error over the subset ≤ 0.036 (0.0337), max curve error at
-/// most 1.3 × published (1.257 on blend4_3), |length error| at most max(|published|, 5.5 % of
-/// the true length) (4.8 % on blend1_2), and 7.5 % where the published fit failed (7.0 % on
-/// blend5_3, whose faint last 22 px are not segmented), reprojection at most published + 0.03 px
-/// (mean; +0.015 on 2_72 left, +0.005 on 2_59 right) and + 0.03 px (max; none above published).
-/// Every image also leaves its picture (`--pictures`).
+/// published fit_eval.py): mean curve error over the subset ≤ 0.032 (0.0294), max curve error at
+/// most the published one (0.82 × on blend1_1), |length error| at most max(|published|, 5 % of
+/// the true length) (4.3 % on blend1_2), and 7 % where the published fit failed (6.5 % on
+/// blend5_3, whose faint last 22 px are not segmented), reprojection means at most published +
+/// 0.03 px (+0.020 on 2_72 left, +0.001 on 2_59 right) and maxima at most published + 0.01 px
+/// (none above published). Every image also leaves its picture (`--pictures`).
 #[test]
 fn dataset_regression_bounds() {
     let pictures = tempfile::tempdir().unwrap();
@@ -83,7 +83,7 @@ fn dataset_regression_bounds() {
     assert_eq!(s.failures, 0, "failures: {:?}", report.images.iter().filter(|r| !r.ok).map(|r| (&r.name, &r.failure)).collect::<Vec<_>>());
     let (mean, target) = (s.mean_curve_error.expect("simulated mean"), s.target_mean_curve_error.expect("published mean"));
     assert!(mean <= target, "mean curve error {mean:.4} > target {target:.4}");
-    assert!(mean <= 0.036, "mean curve error {mean:.4} > 0.036 (reached: 0.0337)");
+    assert!(mean <= 0.032, "mean curve error {mean:.4} > 0.032 (reached: 0.0294)");
     let mut worse = Vec::new();
     for r in &report.images {
         let Some(p) = &r.published else { continue };
@@ -94,18 +94,18 @@ fn dataset_regression_bounds() {
                 }
             }
         };
-        check(r.max_curve_error, p.max_curve_error.map(|m| 1.3 * m), "max curve error", &mut worse);
+        check(r.max_curve_error, p.max_curve_error, "max curve error", &mut worse);
         if let (Some(le), Some(tl)) = (r.length_error, r.true_length) {
             let bound = match p.length_error {
-                Some(e) => e.abs().max(0.055 * tl),
-                None => 0.075 * tl,
+                Some(e) => e.abs().max(0.05 * tl),
+                None => 0.07 * tl,
             };
             check(Some(le.abs()), Some(bound), "|length error|", &mut worse);
         }
         check(r.reproj_left_mean, p.reproj_left_mean.map(|m| m + 0.03), "left mean px", &mut worse);
         check(r.reproj_right_mean, p.reproj_right_mean.map(|m| m + 0.03), "right mean px", &mut worse);
-        check(r.reproj_left_max, p.reproj_left_max.map(|m| m + 0.03), "left max px", &mut worse);
-        check(r.reproj_right_max, p.reproj_right_max.map(|m| m + 0.03), "right max px", &mut worse);
+        check(r.reproj_left_max, p.reproj_left_max.map(|m| m + 0.01), "left max px", &mut worse);
+        check(r.reproj_right_max, p.reproj_right_max.map(|m| m + 0.01), "right max px", &mut worse);
     }
     assert!(worse.is_empty(), "regressions:\n{}", worse.join("\n"));
 }

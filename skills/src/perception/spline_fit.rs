@@ -45,6 +45,11 @@ pub struct SplineFitConfig {
     pub hard_regions: bool,
     /// Bounded closest-point steps refining s_i before the arc-length map (0 = pure map).
     pub closest_point_steps: usize,
+    /// Less smoothing where the image path turns sharply (a corner of the thread): a knot
+    /// span's weight is 1 / (1 + c·(θ/90°)²), θ the largest turn of the path over
+    /// ±`corner_window_px` at the keypoints on or beside the span. 0 = uniform smoothing.
+    pub corner_relief: f64,
+    pub corner_window_px: f64,
 }
 
 impl Default for SplineFitConfig {
@@ -59,6 +64,8 @@ impl Default for SplineFitConfig {
             max_constrained: 60,
             hard_regions: true,
             closest_point_steps: 0,
+            corner_relief: 100.0,
+            corner_window_px: 6.0,
         }
     }
 }
@@ -81,7 +88,7 @@ struct Problem<'a> {
 
 impl Problem<'_> {
     /// Upper-triangular P (dense, small) and q of ½xᵀPx + qᵀx for given parameters.
-    fn objective(&self, params: &[f64], spline_knots: &BSpline, lambda: f64, cfg: &SplineFitConfig) -> (DMatrix<f64>, Vec<f64>) {
+    fn objective(&self, params: &[f64], turns: &[f64], spline_knots: &BSpline, lambda: f64, cfg: &SplineFitConfig) -> (DMatrix<f64>, Vec<f64>) {
         let n = 3 * self.m;
         let mut p = DMatrix::<f64>::zeros(n, n);
         let mut q = vec![0.0; n];
@@ -130,6 +137,13 @@ impl Problem<'_> {
             }
             let (j0, ders) = spline_knots.basis_derivs(0.5 * (a + b), 3);
             let d3 = &ders[3];
+            let lambda = if cfg.corner_relief > 0.0 {
+                let h = b - a;
+                let theta = params.iter().zip(turns).filter(|(s, _)| **s >= a - h && **s <= b + h).map(|(_, t)| *t).fold(0.0, f64::max);
+                lambda / (1.0 + cfg.corner_relief * (theta / std::f64::consts::FRAC_PI_2).powi(2))
+            } else {
+                lambda
+            };
             for axis in 0..3 {
                 for (k1, &a1) in d3.iter().enumerate() {
                     for (k2, &a2) in d3.iter().enumerate() {
@@ -169,6 +183,35 @@ fn smoothing_weight(n_kp: usize, length: f64, z: f64, cam: &RectifiedCamera, cfg
     rho * (cam.fx / z).powi(2) / (cfg.pixel_sigma * cfg.pixel_sigma) / (l.powi(5) * k.powi(6))
 }
 
+/// The turn of the image path at each keypoint: the angle between the directions from the
+/// keypoint `window_px` of path back and to the keypoint `window_px` ahead (0 near the ends).
+fn path_turns(regions: &[Region], window_px: f64) -> Vec<f64> {
+    let n = regions.len();
+    let mut out = vec![0.0; n];
+    let (mut lo, mut hi) = (0usize, 0usize);
+    for i in 0..n {
+        let p = regions[i].path_pos;
+        while lo < i && regions[lo + 1].path_pos <= p - window_px {
+            lo += 1;
+        }
+        hi = hi.max(i);
+        while hi + 1 < n && regions[hi].path_pos < p + window_px {
+            hi += 1;
+        }
+        let (a, b, c) = (&regions[lo], &regions[i], &regions[hi]);
+        if b.path_pos - a.path_pos < 0.5 * window_px || c.path_pos - b.path_pos < 0.5 * window_px {
+            continue;
+        }
+        let d1 = (b.u - a.u, b.v - a.v);
+        let d2 = (c.u - b.u, c.v - b.v);
+        let (n1, n2) = (d1.0.hypot(d1.1), d2.0.hypot(d2.1));
+        if n1 > 1e-9 && n2 > 1e-9 {
+            out[i] = ((d1.0 * d2.0 + d1.1 * d2.1) / (n1 * n2)).clamp(-1.0, 1.0).acos();
+        }
+    }
+    out
+}
+
 /// Fit the thread spline to ordered regions.
 pub fn fit_spline(regions: &[Region], cam: &RectifiedCamera, cfg: &SplineFitConfig) -> Result<SplineFit, PerceptionError> {
     let nk = regions.len();
@@ -196,6 +239,7 @@ pub fn fit_spline(regions: &[Region], cam: &RectifiedCamera, cfg: &SplineFitConf
     };
     let basis_spline = BSpline::clamped_cubic(vec![Vector3::zeros(); m]).map_err(|e| PerceptionError::SplineFit { reason: e.to_string() })?;
     let prob = Problem { regions, cam, m };
+    let turns = if cfg.corner_relief > 0.0 { path_turns(regions, cfg.corner_window_px) } else { vec![0.0; nk] };
     let mut result: Option<BSpline> = None;
     let mut status = String::new();
     // the constrained subset: evenly spread, always including the ends
@@ -208,7 +252,7 @@ pub fn fit_spline(regions: &[Region], cam: &RectifiedCamera, cfg: &SplineFitConf
     let mut total = path_len_px * z_med / cam.fx;
     let lambda = smoothing_weight(nk, total, z_med, cam, cfg);
     for _iter in 0..cfg.iterations.max(1) {
-        let (p, q) = prob.objective(&params, &basis_spline, lambda, cfg);
+        let (p, q) = prob.objective(&params, &turns, &basis_spline, lambda, cfg);
         let pm = dense_to_csc_upper(&p);
         let n = 3 * m;
         let attempts = std::cell::RefCell::new(Vec::<String>::new());
@@ -371,5 +415,56 @@ mod tests {
             assert!(p.z >= r.z_lower - 1e-3 && p.z <= r.z_upper + 1e-3);
         }
         assert!(fit.params.windows(2).all(|w| w[1] >= w[0]));
+    }
+
+    /// Keypoints along a V in the image (two straight arms meeting at `apex` at a right angle), at depth 10.
+    fn v_regions(c: &RectifiedCamera, apex: (f64, f64), arm_px: usize) -> Vec<Region> {
+        let mut out = Vec::new();
+        for k in 0..=2 * arm_px {
+            let t = k as f64 - arm_px as f64;
+            let (u, v) = if t <= 0.0 { (apex.0 + t / std::f64::consts::SQRT_2, apex.1 + t / std::f64::consts::SQRT_2) } else { (apex.0 + t / std::f64::consts::SQRT_2, apex.1 - t / std::f64::consts::SQRT_2) };
+            let _ = c;
+            out.push(Region { u, v, eps_px: 1.5, z: 10.0, z_lower: 9.8, z_upper: 10.2, measured: true, sigma_z: 0.05, path_pos: k as f64 });
+        }
+        out
+    }
+
+    #[test]
+    fn the_turn_of_the_path_is_zero_on_a_line_and_a_right_angle_at_a_corner() {
+        let c = cam();
+        let r = v_regions(&c, (300.0, 200.0), 40);
+        let t = path_turns(&r, 6.0);
+        assert!(t[10].abs() < 1e-6 && t[70].abs() < 1e-6, "straight arms: {} {}", t[10], t[70]);
+        assert!((t[40] - std::f64::consts::FRAC_PI_2).abs() < 1e-6, "apex: {}", t[40]);
+        assert_eq!((t[0], t[80]), (0.0, 0.0), "no turn without a window on both sides");
+    }
+
+    #[test]
+    fn corner_relief_lets_the_fit_follow_a_tight_fold() {
+        // a hairpin in the image: two parallel arms 24 px apart joined by a half circle of
+        // radius 12 px (tighter than the 40-px smoothing wavelength), keypoints every pixel
+        let c = cam();
+        let (cx, cy, rad) = (300.0, 200.0, 12.0);
+        let mut pts = Vec::new();
+        for k in (0..=60).rev() {
+            pts.push((cx - rad, cy - k as f64));
+        }
+        let n_arc = (std::f64::consts::PI * rad).round() as usize;
+        for k in 1..n_arc {
+            let a = std::f64::consts::PI * k as f64 / n_arc as f64;
+            pts.push((cx - rad * a.cos(), cy + rad * a.sin()));
+        }
+        for k in 0..=60 {
+            pts.push((cx + rad, cy - k as f64));
+        }
+        let regions: Vec<Region> = pts.iter().enumerate().map(|(i, &(u, v))| Region { u, v, eps_px: 1.5, z: 10.0, z_lower: 9.8, z_upper: 10.2, measured: true, sigma_z: 0.05, path_pos: i as f64 }).collect();
+        let bottom = (cx, cy + rad);
+        let gap = |relief: f64| {
+            let cfg = SplineFitConfig { corner_relief: relief, ..Default::default() };
+            let fit = fit_spline(&regions, &c, &cfg).unwrap();
+            fit.spline.sample_uniform_param(4000).iter().map(|(_, p)| { let (u, v) = c.project_left(p); (u - bottom.0).hypot(v - bottom.1) }).fold(f64::INFINITY, f64::min)
+        };
+        let (uniform, relieved) = (gap(0.0), gap(SplineFitConfig::default().corner_relief));
+        assert!(relieved < 0.5 * uniform && relieved < 0.5, "distance of the fit from the bottom of the fold: {relieved:.2} px with relief, {uniform:.2} px without");
     }
 }

@@ -254,5 +254,21 @@ fn dump_real_pair() {
             .collect();
         means.sort_by(f64::total_cmp);
         println!("{side}: mean {ours:.3}; translated by U(±0.5 px): min {:.3}, 5th–95th percentile {:.3}–{:.3}, median {:.3}", means[0], means[20], means[379], means[200]);
+        // the same curve, its 200 samples moved along it by a fraction of their spacing:
+        // what the metric's mean does when nothing but the sampling phase changes
+        let mut phased: Vec<f64> = (0..100)
+            .map(|k| {
+                let phase = k as f64 / 100.0;
+                let uv: Vec<(f64, f64)> = (0..200)
+                    .map(|i| {
+                        let p = est.spline.eval(((i as f64 + phase) / 200.0).min(1.0));
+                        if proj == 0 { est.camera.project_left(&p) } else { est.camera.project_right(&p) }
+                    })
+                    .collect();
+                reprojection(&tree, &uv).0
+            })
+            .collect();
+        phased.sort_by(f64::total_cmp);
+        println!("{side}: samples shifted along the curve by 0–1 spacing: min {:.3}, 5th–95th percentile {:.3}–{:.3}, median {:.3}, max {:.3}", phased[0], phased[5], phased[94], phased[50], phased[99]);
     }
 }

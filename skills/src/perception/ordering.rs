@@ -54,14 +54,14 @@ pub struct OrderingConfig {
     /// other branches at its junction leave with at least this direction cosine and the spur
     /// points away from both (> 1 = never).
     pub hairpin_arm_cosine: f64,
-    /// Longest extension of a path end along its tangent while the mask continues (0 = off;
-    /// on the dataset it trades shorter ends for overshoot, so it is off by default).
+    /// Longest extension (pixels) of a path end to the tip of the thread's silhouette, where
+    /// thinning stopped short of it ([`extend_ends`]; 0 = off).
     pub end_extension: usize,
 }
 
 impl Default for OrderingConfig {
     fn default() -> Self {
-        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, min_piece_length: 15, min_gap_cosine: 0.0, max_occluded_gap: 160.0, min_occluded_gap_cosine: 0.5, hairpin_arm_cosine: -0.25, end_extension: 0 }
+        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, min_piece_length: 15, min_gap_cosine: 0.0, max_occluded_gap: 160.0, min_occluded_gap_cosine: 0.5, hairpin_arm_cosine: -0.25, end_extension: 20 }
     }
 }
 
@@ -650,61 +650,107 @@ fn piece_lengths(g: &Graph) -> Vec<usize> {
     (0..n).map(|i| { let r = find(&mut parent, i); len[r] }).collect()
 }
 
-/// Extend both ends of a path along their end tangents while the mask continues (at most
-/// `max_len` pixels): thinning shortens a line at its ends and spur pruning can cut a forked
-/// end, so the skeleton stops short of the thread's real ends.
-/// The extension stops half the thread width (`half_width`) before the mask ends: the centre
-/// line of a thread ends that far inside its silhouette.
+/// Extend both ends of a path to where the thread's silhouette ends (at most `max_len`
+/// pixels): thinning shortens a line at its ends (more so at a tapered or faint end, where
+/// Zhang–Suen may also leave a sideways hook of a few pixels), so the skeleton stops short of
+/// the thread's real ends.
+///
+/// At each end the tangent is taken from path pixels `HOOK_PX` .. `HOOK_PX + tangent_len` in
+/// (so a hook does not turn it), and the mask pixels connected to that point and lying ahead of
+/// it within ±45° of the tangent (and within a corridor of the thread's width) are searched
+/// for the farthest one along it: the silhouette's tip. A straight line from the path's end to
+/// that tip, stopped half the thread width (`half_width`) short of it (the centre line of a
+/// thread ends that far inside its silhouette), is added to the path. An end where the mask
+/// does not continue is left as it is.
 pub fn extend_ends(path: &mut OrderedPath, mask: &Mat, max_len: usize, tangent_len: usize, half_width: f64) -> Result<(), PerceptionError> {
+    /// Path pixels at an end that may be a thinning hook, left out of the tangent.
+    const HOOK_PX: usize = 3;
+    /// Half-width of the search corridor beyond the thread's half width (px).
+    const CORRIDOR_PX: f64 = 2.0;
     let n = path.pixels.len();
-    if n < 3 || max_len == 0 {
+    if n < 2 * (HOOK_PX + 2) || max_len == 0 {
         return Ok(());
     }
+    let (w, h) = (mask.cols(), mask.rows());
     let on = |x: i32, y: i32| -> Result<bool, PerceptionError> {
-        if x < 0 || y < 0 || x >= mask.cols() || y >= mask.rows() {
+        if x < 0 || y < 0 || x >= w || y >= h {
             return Ok(false);
         }
         Ok(*mask.at_2d::<u8>(y, x).stage("extend ends")? != 0)
     };
-    let grow = |px: &[(i32, i32)]| -> Result<Vec<(i32, i32)>, PerceptionError> {
-        // px: the path from its end inwards
-        let k = tangent_len.min(px.len() - 1).max(1);
-        let (e, i) = (px[0], px[k]);
+    // px: the path from its end inwards; returns the pixels to put before px[0], outermost
+    // first (None: leave the end alone)
+    let grow = |px: &[(i32, i32)]| -> Result<Option<Vec<(i32, i32)>>, PerceptionError> {
+        let j = HOOK_PX;
+        let k = tangent_len.max(2).min(px.len() - 1 - j);
+        let (e, i) = (px[j], px[j + k]);
         let d = unit(((e.0 - i.0) as f64, (e.1 - i.1) as f64));
-        let mut out = Vec::new();
-        let mut last = e;
-        for step in 1..=max_len {
-            let q = ((e.0 as f64 + d.0 * step as f64).round() as i32, (e.1 as f64 + d.1 * step as f64).round() as i32);
-            if q == last {
-                continue;
-            }
-            if !on(q.0, q.1)? {
-                break;
-            }
-            out.push(q);
-            last = q;
+        if !on(e.0, e.1)? || !(d.0.is_finite() && d.1.is_finite()) || d == (0.0, 0.0) {
+            return Ok(None);
         }
-        let trim = (half_width.round() as usize).min(out.len());
-        out.truncate(out.len() - trim);
-        Ok(out)
+        let ahead = |q: (i32, i32)| -> (f64, f64) {
+            let (dx, dy) = ((q.0 - e.0) as f64, (q.1 - e.1) as f64);
+            (dx * d.0 + dy * d.1, (dx * d.1 - dy * d.0).abs())
+        };
+        // flood fill over the mask ahead of e, inside the cone
+        let r = max_len as f64 + half_width.ceil() + 1.0;
+        let corridor = half_width + CORRIDOR_PX;
+        let mut seen = std::collections::HashSet::from([e]);
+        let mut stack = vec![e];
+        let mut tip = (0.0f64, e);
+        while let Some(q) = stack.pop() {
+            for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                let c = (q.0 + dx, q.1 + dy);
+                let (along, across) = ahead(c);
+                if along <= 0.0 || across > corridor.min(along + 1.0) || along > r || seen.contains(&c) || !on(c.0, c.1)? {
+                    continue;
+                }
+                seen.insert(c);
+                stack.push(c);
+                if along > tip.0 {
+                    tip = (along, c);
+                }
+            }
+        }
+        // from the path's own end (hook included: its pixels stay) to the tip, shortened by
+        // half the width
+        let o = px[0];
+        let (ox, oy) = ((tip.1.0 - o.0) as f64, (tip.1.1 - o.1) as f64);
+        let reach = ox.hypot(oy) - half_width;
+        if reach < 1.0 || ox * d.0 + oy * d.1 <= 0.0 {
+            return Ok(None);
+        }
+        let dir = unit((ox, oy));
+        let steps = (reach * 1.5).ceil() as usize;
+        let mut line: Vec<(i32, i32)> = Vec::new();
+        for s in 1..=steps {
+            let t = reach * s as f64 / steps as f64;
+            let q = ((o.0 as f64 + dir.0 * t).round() as i32, (o.1 as f64 + dir.1 * t).round() as i32);
+            if q != o && line.last() != Some(&q) {
+                line.push(q);
+            }
+        }
+        line.reverse();
+        Ok(Some(line))
     };
-    let head = grow(&path.pixels)?;
-    let rev: Vec<(i32, i32)> = path.pixels.iter().rev().copied().collect();
-    let tail = grow(&rev)?;
-    let h = head.len();
-    if h > 0 {
-        let mut px: Vec<(i32, i32)> = head.into_iter().rev().collect();
+    if let Some(head) = grow(&path.pixels)? {
+        let added = head.len();
+        let mut px = head;
         px.extend_from_slice(&path.pixels);
         path.pixels = px;
-        let mut cd = vec![f64::INFINITY; h];
-        cd.extend(path.crossing_distance.iter().map(|d| d + h as f64));
+        let first = path.crossing_distance[0];
+        let mut cd: Vec<f64> = (0..added).map(|k| first + (added - k) as f64).collect();
+        cd.extend_from_slice(&path.crossing_distance);
         path.crossing_distance = cd;
-        path.gaps.iter_mut().for_each(|g| *g += h);
+        path.gaps.iter_mut().for_each(|g| *g += added);
     }
-    for q in tail {
-        path.pixels.push(q);
+    let rev: Vec<(i32, i32)> = path.pixels.iter().rev().copied().collect();
+    if let Some(tail) = grow(&rev)? {
         let last = path.crossing_distance.last().copied().unwrap_or(f64::INFINITY);
-        path.crossing_distance.push(last + 1.0);
+        for (k, q) in tail.into_iter().rev().enumerate() {
+            path.pixels.push(q);
+            path.crossing_distance.push(last + (k + 1) as f64);
+        }
     }
     Ok(())
 }
@@ -937,10 +983,27 @@ mod tests {
     #[test]
     fn ends_are_extended_to_the_mask_end() {
         let m = mask_of(&[(20.0, 50.0), (120.0, 50.0)], 160, 100);
-        let mut path = OrderedPath { pixels: (30..=110).map(|x| (x, 50)).collect(), crossing_distance: vec![f64::INFINITY; 81], gaps: vec![] };
+        let mut path = OrderedPath { pixels: (30..=110).map(|x| (x, 50)).collect(), crossing_distance: vec![f64::INFINITY; 81], ..Default::default() };
         extend_ends(&mut path, &m, 20, 8, 1.0).unwrap();
         assert!(path.pixels[0].0 <= 22 && path.pixels.last().unwrap().0 >= 118, "{:?} {:?}", path.pixels[0], path.pixels.last());
         assert_eq!(path.pixels.len(), path.crossing_distance.len());
+        assert!(path.pixels.windows(2).all(|w| (w[1].0 - w[0].0).abs() <= 1 && (w[1].1 - w[0].1).abs() <= 1), "a connected path");
+    }
+
+    #[test]
+    fn a_thinning_hook_at_an_end_does_not_stop_the_extension() {
+        // a diagonal thread from (20, 80) to (100, 0); the skeleton stops at (40, 60) with a
+        // two-pixel hook sideways, as Zhang–Suen leaves at a tapered end
+        let m = mask_of(&[(20.0, 80.0), (100.0, 0.0)], 120, 100);
+        let mut pixels = vec![(42, 61), (41, 61)];
+        pixels.extend((40..=90).map(|x| (x, 100 - x)));
+        let n = pixels.len();
+        let mut path = OrderedPath { pixels, crossing_distance: vec![f64::INFINITY; n], ..Default::default() };
+        extend_ends(&mut path, &m, 30, 10, 1.0).unwrap();
+        let first = path.pixels[0];
+        assert!(first.0 <= 24 && (first.0 + first.1 - 100).abs() <= 2, "the head reaches the tip along the thread: {first:?}");
+        let old_end = path.pixels.iter().position(|&q| q == (42, 61)).expect("the old end stays");
+        assert!(old_end >= 10, "the extension comes before it: {:?}", &path.pixels[..old_end]);
     }
 
     #[test]

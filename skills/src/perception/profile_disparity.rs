@@ -79,7 +79,7 @@ fn thomas(diag: &[f64], off: &[f64], rhs: &[f64]) -> Vec<f64> {
 /// Fit the disparities of the 2D-only keypoints (no row match: σ = ∞, position from the left
 /// column centroid) jointly along the path, and set them where the profile determines them.
 /// Keypoints must be in path order.
-pub(super) fn fit_profile_disparities(kps: &mut [Keypoint2], prof: &ColumnProfiles, cfg: &StereoMatchConfig) {
+pub(super) fn fit_profile_disparities(kps: &mut [Keypoint2], prof: &ColumnProfiles, left: &ColumnProfiles, cfg: &StereoMatchConfig) {
     let n = kps.len();
     let measured: Vec<usize> = (0..n).filter(|&j| kps[j].disparity.is_some()).collect();
     if measured.is_empty() || n < 2 {
@@ -104,7 +104,9 @@ pub(super) fn fit_profile_disparities(kps: &mut [Keypoint2], prof: &ColumnProfil
         };
     }
     let start = d.clone();
-    let profile: Vec<bool> = kps.iter().map(|k| k.disparity.is_none() && !k.disparity_sigma.is_finite()).collect();
+    // profile keypoints: shallow (no row match), and their height v a centroid of the left
+    // column's thread run (not a stray column centroid off the strand)
+    let profile: Vec<bool> = kps.iter().map(|k| k.disparity.is_none() && !k.disparity_sigma.is_finite() && left.near(k.u.round() as i32, k.v, 1.5).is_some()).collect();
     let sv = cfg.centroid_sigma * std::f64::consts::SQRT_2;
     let huber = HUBER_SIGMAS * sv;
     let s2 = cfg.disparity_step_sigma * cfg.disparity_step_sigma;
@@ -197,8 +199,8 @@ mod tests {
 
     /// A shallow strand v(u) from u = 20 to 180 whose disparity grows linearly along it, row
     /// matches only at its two ends; the right image's profile is the left one shifted by the
-    /// true disparity. Returns the keypoints, the profiles and the true disparity.
-    fn shallow_strand(height: impl Fn(f64) -> f64) -> (Vec<Keypoint2>, ColumnProfiles, impl Fn(f64) -> f64) {
+    /// true disparity. Returns the keypoints, the right and left profiles and the true disparity.
+    fn shallow_strand(height: impl Fn(f64) -> f64) -> (Vec<Keypoint2>, ColumnProfiles, ColumnProfiles, impl Fn(f64) -> f64) {
         let truth = |u: f64| 10.0 + 0.01 * u;
         let mut kps = Vec::new();
         let mut pos = 0.0;
@@ -212,13 +214,14 @@ mod tests {
         }
         // right column x holds the left point u with u − d(u) = x
         let cols = (0..640).map(|x| { let u = (x as f64 + 10.0) / 0.99; if (20.0..=180.0).contains(&u) { vec![height(u)] } else { Vec::new() } }).collect();
-        (kps, ColumnProfiles::from_columns(cols), truth)
+        let left = (0..640).map(|u| if (20..=180).contains(&u) { vec![height(u as f64)] } else { Vec::new() }).collect();
+        (kps, ColumnProfiles::from_columns(cols), ColumnProfiles::from_columns(left), truth)
     }
 
     #[test]
     fn a_varying_disparity_is_recovered_from_the_height_profile() {
-        let (mut kps, prof, truth) = shallow_strand(|u| 50.0 + 2.0 * (u / 8.0).sin());
-        fit_profile_disparities(&mut kps, &prof, &StereoMatchConfig::default());
+        let (mut kps, prof, left, truth) = shallow_strand(|u| 50.0 + 2.0 * (u / 8.0).sin());
+        fit_profile_disparities(&mut kps, &prof, &left, &StereoMatchConfig::default());
         let inner: Vec<&Keypoint2> = kps.iter().filter(|k| k.u >= 40.0 && k.u <= 160.0).collect();
         let measured = inner.iter().filter(|k| k.disparity.is_some()).count();
         assert!(measured * 10 >= inner.len() * 9, "only {measured} of {} measured", inner.len());
@@ -230,8 +233,8 @@ mod tests {
 
     #[test]
     fn a_straight_strand_along_the_rows_gets_no_disparity() {
-        let (mut kps, prof, _) = shallow_strand(|_| 50.0);
-        fit_profile_disparities(&mut kps, &prof, &StereoMatchConfig::default());
+        let (mut kps, prof, left, _) = shallow_strand(|_| 50.0);
+        fit_profile_disparities(&mut kps, &prof, &left, &StereoMatchConfig::default());
         let measured = kps.iter().filter(|k| k.disparity.is_some()).count();
         assert_eq!(measured, 2, "only the two row matches may carry a disparity");
     }

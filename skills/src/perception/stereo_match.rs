@@ -313,7 +313,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
     if cfg.tip_sigma > 0.0 {
         match_tips(&mut kps, px, left, right, cfg, min_sine)?;
     }
-    super::profile_disparity::fit_profile_disparities(&mut kps, &ColumnProfiles::new(&r)?, cfg);
+    super::profile_disparity::fit_profile_disparities(&mut kps, &ColumnProfiles::new(&r)?, &ColumnProfiles::new(&l)?, cfg);
     trim_ends_to_right_view(kps, &right.mask, cfg.end_trim_px)
 }
 

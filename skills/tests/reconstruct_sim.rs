@@ -14,16 +14,17 @@ fn blue_thread_config() -> ReconstructConfig {
     ReconstructConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/reconstruct-sim.yaml")).expect("config/reconstruct-sim.yaml")
 }
 
-/// Every scene at every noise level is reconstructed, and the error stays at the level reached
+/// Every scene at every noise level is reconstructed, the error stays at the level reached
 /// (mean curve error to the visible centreline, mm; reached with seed 7 at σ = 0, 2, 5, 10 grey
-/// levels: easy ≤ 0.74, medium ≤ 0.44, hard ≤ 0.90, occlusion ≤ 0.64, its thread bridged under
-/// the gauze).
+/// levels: easy ≤ 0.62, medium ≤ 0.46, hard ≤ 0.39, occlusion ≤ 0.64, its thread bridged under
+/// the gauze), and so does the max error where nothing hides the thread (easy, medium, hard ≤
+/// 2.57 mm: hard's loop, which touches its own thread, is in the estimate; it was skipped, 12 mm).
 #[test]
 fn simulated_renders_error_against_noise() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
     let rec = Reconstructor::new(blue_thread_config()).unwrap();
     let mut bad = Vec::new();
-    for (scene, bounds) in [("easy-7", [1.5; 4]), ("medium-7", [1.0; 4]), ("hard-7", [1.5; 4]), ("occlusion-7", [1.0; 4])] {
+    for (scene, bounds, max_bound) in [("easy-7", [1.0; 4], 3.5), ("medium-7", [0.8; 4], 3.0), ("hard-7", [0.8; 4], 3.0), ("occlusion-7", [1.0; 4], f64::INFINITY)] {
         let world = SimRobot::settled_world(SceneConfig::from_file(&root.join(format!("{scene}.yaml"))).expect("scene"), 7);
         for (noise, bound) in [0.0, 2.0, 5.0, 10.0].into_iter().zip(bounds) {
             let r = evaluate_case(&rec, &world, scene, 7, noise, 0, None);
@@ -33,6 +34,9 @@ fn simulated_renders_error_against_noise() {
                 None => bad.push(format!("{scene} σ={noise}: failed: {:?}", r.failure)),
                 Some(m) if m > bound => bad.push(format!("{scene} σ={noise}: mean {m:.2} mm > {bound} mm")),
                 _ => {}
+            }
+            if let Some(x) = r.max_curve_error_mm.filter(|&x| x > max_bound) {
+                bad.push(format!("{scene} σ={noise}: max {x:.2} mm > {max_bound} mm"));
             }
         }
     }

@@ -7,7 +7,12 @@
 //! branch with the best direction continuity (largest cosine between the incoming and the
 //! outgoing tangent), with the depth of the branches (when known) as a tie-breaker, so that a
 //! loop is run through and a crossing is passed straight. Gaps (occlusions, broken masks) are
-//! bridged to the nearest unused end point in the walking direction.
+//! bridged to the nearest unused end point in the walking direction. The thread is one curve
+//! through all of its visible pixels, so two repairs follow the greedy walk: a loop that
+//! touches the thread instead of crossing it (its two strands merged into one band between
+//! two junctions) is spliced in (band, loop, band again), and when branches are left unused the
+//! walks taking another branch at one crossing are tried and the one covering clearly more of
+//! the skeleton wins.
 //!
 //! Which end is the needle: the end point nearest a pixel hint when one is given; otherwise
 //! the default rule: the end point farthest from the image border (the tail usually runs out of
@@ -491,14 +496,63 @@ pub fn order_skeleton(
     Ok(path)
 }
 
+/// Most alternative walks tried when the greedy walk leaves thread unused.
+const MAX_ALTERNATIVE_WALKS: usize = 24;
+
+/// The walk from `start`: greedy (the most direction-continuous branch at each crossing), and,
+/// when that leaves skeleton branches unused, the greedy walks that take another branch at one
+/// of its crossings are tried too; the walk covering the most skeleton wins if it covers
+/// clearly more (by 2 × `spur_length` and 5 % of the skeleton), else the greedy one stays. A thread is one curve through all of its visible pixels, so a walk that strands a
+/// long branch took a wrong turn: where a strand meets a loop or a small hole in the mask at a
+/// shallow angle, direction continuity alone cannot tell.
 fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(i32, i32) -> Option<f64>>) -> Result<OrderedPath, PerceptionError> {
+    let total: usize = g.edges.iter().filter(|e| e.alive).map(|e| e.pixels.len()).sum();
+    let (mut best, decisions) = walk_greedy(g, start, cfg, depth_at, None)?;
+    if best.covered >= total {
+        return Ok(best.path);
+    }
+    let margin = (2 * cfg.spur_length).max(total / 20);
+    let mut tried = 0;
+    'search: for (k, d) in decisions.iter().enumerate() {
+        for &alt in &d.others {
+            if tried >= MAX_ALTERNATIVE_WALKS {
+                break 'search;
+            }
+            tried += 1;
+            if let Ok((w, _)) = walk_greedy(g, start, cfg, depth_at, Some((k, alt))) {
+                // only a clearly longer cover overrides direction continuity: a few pixels
+                // more (a spur, a ragged end) are not worth a wrong turn
+                if w.covered >= best.covered + margin {
+                    best = w;
+                }
+            }
+        }
+    }
+    Ok(best.path)
+}
+
+/// A finished walk and how much of the skeleton (alive branch pixels) it used.
+struct Walk {
+    path: OrderedPath,
+    covered: usize,
+}
+
+/// A crossing where the greedy walk chose: the branches it did not take.
+struct Decision {
+    others: Vec<usize>,
+}
+
+/// The greedy walk; `force` = (k, e): at the k-th crossing with a choice, take branch e.
+fn walk_greedy(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(i32, i32) -> Option<f64>>, force: Option<(usize, usize)>) -> Result<(Walk, Vec<Decision>), PerceptionError> {
     let piece_len = piece_lengths(g);
+    let mut decisions: Vec<Decision> = Vec::new();
     let mut used = vec![false; g.edges.len()];
     let mut out = OrderedPath::default();
     let mut crossings: Vec<usize> = Vec::new();
     let mut node = start;
     let mut incoming: Option<(f64, f64)> = None;
     let mut last_px: Option<(i32, i32)> = None;
+    let mut route: Vec<Traversal> = Vec::new();
     let disparity_near = |px: &[(i32, i32)]| -> Option<f64> {
         let f = depth_at?;
         let v: Vec<f64> = px.iter().take(cfg.direction_length.max(3)).filter_map(|p| f(p.0, p.1)).collect();
@@ -511,7 +565,7 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
             None
         } else if let Some(din) = incoming {
             let din_disp = disparity_near(&out.pixels.iter().rev().copied().collect::<Vec<_>>());
-            cands
+            let greedy = cands
                 .iter()
                 .map(|&e| {
                     let px = oriented(g, e, node);
@@ -523,7 +577,17 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
                     (e, score)
                 })
                 .max_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|x| x.0)
+                .map(|x| x.0);
+            if cands.len() > 1 {
+                let k = decisions.len();
+                decisions.push(Decision { others: cands.iter().copied().filter(|&e| Some(e) != greedy).collect() });
+                match force {
+                    Some((fk, fe)) if fk == k && cands.contains(&fe) => Some(fe),
+                    _ => greedy,
+                }
+            } else {
+                greedy
+            }
         } else {
             cands.first().copied()
         };
@@ -534,7 +598,12 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
             }
             let px = oriented(g, e, node);
             let skip = usize::from(last_px == px.first().copied());
+            let start_idx = out.pixels.len();
             out.pixels.extend_from_slice(&px[skip..]);
+            let ed = &g.edges[e];
+            if !ed.tip {
+                route.push(Traversal { edge: e, from: node, to: if ed.a == node { ed.b } else { ed.a }, start: start_idx, end: out.pixels.len() });
+            }
             let n = out.pixels.len();
             let k = cfg.direction_length.min(n - 1).max(1);
             let (a, b) = (out.pixels[n - 1 - k], out.pixels[n - 1]);
@@ -607,6 +676,7 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
     if out.pixels.len() < 2 {
         return Err(PerceptionError::NoThread { reason: "the skeleton walk found no path".into() });
     }
+    splice_passed_loops(g, &mut used, &mut route, &mut out, &mut crossings);
     // crossing distance along the path
     let n = out.pixels.len();
     out.crossing_distance = vec![f64::INFINITY; n];
@@ -618,7 +688,92 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
             }
         }
     }
-    Ok(out)
+    let covered = g.edges.iter().zip(&used).filter(|(e, u)| e.alive && **u).map(|(e, _)| e.pixels.len()).sum();
+    Ok((Walk { path: out, covered }, decisions))
+}
+
+/// One edge as the walk traversed it: `out.pixels[start..end]`, from node `from` to `to`.
+#[derive(Debug, Clone, Copy)]
+struct Traversal {
+    edge: usize,
+    from: usize,
+    to: usize,
+    start: usize,
+    end: usize,
+}
+
+/// Loops the greedy walk passed by. Where a thread's loop touches the thread itself (strands
+/// side by side instead of crossing), the mask merges the two strands into one band and the
+/// skeleton has two branches between the same two junctions: the band and the rest of the
+/// loop. Both continue the incoming direction about equally well, and the walk takes one and
+/// leaves the other. But the thread is one curve through every branch: with junctions of
+/// degree 3 at both ends, it runs band → loop → band (the band carries both strands). So for
+/// every unused branch e between the junctions u, v of a branch f the walk took (u → v), the
+/// walk's f is replaced by f, e back (v → u), f again, where f is the shorter of the two, or
+/// by e, f back, e when e is the shorter. An unused branch from a visited junction back to
+/// itself is inserted where the walk passed that junction. Two branches that never get more
+/// than `BUBBLE_PX` apart are one strand around a hole in the mask: the walked one stays.
+/// Branches between the same two junctions that stay this close (pixels) are a hole in the
+/// mask, not a loop.
+const BUBBLE_PX: f64 = 6.0;
+
+fn splice_passed_loops(g: &Graph, used: &mut [bool], route: &mut [Traversal], out: &mut OrderedPath, crossings: &mut Vec<usize>) {
+    for e in 0..g.edges.len() {
+        let ed = &g.edges[e];
+        if used[e] || !ed.alive || ed.tip || !g.nodes[ed.a].junction || !g.nodes[ed.b].junction {
+            continue;
+        }
+        // (route index of the traversal replaced, or None to insert after it; the pieces)
+        let (ti, replace, pieces) = if ed.a == ed.b {
+            let Some(ti) = route.iter().position(|t| t.to == ed.a) else { continue };
+            (ti, false, vec![oriented(g, e, ed.a)])
+        } else {
+            let Some(ti) = route.iter().position(|t| t.edge != e && ((t.from == ed.a && t.to == ed.b) || (t.from == ed.b && t.to == ed.a))) else { continue };
+            let (u, v, f) = (route[ti].from, route[ti].to, route[ti].edge);
+            // two branches never farther apart than a few pixels are one strand around a hole
+            // in the mask, not a loop: the walked one stands for both
+            let apart = ed.pixels.iter().map(|p| g.edges[f].pixels.iter().map(|q| (p.0 - q.0).pow(2) + (p.1 - q.1).pow(2)).min().unwrap_or(0)).max().unwrap_or(0);
+            if (apart as f64).sqrt() <= BUBBLE_PX {
+                used[e] = true;
+                continue;
+            }
+            let (short, long) = if g.edges[f].pixels.len() <= ed.pixels.len() { (f, e) } else { (e, f) };
+            (ti, true, vec![oriented(g, short, u), oriented(g, long, v), oriented(g, short, u)])
+        };
+        used[e] = true;
+        let t = route[ti];
+        let (at, old_len) = if replace { (t.start, t.end - t.start) } else { (t.end, 0) };
+        let mut px: Vec<(i32, i32)> = Vec::new();
+        let mut joints = Vec::new();
+        let mut prev = if at > 0 { out.pixels.get(at - 1).copied() } else { None };
+        for piece in &pieces {
+            if !px.is_empty() {
+                joints.push(at + px.len());
+            }
+            let skip = usize::from(prev == piece.first().copied());
+            px.extend_from_slice(&piece[skip..]);
+            prev = px.last().copied();
+        }
+        let added = px.len() as isize - old_len as isize;
+        let new_len = px.len();
+        out.pixels.splice(at..at + old_len, px);
+        let shift = |i: &mut usize| {
+            if *i >= at + old_len {
+                *i = (*i as isize + added) as usize;
+            }
+        };
+        for r in route.iter_mut() {
+            shift(&mut r.start);
+            shift(&mut r.end);
+        }
+        route[ti].end = if replace { at + new_len } else { route[ti].end };
+        out.gaps.iter_mut().for_each(shift);
+        crossings.iter_mut().for_each(shift);
+        // the junctions passed inside the new stretch are crossings of the path too
+        crossings.push(at);
+        crossings.extend(joints);
+        crossings.push(at + new_len);
+    }
 }
 
 fn piece_lengths(g: &Graph) -> Vec<usize> {
@@ -929,10 +1084,12 @@ mod tests {
         let tip = path.pixels.iter().position(|q| q.1 == deepest(&path)).unwrap();
         assert!(path.pixels[..tip].windows(2).all(|w| w[1].1 >= w[0].1 - 1));
         assert!(path.pixels[tip + 1..].windows(2).all(|w| w[1].1 <= w[0].1 + 1));
-        // without the rule, the walk runs into the stem and stops at the fold: the second arm
-        // is lost
-        let lost = walk_with(2.0);
-        assert!(lost.pixels.last().unwrap().1 > 50 && 4 * lost.pixels.len() < 3 * path.pixels.len(), "{:?} {} of {}", lost.pixels.last(), lost.pixels.len(), path.pixels.len());
+        // without the rule, the greedy walk runs into the stem and stops at the fold; the
+        // search for a walk that covers the thread then takes the second arm, but it turns at
+        // the Y, short of the fold
+        let short_cut = walk_with(2.0);
+        assert!(short_cut.pixels.last().unwrap().1 < 14, "both arms: {:?}", short_cut.pixels.last());
+        assert!(deepest(&short_cut) < deepest(&path) - 3, "{} against {}", deepest(&short_cut), deepest(&path));
     }
 
     #[test]
@@ -1026,5 +1183,91 @@ mod tests {
         let p = order_from_waypoints(&skel, &[(10.0, 21.0), (30.0, 19.0)], 3.0).unwrap();
         assert_eq!(p.pixels.first(), Some(&(10, 20)));
         assert!(p.pixels.iter().all(|q| q.1 == 20));
+    }
+
+    #[test]
+    fn a_loop_that_touches_its_own_thread_is_run_through() {
+        // a thread down x = 100 that makes a loop (radius 30) touching itself on the way: the
+        // two strands merge where the loop meets the line, and the loop's far side must be in
+        // the path, not skipped as the walk's more direction-continuous shortcut
+        let line: Vec<(f64, f64)> = vec![(100.0, 10.0), (100.0, 200.0)];
+        let circle: Vec<(f64, f64)> = (0..=96).map(|k| { let a = std::f64::consts::TAU * k as f64 / 96.0; (130.0 - 30.0 * a.cos(), 100.0 + 30.0 * a.sin()) }).collect();
+        let (a, b) = (mask_of(&line, 240, 220), mask_of(&circle, 240, 220));
+        let mut m = Mat::default();
+        core::bitwise_or_def(&a, &b, &mut m).unwrap();
+        let (skel, _) = skeletonize(&m).unwrap();
+        let path = order_skeleton(&skel, 240, 220, NeedleEnd::NearPixel(100.0, 10.0), &OrderingConfig::default(), None).unwrap();
+        let near = |p: (i32, i32), q: (f64, f64)| ((p.0 as f64 - q.0).powi(2) + (p.1 as f64 - q.1).powi(2)).sqrt() <= 2.5;
+        assert!(path.pixels.iter().any(|&p| near(p, (160.0, 100.0))), "the loop's far side is in the path");
+        assert!(near(path.pixels[0], (100.0, 11.0)) && near(*path.pixels.last().unwrap(), (100.0, 199.0)), "end to end: {:?} … {:?}", path.pixels[0], path.pixels.last());
+        assert!(path.pixels.len() >= 330, "{} px: line and loop", path.pixels.len());
+        assert!(path.gaps.is_empty());
+    }
+
+    #[test]
+    fn a_hole_in_the_mask_is_one_strand() {
+        // a thick strand with a small hole: the skeleton goes round it on both sides; the
+        // path takes one side, once
+        let mut m = Mat::new_rows_cols_with_default(60, 200, core::CV_8U, Scalar::all(0.0)).unwrap();
+        opencv::imgproc::line(&mut m, Point::new(10, 30), Point::new(190, 30), Scalar::all(255.0), 7, opencv::imgproc::LINE_8, 0).unwrap();
+        opencv::imgproc::circle(&mut m, Point::new(100, 30), 1, Scalar::all(0.0), -1, opencv::imgproc::LINE_8, 0).unwrap();
+        let (skel, _) = skeletonize(&m).unwrap();
+        let path = order_skeleton(&skel, 200, 60, NeedleEnd::NearPixel(10.0, 30.0), &OrderingConfig::default(), None).unwrap();
+        assert!(path.pixels.len() <= 200, "{} px for a 180-px strand", path.pixels.len());
+        let xs: Vec<i32> = path.pixels.iter().map(|p| p.0).collect();
+        assert!(xs.windows(2).all(|w| w[1] >= w[0]), "no going back");
+    }
+
+    #[test]
+    fn the_walk_does_not_strand_the_long_part_of_the_thread() {
+        // from a short end, a junction where a short branch runs straight on and the long
+        // rest of the thread bends away at 50°: direction continuity alone takes the short
+        // branch and strands 300 px; the walk covering the thread takes the long one
+        let stub = vec![(20.0, 100.0), (40.0, 100.0)];
+        let short = vec![(40.0, 100.0), (80.0, 100.0)];
+        let long = vec![(40.0, 100.0), (40.0 + 300.0 * 50f64.to_radians().cos(), 100.0 + 300.0 * 50f64.to_radians().sin())];
+        let mut m = mask_of(&stub, 320, 340);
+        for p in [&short, &long] {
+            let o = mask_of(p, 320, 340);
+            let mut u = Mat::default();
+            core::bitwise_or_def(&m, &o, &mut u).unwrap();
+            m = u;
+        }
+        let (skel, _) = skeletonize(&m).unwrap();
+        let path = order_skeleton(&skel, 320, 340, NeedleEnd::NearPixel(20.0, 100.0), &OrderingConfig::default(), None).unwrap();
+        let last = *path.pixels.last().unwrap();
+        assert!(last.1 > 300, "the path ends at the long branch's end, not at {last:?}");
+    }
+
+    /// Diagnostics: the skeleton graph and the walk on the simulator's hard-7 render.
+    #[test]
+    #[ignore = "diagnostics, run by hand"]
+    fn dump_graph_of_hard_scene() {
+        use crate::perception::segmentation::{Segmenter, ThresholdSegmenter};
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let scene = std::env::var("REEL_SCENE").unwrap_or_else(|_| "scenes/hard-7.yaml".into());
+        let (pair, cfg) = if let Ok(f) = std::env::var("REEL_SBS") {
+            (crate::perception::StereoPair::from_side_by_side_file(&f).unwrap(), crate::perception::ReconstructConfig::default())
+        } else if let Ok(f) = std::env::var("REEL_LEFT") {
+            (crate::perception::StereoPair::from_files(&f, &f).unwrap(), crate::perception::ReconstructConfig::default())
+        } else {
+            let sim = crate::robot::sim::SimRobot::from_scene_file(root.join(scene), 7).unwrap();
+            let (frame, _) = sim.render().unwrap();
+            (crate::perception::StereoPair::from_frame(&frame).unwrap(), crate::perception::ReconstructConfig::from_file(root.join("config/reconstruct-sim.yaml")).unwrap())
+        };
+        let seg = ThresholdSegmenter::new(cfg.segmentation.clone()).segment(&pair.left).unwrap();
+        let (skel, _) = skeletonize(&seg.mask).unwrap();
+        let mut g = Graph::build(&skel);
+        g.simplify(&cfg.ordering);
+        for (i, n) in g.nodes.iter().enumerate() {
+            if g.degree(i) > 0 {
+                println!("node {i}: junction {} degree {} at {:?}", n.junction, g.degree(i), g.centroid(i));
+            }
+        }
+        for (i, e) in g.edges.iter().enumerate().filter(|(_, e)| e.alive) {
+            println!("edge {i}: {} -> {} len {} tip {} from {:?} to {:?}", e.a, e.b, e.pixels.len(), e.tip, e.pixels.first(), e.pixels.last());
+        }
+        let path = order_skeleton(&skel, seg.mask.cols(), seg.mask.rows(), NeedleEnd::Auto, &cfg.ordering, None).unwrap();
+        println!("path {} px from {:?} to {:?}, gaps {:?}", path.pixels.len(), path.pixels.first(), path.pixels.last(), path.gaps);
     }
 }

@@ -68,12 +68,16 @@ fn dataset_meets_published_targets() {
 /// blend5_3), reprojection means at most published + 0.04 px (+0.030 on 2_72 left: moving the
 /// same curve's 200 samples along it by a fraction of their spacing moves that mean over
 /// 0.381–0.403, see `dump_real_pair`) and maxima at most published + 0.01 px (none above
-/// published). Every image also leaves its picture (`--pictures`).
+/// published). Every estimate covers ≥ 95 % of its thread's skeleton (reached: ≥ 97 %), and
+/// every image leaves its picture (`--pictures`).
 #[test]
 fn dataset_regression_bounds() {
     let pictures = tempfile::tempdir().unwrap();
     let Some(report) = report(Some(pictures.path())) else { return };
     for r in &report.images {
+        // the estimate is the whole thread (reached: ≥ 0.97 of the skeleton on every image)
+        let cover = r.thread_coverage.unwrap_or(0.0);
+        assert!(cover >= 0.95, "{}: the estimate covers {cover:.2} of the thread's skeleton", r.name);
         let p = pictures.path().join(format!("{}.png", r.name));
         assert_eq!(r.picture.as_deref(), Some(p.to_str().unwrap()), "{}: picture", r.name);
         let img = opencv::imgcodecs::imread(p.to_str().unwrap(), opencv::imgcodecs::IMREAD_COLOR).unwrap();

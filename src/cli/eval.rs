@@ -15,7 +15,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use reel_skills::perception::ReconstructConfig;
-use reel_skills::perception::dataset::{DatasetReport, ImageResult, TRUTH_OFFSET_WARN_PX, evaluate_dataset};
+use reel_skills::perception::dataset::{COVERAGE_PX, COVERAGE_WARN, DatasetReport, ImageResult, TRUTH_OFFSET_WARN_PX, evaluate_dataset};
 use reel_skills::perception::sim_eval::SimEvalResult;
 
 use super::{CliError, CmdResult};
@@ -157,7 +157,7 @@ fn print_report(r: &DatasetReport) {
     let real: Vec<&ImageResult> = r.images.iter().filter(|i| i.kind == "real").collect();
     if !sim.is_empty() {
         println!("simulated (units of the calibration; published in brackets)");
-        println!("{:<10} {:>8} {:>8} {:>17} {:>17} {:>17} {:>8} {:>9}  status", "image", "length", "true", "length err", "mean err", "max err", "truth px", "ms");
+        println!("{:<10} {:>8} {:>8} {:>17} {:>17} {:>17} {:>8} {:>6} {:>9}  status", "image", "length", "true", "length err", "mean err", "max err", "truth px", "cover", "ms");
         for i in &sim {
             let p = i.published;
             let pl = p.and_then(|p| p.length_error);
@@ -170,7 +170,7 @@ fn print_report(r: &DatasetReport) {
                 (None, false) => "ok".to_string(),
             };
             println!(
-                "{:<10} {} {} {} [{}] {} [{}] {} [{}] {} {}  {}",
+                "{:<10} {} {} {} [{}] {} [{}] {} [{}] {} {} {}  {}",
                 i.name,
                 f(i.length, 8, 3),
                 f(i.true_length, 8, 3),
@@ -181,6 +181,7 @@ fn print_report(r: &DatasetReport) {
                 f(i.max_curve_error, 7, 4),
                 f(px, 7, 3),
                 f(i.truth_offset_px, 8, 1),
+                f(i.thread_coverage, 6, 2),
                 f(Some(i.times.thread_total_ms()), 9, 1),
                 status
             );
@@ -188,12 +189,12 @@ fn print_report(r: &DatasetReport) {
     }
     if !real.is_empty() {
         println!("\nreal (reprojection error, px; published in brackets)");
-        println!("{:<10} {:>17} {:>17} {:>17} {:>17} {:>9}  status", "pair", "left mean", "left max", "right mean", "right max", "ms");
+        println!("{:<10} {:>17} {:>17} {:>17} {:>17} {:>6} {:>9}  status", "pair", "left mean", "left max", "right mean", "right max", "cover", "ms");
         for i in &real {
             let p = i.published;
             let status = i.failure.as_ref().map(|e| format!("FAILED: {e}")).unwrap_or_else(|| "ok".into());
             println!(
-                "{:<10} {} [{}] {} [{}] {} [{}] {} [{}] {}  {}",
+                "{:<10} {} [{}] {} [{}] {} [{}] {} [{}] {} {}  {}",
                 i.name,
                 f(i.reproj_left_mean, 7, 3),
                 f(p.and_then(|p| p.reproj_left_mean), 7, 3),
@@ -203,6 +204,7 @@ fn print_report(r: &DatasetReport) {
                 f(p.and_then(|p| p.reproj_right_mean), 7, 3),
                 f(i.reproj_right_max, 7, 3),
                 f(p.and_then(|p| p.reproj_right_max), 7, 3),
+                f(i.thread_coverage, 6, 2),
                 f(Some(i.times.thread_total_ms()), 9, 1),
                 status
             );
@@ -210,6 +212,9 @@ fn print_report(r: &DatasetReport) {
     }
     println!("\nstage times (ms, mean over images): {}", stage_line(r));
     let s = &r.summary;
+    if !s.incomplete.is_empty() {
+        println!("estimate covers less than {:.0} % of the thread (\"cover\": share of the left mask's skeleton within {COVERAGE_PX} px of the curve): {:?}", COVERAGE_WARN * 100.0, s.incomplete);
+    }
     if !s.truth_off_thread.is_empty() {
         println!(
             "ground truth more than {TRUTH_OFFSET_WARN_PX} px off the imaged thread (\"truth px\": farthest point of the projected true curve from our left thread mask; there the errors partly measure the ground truth): {:?}",

@@ -82,6 +82,10 @@ pub struct ImageResult {
     /// (largest distance, px, of 1000 points of the true curve to the nearest pixel of our
     /// thread mask): a data check, since the comparison is only as good as the ground truth.
     pub truth_offset_px: Option<f64>,
+    /// Share of the left thread mask's skeleton within [`COVERAGE_PX`] of the projected
+    /// curve: whether the estimate is the whole visible thread (the published metrics only ask
+    /// whether the curve lies on the thread, not whether it misses some of it).
+    pub thread_coverage: Option<f64>,
     pub reproj_left_mean: Option<f64>,
     pub reproj_left_max: Option<f64>,
     pub reproj_right_mean: Option<f64>,
@@ -115,6 +119,8 @@ pub struct Summary {
     /// Simulated images whose ground truth strays more than [`TRUTH_OFFSET_WARN_PX`] from
     /// the thread in the image (their curve and length errors partly measure the truth).
     pub truth_off_thread: Vec<String>,
+    /// Images whose estimate covers less than [`COVERAGE_WARN`] of the thread's skeleton.
+    pub incomplete: Vec<String>,
     pub targets_met: bool,
     pub mean_thread_ms: f64,
     pub max_thread_ms: f64,
@@ -266,6 +272,23 @@ pub fn curve_error(fit: &BSpline, truth: &BSpline) -> (f64, f64) {
 /// A ground truth farther than this from the imaged thread is reported (pixels).
 pub const TRUTH_OFFSET_WARN_PX: f64 = 2.0;
 
+/// A skeleton pixel farther than this from the projected curve is not covered by it.
+pub const COVERAGE_PX: f64 = 3.0;
+/// Estimates covering less than this share of the thread's skeleton are listed as incomplete.
+pub const COVERAGE_WARN: f64 = 0.9;
+
+/// Share of the skeleton of `mask` within [`COVERAGE_PX`] of the curve's left projection.
+pub fn thread_coverage(est: &super::reconstructor::ThreadEstimate) -> Result<f64, PerceptionError> {
+    let (skel, _) = super::ordering::skeletonize(&est.left_mask)?;
+    if skel.is_empty() {
+        return Ok(0.0);
+    }
+    let pts: Vec<[f64; 2]> = est.spline.sample_uniform_param(4000).into_iter().map(|(_, p)| { let (u, v) = est.camera.project_left(&p); [u, v] }).collect();
+    let tree = kiddo::ImmutableKdTree::new_from_slice(&pts).map_err(|e| PerceptionError::NoThread { reason: format!("curve index: {e:?}") })?;
+    let near = skel.iter().filter(|&&(x, y)| tree.query(&[x as f64, y as f64]).nearest_one::<kiddo::SquaredEuclidean<f64>>().execute().distance <= COVERAGE_PX * COVERAGE_PX).count();
+    Ok(near as f64 / skel.len() as f64)
+}
+
 /// Largest distance (px) from the projected ground truth to the nearest pixel of `mask`
 /// (CV_8U, left rectified image).
 fn truth_offset(truth: &BSpline, mask: &Mat, cam: &super::calibration::RectifiedCamera) -> Result<f64, PerceptionError> {
@@ -346,6 +369,7 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 res.mean_curve_error = Some(mean);
                 res.max_curve_error = Some(max);
                 res.truth_offset_px = truth_offset(&gt, &est.left_mask, &est.camera).ok();
+                res.thread_coverage = thread_coverage(&est).ok();
                 fill_reliability(res, &est);
             }
             DatasetItem::Real { left, right, .. } => {
@@ -370,6 +394,7 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 res.reproj_left_max = Some(lx);
                 res.reproj_right_mean = Some(rm);
                 res.reproj_right_max = Some(rx);
+                res.thread_coverage = thread_coverage(&est).ok();
                 fill_reliability(res, &est);
             }
         }
@@ -445,6 +470,7 @@ pub fn summarise(images: &[ImageResult]) -> Summary {
         s.target_mean_curve_error = Some(0.5 * m);
     }
     s.truth_off_thread = sim.iter().filter(|r| r.truth_offset_px.is_some_and(|d| d > TRUTH_OFFSET_WARN_PX)).map(|r| r.name.clone()).collect();
+    s.incomplete = images.iter().filter(|r| r.thread_coverage.is_some_and(|c| c < COVERAGE_WARN)).map(|r| r.name.clone()).collect();
     for r in images {
         let Some(p) = r.published else { continue };
         if let (Some(a), Some(b)) = (r.max_curve_error, p.max_curve_error)

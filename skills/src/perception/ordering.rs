@@ -502,9 +502,10 @@ const MAX_ALTERNATIVE_WALKS: usize = 24;
 /// The walk from `start`: greedy (the most direction-continuous branch at each crossing), and,
 /// when that leaves skeleton branches unused, the greedy walks that take another branch at one
 /// of its crossings are tried too; the walk covering the most skeleton wins if it covers
-/// clearly more (by 2 × `spur_length` and 5 % of the skeleton), else the greedy one stays. A thread is one curve through all of its visible pixels, so a walk that strands a
-/// long branch took a wrong turn: where a strand meets a loop or a small hole in the mask at a
-/// shallow angle, direction continuity alone cannot tell.
+/// clearly more (by the larger of 2 × `spur_length` and 5 % of the skeleton), else the greedy
+/// one stays. A thread is one curve through all of its visible pixels, so a walk that strands
+/// a long branch took a wrong turn: where a strand meets a loop or a small hole in the mask at
+/// a shallow angle, direction continuity alone cannot tell.
 fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(i32, i32) -> Option<f64>>) -> Result<OrderedPath, PerceptionError> {
     let total: usize = g.edges.iter().filter(|e| e.alive).map(|e| e.pixels.len()).sum();
     let (mut best, decisions) = walk_greedy(g, start, cfg, depth_at, None)?;
@@ -702,6 +703,10 @@ struct Traversal {
     end: usize,
 }
 
+/// Branches between the same two junctions that stay this close (pixels) are a hole in the
+/// mask, not a loop.
+const BUBBLE_PX: f64 = 6.0;
+
 /// Loops the greedy walk passed by. Where a thread's loop touches the thread itself (strands
 /// side by side instead of crossing), the mask merges the two strands into one band and the
 /// skeleton has two branches between the same two junctions: the band and the rest of the
@@ -713,17 +718,14 @@ struct Traversal {
 /// by e, f back, e when e is the shorter. An unused branch from a visited junction back to
 /// itself is inserted where the walk passed that junction. Two branches that never get more
 /// than `BUBBLE_PX` apart are one strand around a hole in the mask: the walked one stays.
-/// Branches between the same two junctions that stay this close (pixels) are a hole in the
-/// mask, not a loop.
-const BUBBLE_PX: f64 = 6.0;
-
 fn splice_passed_loops(g: &Graph, used: &mut [bool], route: &mut [Traversal], out: &mut OrderedPath, crossings: &mut Vec<usize>) {
     for e in 0..g.edges.len() {
         let ed = &g.edges[e];
         if used[e] || !ed.alive || ed.tip || !g.nodes[ed.a].junction || !g.nodes[ed.b].junction {
             continue;
         }
-        // (route index of the traversal replaced, or None to insert after it; the pieces)
+        // the walk's traversal to replace (or, for a loop back to one junction, to insert
+        // after) and the pieces of the new stretch
         let (ti, replace, pieces) = if ed.a == ed.b {
             let Some(ti) = route.iter().position(|t| t.to == ed.a) else { continue };
             (ti, false, vec![oriented(g, e, ed.a)])
@@ -1239,10 +1241,13 @@ mod tests {
         assert!(last.1 > 300, "the path ends at the long branch's end, not at {last:?}");
     }
 
-    /// Diagnostics: the skeleton graph and the walk on the simulator's hard-7 render.
+    /// Diagnostics: the skeleton graph (nodes, alive branches) and the walk, on a simulator
+    /// render (`REEL_SCENE`, default scenes/hard-7.yaml, seed 7), a side-by-side pair
+    /// (`REEL_SBS=file`) or a left image (`REEL_LEFT=file`):
+    /// `cargo test --release -p reel-skills --lib -- dump_skeleton_graph --ignored --nocapture`.
     #[test]
     #[ignore = "diagnostics, run by hand"]
-    fn dump_graph_of_hard_scene() {
+    fn dump_skeleton_graph() {
         use crate::perception::segmentation::{Segmenter, ThresholdSegmenter};
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         let scene = std::env::var("REEL_SCENE").unwrap_or_else(|_| "scenes/hard-7.yaml".into());

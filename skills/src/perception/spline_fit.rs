@@ -11,7 +11,9 @@
 //! keypoint, u_i − ε ≤ u(B(s_i)) ≤ u_i + ε written as the two linear inequalities
 //! f·X + (c_x − u_i ∓ ε)·Z ≷ 0 (same for v), and k̲_i ≤ Z(s_i) ≤ k̄_i.
 //! λ is set from a cut-off wavelength in pixels so that the result does not depend on the
-//! units or the number of keypoints (see `smoothing_weight`). After each QP the keypoint
+//! units or the number of keypoints (see `smoothing_weight`), and relieved on the knot spans
+//! where the image path bends (`corner_relief`: a fold tighter than the cut-off wavelength is
+//! real, and a uniform λ cuts it short). After each QP the keypoint
 //! parameters s_i are re-estimated (closest point, kept monotone) and mapped to arc-length
 //! fractions: the next QP then sees a constant-speed parameterisation, as the paper does.
 
@@ -49,6 +51,7 @@ pub struct SplineFitConfig {
     /// span's weight is 1 / (1 + c·(θ/90°)²), θ the largest turn of the path over
     /// ±`corner_window_px` at the keypoints on or beside the span. 0 = uniform smoothing.
     pub corner_relief: f64,
+    /// Half-length (pixels of path) over which the turn of the path is measured.
     pub corner_window_px: f64,
 }
 
@@ -418,12 +421,11 @@ mod tests {
     }
 
     /// Keypoints along a V in the image (two straight arms meeting at `apex` at a right angle), at depth 10.
-    fn v_regions(c: &RectifiedCamera, apex: (f64, f64), arm_px: usize) -> Vec<Region> {
+    fn v_regions(apex: (f64, f64), arm_px: usize) -> Vec<Region> {
         let mut out = Vec::new();
         for k in 0..=2 * arm_px {
             let t = k as f64 - arm_px as f64;
             let (u, v) = if t <= 0.0 { (apex.0 + t / std::f64::consts::SQRT_2, apex.1 + t / std::f64::consts::SQRT_2) } else { (apex.0 + t / std::f64::consts::SQRT_2, apex.1 - t / std::f64::consts::SQRT_2) };
-            let _ = c;
             out.push(Region { u, v, eps_px: 1.5, z: 10.0, z_lower: 9.8, z_upper: 10.2, measured: true, sigma_z: 0.05, path_pos: k as f64 });
         }
         out
@@ -431,8 +433,7 @@ mod tests {
 
     #[test]
     fn the_turn_of_the_path_is_zero_on_a_line_and_a_right_angle_at_a_corner() {
-        let c = cam();
-        let r = v_regions(&c, (300.0, 200.0), 40);
+        let r = v_regions((300.0, 200.0), 40);
         let t = path_turns(&r, 6.0);
         assert!(t[10].abs() < 1e-6 && t[70].abs() < 1e-6, "straight arms: {} {}", t[10], t[70]);
         assert!((t[40] - std::f64::consts::FRAC_PI_2).abs() < 1e-6, "apex: {}", t[40]);

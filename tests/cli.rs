@@ -131,6 +131,7 @@ fn eval_reconstruct_sim_prints_a_table_and_writes_json() {
     let (code, out, err) = reel(&["eval", "reconstruct-sim", "--scene", "scenes/medium-7.yaml", "--noise", "0,5", "--quiet", "--json", json.to_str().unwrap(), "--pictures", pictures.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("medium-7") && out.contains("summary: 2 cases, 0 failed"), "{out}");
+    assert!(out.contains(&format!("pictures: 2 in {}", pictures.display())), "{out}");
     let rows: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let rows = rows.as_array().unwrap();
     assert_eq!(rows.len(), 2);

@@ -131,6 +131,9 @@ fn reconstruct_sim(scenes: &[PathBuf], noise: &[f64], blur: u32, seed: u64, conf
     }
     bar.finish_and_clear();
     print_sim_table(&rows);
+    if let Some(dir) = pictures {
+        println!("pictures: {} in {}", rows.iter().filter(|r| r.picture.is_some()).count(), dir.display());
+    }
     if let Some(out) = json {
         let text = serde_json::to_string_pretty(&rows).map_err(|e| CliError::msg(format!("JSON: {e}")))?;
         std::fs::write(out, text).map_err(|source| CliError::Write { path: out.display().to_string(), source })?;
@@ -279,6 +282,9 @@ pub fn run(cmd: EvalCommand) -> CmdResult {
             .map_err(|e| CliError::Other(Box::new(e)))?;
             bar.finish_and_clear();
             print_report(&report);
+            if let Some(dir) = &pictures {
+                println!("pictures: {} in {}", report.images.iter().filter(|i| i.picture.is_some()).count(), dir.display());
+            }
             if let Some(out) = json {
                 let text = serde_json::to_string_pretty(&report).map_err(|e| CliError::msg(format!("JSON: {e}")))?;
                 std::fs::write(&out, text).map_err(|source| CliError::Write { path: out.display().to_string(), source })?;

@@ -719,8 +719,7 @@ const BUBBLE_PX: f64 = 6.0;
 /// itself is inserted where the walk passed that junction. Two branches that never get more
 /// than `BUBBLE_PX` apart are one strand around a hole in the mask: the walked one stays.
 fn splice_passed_loops(g: &Graph, used: &mut [bool], route: &mut [Traversal], out: &mut OrderedPath, crossings: &mut Vec<usize>) {
-    for e in 0..g.edges.len() {
-        let ed = &g.edges[e];
+    for (e, ed) in g.edges.iter().enumerate() {
         if used[e] || !ed.alive || ed.tip || !g.nodes[ed.a].junction || !g.nodes[ed.b].junction {
             continue;
         }

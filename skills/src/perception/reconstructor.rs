@@ -250,17 +250,22 @@ impl Reconstructor {
             // regions whose parameter falls within this sample's interval (nearest if none)
             let lo = fit.region_params_partition(frac - half);
             let hi = fit.region_params_partition(frac + half);
-            let idx: Vec<usize> = if hi > lo {
-                (lo..hi).collect()
+            // (regions, arc length from the sample to the nearest of them when none is inside)
+            let (idx, away): (Vec<usize>, f64) = if hi > lo {
+                ((lo..hi).collect(), 0.0)
             } else {
                 let j = lo.min(regions.len() - 1);
                 let j2 = j.saturating_sub(1);
-                if (fit.params[j] - frac).abs() <= (fit.params[j2] - frac).abs() { vec![j] } else { vec![j2] }
+                let (d, d2) = ((fit.params[j] - frac).abs(), (fit.params[j2] - frac).abs());
+                if d <= d2 { (vec![j], d * length) } else { (vec![j2], d2 * length) }
             };
             // the size of the nearby regions: their mean depth-bound width, carried around the
             // fitted depth (a union of the regions would measure the scatter of the noisy
-            // keypoint depths, which the residual term of ε_z already holds)
-            let width = idx.iter().map(|&i| regions[i].z_upper - regions[i].z_lower).sum::<f64>() / idx.len() as f64;
+            // keypoint depths, which the residual term of ε_z already holds); a sample with no
+            // keypoint near it (a stretch bridged under an occluder, where nothing was seen)
+            // gets the bound's growth with its distance from the nearest one, as an
+            // unmeasured keypoint would (METHOD §1.4, |dz/ds| ≤ `max_depth_slope`)
+            let width = idx.iter().map(|&i| regions[i].z_upper - regions[i].z_lower).sum::<f64>() / idx.len() as f64 + 2.0 * cfg.reliability.max_depth_slope * (away - half * length).max(0.0);
             let r = reliability::reliability(width, p.z, &cam, &cfg.reliability);
             samples.push(ThreadSample { position: *p, s: *s, arc_length: frac * length, reliability: r, depth_lower: p.z - 0.5 * width, depth_upper: p.z + 0.5 * width });
         }
@@ -378,12 +383,20 @@ pub(crate) mod tests {
     /// [`synthetic_curve`] rendered as a dark thread into both images of a 640x480 pair,
     /// with its calibration.
     pub(crate) fn synthetic_pair() -> (StereoPair, Calibration) {
+        synthetic_pair_hidden(None)
+    }
+
+    /// The same, with the thread hidden over the curve parameters `hidden` (an occluder).
+    fn synthetic_pair_hidden(hidden: Option<std::ops::Range<f64>>) -> (StereoPair, Calibration) {
         let c = calib(640, 480);
         let (cam, _) = c.rectification().unwrap();
         let curve = synthetic_curve;
         let mut l = blank(640, 480);
         let mut r = blank(640, 480);
         for i in 0..400 {
+            if hidden.as_ref().is_some_and(|h| h.contains(&(i as f64 / 400.0))) {
+                continue;
+            }
             let (a, b) = (curve(i as f64 / 400.0), curve((i + 1) as f64 / 400.0));
             let (la, lb) = (cam.project_left(&a), cam.project_left(&b));
             let (ra, rb) = (cam.project_right(&a), cam.project_right(&b));
@@ -392,6 +405,23 @@ pub(crate) mod tests {
             opencv::imgproc::line(&mut r, p(ra), p(rb), Scalar::all(60.0), 2, opencv::imgproc::LINE_AA, 4).unwrap();
         }
         (StereoPair::from_mats(l, r, "synthetic").unwrap(), c)
+    }
+
+    #[test]
+    fn a_stretch_bridged_under_an_occluder_is_unreliable() {
+        // the thread hidden over 10 % of its length (≈ 40 px): the walk bridges the gap, and
+        // the samples there, where nothing was seen, must not pass for reliable
+        let (pair, c) = synthetic_pair_hidden(Some(0.45..0.55));
+        let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+        let est = rec.reconstruct_thread(&pair, &c, &ThreadHints::default()).unwrap();
+        let (cam, _) = c.rectification().unwrap();
+        let gap_mid = cam.project_left(&synthetic_curve(0.5));
+        // seen parts that run across the rows (around t = 0.75 the curve runs along them and
+        // has no measured depth, so it is unreliable anyway)
+        let (seen_a, seen_b) = (cam.project_left(&synthetic_curve(0.25)), cam.project_left(&synthetic_curve(0.6)));
+        let r_near = |q: (f64, f64)| est.samples.iter().min_by(|a, b| { let (pa, pb) = (cam.project_left(&a.position), cam.project_left(&b.position)); (pa.0 - q.0).hypot(pa.1 - q.1).total_cmp(&(pb.0 - q.0).hypot(pb.1 - q.1)) }).unwrap().reliability;
+        assert!(r_near(gap_mid) < 0.1, "mid-gap reliability {}", r_near(gap_mid));
+        assert!(r_near(seen_a) > 0.5 && r_near(seen_b) > 0.5, "seen parts: {} {}", r_near(seen_a), r_near(seen_b));
     }
 
     #[test]

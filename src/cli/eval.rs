@@ -15,7 +15,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use reel_skills::perception::ReconstructConfig;
-use reel_skills::perception::dataset::{COVERAGE_PX, COVERAGE_WARN, DatasetReport, ImageResult, TRUTH_OFFSET_WARN_PX, evaluate_dataset};
+use reel_skills::perception::dataset::{COVERAGE_PX, COVERAGE_WARN, DatasetReport, ImageResult, TRUTH_OFFSET_WARN_PX, VERTICAL_OFFSET_WARN_PX, evaluate_dataset};
 use reel_skills::perception::sim_eval::SimEvalResult;
 
 use super::{CliError, CmdResult};
@@ -192,12 +192,12 @@ fn print_report(r: &DatasetReport) {
     }
     if !real.is_empty() {
         println!("\nreal (reprojection error, px; published in brackets)");
-        println!("{:<10} {:>17} {:>17} {:>17} {:>17} {:>6} {:>9}  status", "pair", "left mean", "left max", "right mean", "right max", "cover", "ms");
+        println!("{:<10} {:>17} {:>17} {:>17} {:>17} {:>6} {:>6} {:>9}  status", "pair", "left mean", "left max", "right mean", "right max", "cover", "dv px", "ms");
         for i in &real {
             let p = i.published;
             let status = i.failure.as_ref().map(|e| format!("FAILED: {e}")).unwrap_or_else(|| "ok".into());
             println!(
-                "{:<10} {} [{}] {} [{}] {} [{}] {} [{}] {} {}  {}",
+                "{:<10} {} [{}] {} [{}] {} [{}] {} [{}] {} {} {}  {}",
                 i.name,
                 f(i.reproj_left_mean, 7, 3),
                 f(p.and_then(|p| p.reproj_left_mean), 7, 3),
@@ -208,6 +208,7 @@ fn print_report(r: &DatasetReport) {
                 f(i.reproj_right_max, 7, 3),
                 f(p.and_then(|p| p.reproj_right_max), 7, 3),
                 f(i.thread_coverage, 6, 2),
+                fs(i.vertical_offset_px, 6, 2),
                 f(Some(i.times.thread_total_ms()), 9, 1),
                 status
             );
@@ -215,6 +216,9 @@ fn print_report(r: &DatasetReport) {
     }
     println!("\nstage times (ms, mean over images): {}", stage_line(r));
     let s = &r.summary;
+    if !s.misaligned.is_empty() {
+        println!("views more than {VERTICAL_OFFSET_WARN_PX} px apart vertically (\"dv px\": how far the right image's thread sits above the left one's rows where it runs along them; the pairs are not quite rectified): {:?}", s.misaligned);
+    }
     if !s.incomplete.is_empty() {
         println!("estimate covers less than {:.0} % of the thread (\"cover\": share of the left mask's skeleton within {COVERAGE_PX} px of the curve): {:?}", COVERAGE_WARN * 100.0, s.incomplete);
     }

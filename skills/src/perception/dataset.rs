@@ -86,6 +86,9 @@ pub struct ImageResult {
     /// curve: whether the estimate is the whole visible thread (the published metrics only ask
     /// whether the curve lies on the thread, not whether it misses some of it).
     pub thread_coverage: Option<f64>,
+    /// How far the right image's thread sits above the left one's rows where it runs along
+    /// them (px; [`super::vertical_offset`]): a check of the rectification.
+    pub vertical_offset_px: Option<f64>,
     pub reproj_left_mean: Option<f64>,
     pub reproj_left_max: Option<f64>,
     pub reproj_right_mean: Option<f64>,
@@ -121,6 +124,8 @@ pub struct Summary {
     pub truth_off_thread: Vec<String>,
     /// Images whose estimate covers less than [`COVERAGE_WARN`] of the thread's skeleton.
     pub incomplete: Vec<String>,
+    /// Images whose views are more than [`VERTICAL_OFFSET_WARN_PX`] apart vertically.
+    pub misaligned: Vec<String>,
     pub targets_met: bool,
     pub mean_thread_ms: f64,
     pub max_thread_ms: f64,
@@ -276,6 +281,8 @@ pub const TRUTH_OFFSET_WARN_PX: f64 = 2.0;
 pub const COVERAGE_PX: f64 = 3.0;
 /// Estimates covering less than this share of the thread's skeleton are listed as incomplete.
 pub const COVERAGE_WARN: f64 = 0.9;
+/// Pairs whose views are further apart vertically than this (px) are listed as misaligned.
+pub const VERTICAL_OFFSET_WARN_PX: f64 = 0.5;
 
 /// Share of the skeleton of `mask` within [`COVERAGE_PX`] of the curve's left projection.
 pub fn thread_coverage(est: &super::reconstructor::ThreadEstimate) -> Result<f64, PerceptionError> {
@@ -370,6 +377,7 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 res.max_curve_error = Some(max);
                 res.truth_offset_px = truth_offset(&gt, &est.left_mask, &est.camera).ok();
                 res.thread_coverage = thread_coverage(&est).ok();
+                res.vertical_offset_px = est.vertical_offset_px;
                 fill_reliability(res, &est);
             }
             DatasetItem::Real { left, right, .. } => {
@@ -395,6 +403,7 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 res.reproj_right_mean = Some(rm);
                 res.reproj_right_max = Some(rx);
                 res.thread_coverage = thread_coverage(&est).ok();
+                res.vertical_offset_px = est.vertical_offset_px;
                 fill_reliability(res, &est);
             }
         }
@@ -471,6 +480,7 @@ pub fn summarise(images: &[ImageResult]) -> Summary {
     }
     s.truth_off_thread = sim.iter().filter(|r| r.truth_offset_px.is_some_and(|d| d > TRUTH_OFFSET_WARN_PX)).map(|r| r.name.clone()).collect();
     s.incomplete = images.iter().filter(|r| r.thread_coverage.is_some_and(|c| c < COVERAGE_WARN)).map(|r| r.name.clone()).collect();
+    s.misaligned = images.iter().filter(|r| r.vertical_offset_px.is_some_and(|d| d.abs() > VERTICAL_OFFSET_WARN_PX)).map(|r| r.name.clone()).collect();
     for r in images {
         let Some(p) = r.published else { continue };
         if let (Some(a), Some(b)) = (r.max_curve_error, p.max_curve_error)

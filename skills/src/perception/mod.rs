@@ -18,6 +18,7 @@ pub mod spline_fit;
 pub mod sim_eval;
 pub mod stereo_match;
 pub mod tip_disparity;
+pub mod vertical_offset;
 
 pub use calibration::{Calibration, RectifiedCamera};
 pub use error::{CalibrationError, PerceptionError};

@@ -110,6 +110,10 @@ pub struct ThreadEstimate {
     pub left_mask: Mat,
     /// Right rectified thread mask (CV_8U), for pictures of the estimate.
     pub right_mask: Mat,
+    /// How far the right image's thread sits above the left one's rows on its flat stretches
+    /// (px, positive: higher), a check of the rectification ([`super::vertical_offset`]);
+    /// `None` when too little of the thread runs along the rows.
+    pub vertical_offset_px: Option<f64>,
     pub fit_status: String,
     pub times: StageTimes,
 }
@@ -235,6 +239,10 @@ impl Reconstructor {
         times.matching_ms = ms(t);
         let t = Instant::now();
         let regions = reliability::regions(&kps, &cam, &cfg.reliability)?;
+        let vertical_offset_px = super::vertical_offset::vertical_offset(&kps, &regions, &stereo_match::ColumnProfiles::of(seg_r)?, &cam);
+        if let Some(dv) = vertical_offset_px.filter(|d| d.abs() > 0.5) {
+            tracing::warn!(offset_px = dv, "rectification: where the thread runs along the rows it is {:.2} px {} in the right image than in the left; row matching is biased by about that × cot(angle to the rows)", dv.abs(), if dv > 0.0 { "higher" } else { "lower" });
+        }
         times.regions_ms = ms(t);
         let t = Instant::now();
         let fit = spline_fit::fit_spline(&regions, &cam, &cfg.spline)?;
@@ -280,6 +288,7 @@ impl Reconstructor {
             unit_to_m,
             left_mask: seg_l.mask.clone(),
             right_mask: seg_r.mask.clone(),
+            vertical_offset_px,
             fit_status: fit.status,
             times,
         })

@@ -382,7 +382,7 @@ fn match_tips(kps: &mut [Keypoint2], px: &[(i32, i32)], left: &Segmentation, rig
 }
 
 /// Weighted centroids of the vertical thread runs of every column of an image.
-pub(super) struct ColumnProfiles {
+pub struct ColumnProfiles {
     cols: Vec<Vec<f64>>,
 }
 
@@ -391,6 +391,11 @@ impl ColumnProfiles {
     #[cfg(test)]
     pub(super) fn from_columns(cols: Vec<Vec<f64>>) -> Self {
         Self { cols }
+    }
+
+    /// The profiles of a segmented image.
+    pub(super) fn of(seg: &Segmentation) -> Result<Self, PerceptionError> {
+        Self::new(&Img { mask: &seg.mask, weight: &seg.weight })
     }
 
     fn new(img: &Img) -> Result<Self, PerceptionError> {

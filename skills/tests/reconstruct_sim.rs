@@ -72,3 +72,47 @@ fn diagnose_noisy_easy() {
         eprintln!("{i} ({:.1},{:.1}) z {:.4} [{:.4},{:.4}] meas {} pos {:.0}", r.u, r.v, r.z, r.z_lower, r.z_upper, r.measured, r.path_pos);
     }
 }
+
+/// A pair that is not quite rectified: the simulator's right image moved down by 1 px (the
+/// right thread then sits 1 px lower than the left's rows, δ = −1). Row matching pairs the
+/// wrong rows and the reconstruction's error grows tenfold (reached, mm, exact → offset:
+/// easy 0.55 → 4.5, medium 0.29 → 9.7, hard 0.32 → 6.3); the offset is measured with the right
+/// sign but only in part where the height-profile fit absorbs it (−0.17, −0.42, −0.99 px), and
+/// on the exact renders it reads ≤ 0.05 px.
+#[test]
+fn a_vertical_offset_between_the_views_is_seen() {
+    use opencv::core::{BORDER_REPLICATE, Mat, Scalar};
+    use opencv::prelude::*;
+    use reel_skills::perception::sim_eval::{polyline_curve_error, visible_centreline};
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    let rec = Reconstructor::new(blue_thread_config()).unwrap();
+    let mut bad = Vec::new();
+    for scene in ["easy-7", "medium-7", "hard-7"] {
+        let robot = SimRobot::from_scene_file(root.join(format!("{scene}.yaml")), 7).expect("scene");
+        let (frame, truth) = robot.render().expect("render");
+        let calib = Calibration::from_stereo_calibration(&truth.calibration);
+        let exact = StereoPair::from_frame(&frame).unwrap();
+        let m = Mat::from_slice_2d(&[[1.0f64, 0.0, 0.0], [0.0, 1.0, 1.0]]).unwrap();
+        let mut lowered = Mat::default();
+        opencv::imgproc::warp_affine(&exact.right, &mut lowered, &m, exact.right.size().unwrap(), opencv::imgproc::INTER_LINEAR, BORDER_REPLICATE, Scalar::default()).unwrap();
+        let offset = StereoPair::from_mats(exact.left.clone(), lowered, "right 1 px lower").unwrap();
+        let gt = visible_centreline(&truth);
+        let run = |pair: &StereoPair| {
+            let est = rec.reconstruct_thread(pair, &calib, &ThreadHints::default()).expect("reconstructs");
+            let pts: Vec<nalgebra::Vector3<f64>> = est.samples.iter().map(|s| s.position).collect();
+            (polyline_curve_error(&pts, &gt).0 * 1e3, est.vertical_offset_px)
+        };
+        let ((e_exact, dv_exact), (e_offset, dv_offset)) = (run(&exact), run(&offset));
+        eprintln!("{scene}: exact {e_exact:.2} mm (offset measured {dv_exact:?} px); right image 1 px lower: {e_offset:.2} mm (measured {dv_offset:?} px)");
+        if dv_exact.is_some_and(|d| d.abs() > 0.1) {
+            bad.push(format!("{scene}: {dv_exact:?} px measured on an exact pair"));
+        }
+        if dv_offset.is_none_or(|d| !(-1.1..=-0.15).contains(&d)) {
+            bad.push(format!("{scene}: {dv_offset:?} px measured for δ = −1"));
+        }
+        if e_offset < 3.0 * e_exact {
+            bad.push(format!("{scene}: {e_offset:.2} mm with the offset against {e_exact:.2} mm: the test no longer shows its cost"));
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}

@@ -10,6 +10,18 @@
 //! right one at u − d differ by δ whatever the exact disparity d. The estimate is the median of
 //! that difference over such keypoints (|sin| of the angle to the rows ≤ `FLAT_SINE`), when
 //! there are at least `MIN_POINTS` of them.
+//!
+//! It is a lower bound: where the height-profile fit (`profile_disparity`) measured the
+//! disparity of a flat stretch, it chose d so that the heights agree, which takes part of δ
+//! into d. On the simulator's renders with the right image moved down by 1 px it reads −0.17 to
+//! −0.99 px, on the exact renders ≤ 0.05 px (test `a_vertical_offset_between_the_views_is_seen`).
+//! Better estimates were tried and not kept: the disparity of flat keypoints interpolated from
+//! the row matches only (scattered on the real pairs, −0.67 to +1.01 px, and false alarms on
+//! the renders), and δ as the one number that leaves the row matches smooth where strands turn
+//! from leaning one way to the other, d_row = d − δ·du/dv (the row matcher's own smoothness
+//! prior already takes most of δ out: −0.37 to −0.85 px for −1). Correcting the offset by
+//! shifting the right image (then matching again) works where δ is measured well (hard-7: 6.3
+//! mm back to 0.32 mm), but with these estimates it is not offered.
 
 use super::calibration::RectifiedCamera;
 use super::reliability::Region;

@@ -76,18 +76,19 @@ fn diagnose_noisy_easy() {
 /// A pair that is not quite rectified: the simulator's right image moved down by 1 px (the
 /// right thread then sits 1 px lower than the left's rows, δ = −1). Row matching pairs the
 /// wrong rows and the reconstruction's error grows tenfold (reached, mm, exact → offset:
-/// easy 0.55 → 4.5, medium 0.29 → 9.7, hard 0.32 → 6.3); the offset is measured with the right
-/// sign but only in part where the height-profile fit absorbs it (−0.17, −0.42, −0.99 px), and
-/// on the exact renders it reads ≤ 0.05 px.
+/// easy 0.55 → 4.5, medium 0.29 → 9.7, hard 0.32 → 6.3). The offset is measured at the
+/// thread's tops and bottoms (−1.00 and −0.98; ≤ 0.15 px on the exact renders; easy's thread
+/// runs down the image without one, so there it is not measured), and with
+/// `stereo.correct_vertical_offset_px` the right image is shifted back and the error returns
+/// to that of the exact pair (0.29 and 0.31 mm).
 #[test]
-fn a_vertical_offset_between_the_views_is_seen() {
+fn a_vertical_offset_between_the_views_is_measured_and_corrected() {
     use opencv::core::{BORDER_REPLICATE, Mat, Scalar};
     use opencv::prelude::*;
     use reel_skills::perception::sim_eval::{polyline_curve_error, visible_centreline};
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
-    let rec = Reconstructor::new(blue_thread_config()).unwrap();
     let mut bad = Vec::new();
-    for scene in ["easy-7", "medium-7", "hard-7"] {
+    for (scene, has_tops) in [("easy-7", false), ("medium-7", true), ("hard-7", true)] {
         let robot = SimRobot::from_scene_file(root.join(format!("{scene}.yaml")), 7).expect("scene");
         let (frame, truth) = robot.render().expect("render");
         let calib = Calibration::from_stereo_calibration(&truth.calibration);
@@ -97,21 +98,34 @@ fn a_vertical_offset_between_the_views_is_seen() {
         opencv::imgproc::warp_affine(&exact.right, &mut lowered, &m, exact.right.size().unwrap(), opencv::imgproc::INTER_LINEAR, BORDER_REPLICATE, Scalar::default()).unwrap();
         let offset = StereoPair::from_mats(exact.left.clone(), lowered, "right 1 px lower").unwrap();
         let gt = visible_centreline(&truth);
-        let run = |pair: &StereoPair| {
-            let est = rec.reconstruct_thread(pair, &calib, &ThreadHints::default()).expect("reconstructs");
+        let run = |pair: &StereoPair, correct: f64| {
+            let mut cfg = blue_thread_config();
+            cfg.stereo.correct_vertical_offset_px = correct;
+            let est = Reconstructor::new(cfg).unwrap().reconstruct_thread(pair, &calib, &ThreadHints::default()).expect("reconstructs");
             let pts: Vec<nalgebra::Vector3<f64>> = est.samples.iter().map(|s| s.position).collect();
-            (polyline_curve_error(&pts, &gt).0 * 1e3, est.vertical_offset_px)
+            (polyline_curve_error(&pts, &gt).0 * 1e3, est.vertical_offset_px, est.vertical_offset_corrected_px)
         };
-        let ((e_exact, dv_exact), (e_offset, dv_offset)) = (run(&exact), run(&offset));
-        eprintln!("{scene}: exact {e_exact:.2} mm (offset measured {dv_exact:?} px); right image 1 px lower: {e_offset:.2} mm (measured {dv_offset:?} px)");
-        if dv_exact.is_some_and(|d| d.abs() > 0.1) {
+        let (e_exact, dv_exact, _) = run(&exact, 0.2);
+        let (e_offset, dv_offset, _) = run(&offset, 0.0);
+        let (e_fixed, _, shifted) = run(&offset, 0.2);
+        eprintln!("{scene}: exact {e_exact:.2} mm (offset measured {dv_exact:?} px); right image 1 px lower: {e_offset:.2} mm (measured {dv_offset:?} px), corrected {e_fixed:.2} mm (shifted by {shifted:?})");
+        if dv_exact.is_some_and(|d| d.abs() > 0.15) {
             bad.push(format!("{scene}: {dv_exact:?} px measured on an exact pair"));
-        }
-        if dv_offset.is_none_or(|d| !(-1.1..=-0.15).contains(&d)) {
-            bad.push(format!("{scene}: {dv_offset:?} px measured for δ = −1"));
         }
         if e_offset < 3.0 * e_exact {
             bad.push(format!("{scene}: {e_offset:.2} mm with the offset against {e_exact:.2} mm: the test no longer shows its cost"));
+        }
+        if !has_tops {
+            if dv_offset.is_some() {
+                bad.push(format!("{scene}: {dv_offset:?} px measured without a top or bottom"));
+            }
+            continue;
+        }
+        if dv_offset.is_none_or(|d| (d + 1.0).abs() > 0.15) {
+            bad.push(format!("{scene}: {dv_offset:?} px measured for δ = −1"));
+        }
+        if shifted.is_none() || e_fixed > e_exact + 0.1 {
+            bad.push(format!("{scene}: corrected {e_fixed:.2} mm against {e_exact:.2} mm exact (shifted by {shifted:?})"));
         }
     }
     assert!(bad.is_empty(), "{}", bad.join("\n"));

@@ -13,7 +13,7 @@ use opencv::prelude::*;
 use crate::geometry::spline::BSpline;
 
 use super::calibration::{Calibration, RectifiedCamera, Rectifier};
-use super::error::PerceptionError;
+use super::error::{CvContext, PerceptionError};
 use super::ordering::{self, NeedleEnd, OrderingConfig};
 use super::pair::StereoPair;
 use super::reliability::{self, Region, ReliabilityConfig};
@@ -114,6 +114,9 @@ pub struct ThreadEstimate {
     /// (px, positive: higher), a check of the rectification ([`super::vertical_offset`]);
     /// `None` when too little of the thread runs along the rows.
     pub vertical_offset_px: Option<f64>,
+    /// The vertical offset the right image was shifted by before matching
+    /// (`stereo.correct_vertical_offset_px`), if it was.
+    pub vertical_offset_corrected_px: Option<f64>,
     pub fit_status: String,
     pub times: StageTimes,
 }
@@ -204,7 +207,23 @@ impl Reconstructor {
         let seg_l = self.segmenter.segment(&rect.left)?;
         let seg_r = self.segmenter.segment(&rect.right)?;
         times.segmentation_ms = ms(t);
-        self.thread_from_segmentation(&seg_l, &seg_r, rect.camera, calib.unit_to_m, hints, times)
+        let est = self.thread_from_segmentation(&seg_l, &seg_r, rect.camera, calib.unit_to_m, hints, times)?;
+        // a pair that is not quite rectified (when asked): shift the right image onto the
+        // left's rows and match again; the estimate keeps the offset measured on the pair
+        let limit = self.config.stereo.correct_vertical_offset_px;
+        match est.vertical_offset_px {
+            Some(dv) if limit > 0.0 && dv.abs() > limit && dv.abs() <= MAX_VERTICAL_CORRECTION_PX => {
+                let t = Instant::now();
+                let seg_r = self.segmenter.segment(&shift_down(&rect.right, dv)?)?;
+                let mut times = est.times;
+                times.segmentation_ms += ms(t);
+                let mut again = self.thread_from_segmentation(&seg_l, &seg_r, rect.camera, calib.unit_to_m, hints, times)?;
+                again.vertical_offset_px = Some(dv);
+                again.vertical_offset_corrected_px = Some(dv);
+                Ok(again)
+            }
+            _ => Ok(est),
+        }
     }
 
     /// The thread pipeline after segmentation (for callers with their own masks).
@@ -239,7 +258,7 @@ impl Reconstructor {
         times.matching_ms = ms(t);
         let t = Instant::now();
         let regions = reliability::regions(&kps, &cam, &cfg.reliability)?;
-        let vertical_offset_px = super::vertical_offset::vertical_offset(&kps, &regions, &stereo_match::ColumnProfiles::of(seg_r)?, &cam);
+        let vertical_offset_px = super::vertical_offset::vertical_offset(&kps, &regions, &stereo_match::ColumnProfiles::of(seg_l)?, &stereo_match::ColumnProfiles::of(seg_r)?, &cam);
         if let Some(dv) = vertical_offset_px.filter(|d| d.abs() > 0.5) {
             tracing::warn!(offset_px = dv, "rectification: where the thread runs along the rows it is {:.2} px {} in the right image than in the left; row matching is biased by about that × cot(angle to the rows)", dv.abs(), if dv > 0.0 { "higher" } else { "lower" });
         }
@@ -289,6 +308,7 @@ impl Reconstructor {
             left_mask: seg_l.mask.clone(),
             right_mask: seg_r.mask.clone(),
             vertical_offset_px,
+            vertical_offset_corrected_px: None,
             fit_status: fit.status,
             times,
         })
@@ -311,6 +331,20 @@ impl spline_fit::SplineFit {
     fn region_params_partition(&self, s: f64) -> usize {
         self.params.partition_point(|&p| p < s)
     }
+}
+
+/// Largest vertical offset (px) corrected by shifting the right image: more than that is a
+/// wrong calibration, not a residual.
+const MAX_VERTICAL_CORRECTION_PX: f64 = 3.0;
+
+/// The image moved down by `dv` pixels (sub-pixel, linear interpolation; rows entering at an
+/// edge repeat the border).
+fn shift_down(img: &Mat, dv: f64) -> Result<Mat, PerceptionError> {
+    use opencv::core::{BORDER_REPLICATE, Scalar};
+    let m = Mat::from_slice_2d(&[[1.0f64, 0.0, 0.0], [0.0, 1.0, dv]]).stage("vertical shift")?;
+    let mut out = Mat::default();
+    opencv::imgproc::warp_affine(img, &mut out, &m, img.size().stage("vertical shift")?, opencv::imgproc::INTER_LINEAR, BORDER_REPLICATE, Scalar::default()).stage("vertical shift")?;
+    Ok(out)
 }
 
 fn ms(t: Instant) -> f64 {

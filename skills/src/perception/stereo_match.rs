@@ -58,6 +58,10 @@ pub struct StereoMatchConfig {
     /// Path end keypoints whose right-image point is off the right mask are dropped, up to this
     /// many pixels of path from each end (`trim_ends_to_right_view`); ≤ 0: none.
     pub end_trim_px: f64,
+    /// When the views are measured to be more than this far apart vertically (px; see
+    /// `vertical_offset`), the right image is shifted onto the left's rows and the thread
+    /// matched again (≤ 0: never, the default; the offset is then only reported).
+    pub correct_vertical_offset_px: f64,
 }
 
 impl Default for StereoMatchConfig {
@@ -77,6 +81,7 @@ impl Default for StereoMatchConfig {
             min_run_gap: 3,
             tip_sigma: 0.3,
             end_trim_px: 10.0,
+            correct_vertical_offset_px: 0.0,
         }
     }
 }

@@ -366,7 +366,9 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 let est = rec.reconstruct_thread(&pair, calib, &ThreadHints::default());
                 res.thread_ms = t0.elapsed().as_secs_f64() * 1e3;
                 let truth: Option<Vec<Vector3<f64>>> = pictures.map(|_| gt.sample_constant_speed(400).into_iter().map(|x| x.1).collect());
-                picture(res, pictures, rec, &pair, calib, est.as_ref(), truth.as_deref())?;
+                if let Some(dir) = pictures {
+                    res.picture = super::overlay::record_for_eval(dir, &res.name, rec, &pair, calib, est.as_ref(), truth.as_deref(), &res.name)?;
+                }
                 let est = est.map_err(|e| e.to_string())?;
                 res.times = est.times;
                 let (mean, max) = curve_error(&est.spline, &gt);
@@ -386,7 +388,9 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 let t0 = Instant::now();
                 let est = rec.reconstruct_thread(&pair, calib, &ThreadHints::default());
                 res.thread_ms = t0.elapsed().as_secs_f64() * 1e3;
-                picture(res, pictures, rec, &pair, calib, est.as_ref(), None)?;
+                if let Some(dir) = pictures {
+                    res.picture = super::overlay::record_for_eval(dir, &res.name, rec, &pair, calib, est.as_ref(), None, &res.name)?;
+                }
                 let est = est.map_err(|e| e.to_string())?;
                 res.times = est.times;
                 res.length = Some(est.length);
@@ -423,18 +427,6 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
         }
     }
     res
-}
-
-/// Write the picture of one attempt when asked; a failed reconstruction is the error that
-/// counts, so a picture that cannot be written only fails an image that reconstructed.
-fn picture(res: &mut ImageResult, dir: Option<&Path>, rec: &Reconstructor, pair: &StereoPair, calib: &Calibration, est: Result<&super::reconstructor::ThreadEstimate, &PerceptionError>, truth: Option<&[Vector3<f64>]>) -> Result<(), String> {
-    let Some(dir) = dir else { return Ok(()) };
-    match super::overlay::record(dir, &res.name, rec, pair, calib, est, truth, &res.name) {
-        Ok(p) => res.picture = Some(p.display().to_string()),
-        Err(e) if est.is_ok() => return Err(e.to_string()),
-        Err(e) => tracing::warn!("{e}"),
-    }
-    Ok(())
 }
 
 fn fill_reliability(res: &mut ImageResult, est: &super::reconstructor::ThreadEstimate) {

@@ -267,6 +267,21 @@ pub fn record(dir: &Path, stem: &str, rec: &Reconstructor, pair: &StereoPair, ca
     Ok(path)
 }
 
+/// [`record`] for an evaluation: the path written (as text for the JSON). A picture that cannot
+/// be written fails an attempt that reconstructed; for a failed attempt, whose own error is
+/// the one that counts, it is only a warning (`Ok(None)`).
+#[allow(clippy::too_many_arguments)]
+pub fn record_for_eval(dir: &Path, stem: &str, rec: &Reconstructor, pair: &StereoPair, calib: &Calibration, outcome: Result<&ThreadEstimate, &PerceptionError>, truth: Option<&[Vector3<f64>]>, title: &str) -> Result<Option<String>, String> {
+    match record(dir, stem, rec, pair, calib, outcome, truth, title) {
+        Ok(p) => Ok(Some(p.display().to_string())),
+        Err(e) if outcome.is_ok() => Err(e.to_string()),
+        Err(e) => {
+            tracing::warn!("{e}");
+            Ok(None)
+        }
+    }
+}
+
 /// Save a picture as PNG (or whatever the extension says), naming the file on failure.
 pub fn write_png(path: &Path, img: &Mat) -> Result<(), PerceptionError> {
     let err = |reason: String| PerceptionError::ImageWrite { path: path.to_path_buf(), reason };

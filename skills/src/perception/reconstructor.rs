@@ -254,11 +254,12 @@ impl Reconstructor {
         ordering::extend_ends(&mut path, &seg_l.mask, cfg.ordering.end_extension, cfg.ordering.direction_length, half_width)?;
         times.ordering_ms = ms(t);
         let t = Instant::now();
-        let kps = stereo_match::match_along_path(seg_l, seg_r, &path, &cfg.stereo)?;
+        let profiles = (stereo_match::ColumnProfiles::of(seg_l)?, stereo_match::ColumnProfiles::of(seg_r)?);
+        let kps = stereo_match::match_along_path(seg_l, seg_r, (&profiles.0, &profiles.1), &path, &cfg.stereo)?;
         times.matching_ms = ms(t);
         let t = Instant::now();
         let regions = reliability::regions(&kps, &cam, &cfg.reliability)?;
-        let vertical_offset_px = super::vertical_offset::vertical_offset(&kps, &regions, &stereo_match::ColumnProfiles::of(seg_l)?, &stereo_match::ColumnProfiles::of(seg_r)?, &cam);
+        let vertical_offset_px = super::vertical_offset::vertical_offset(&kps, &regions, &profiles.0, &profiles.1, &cam);
         if let Some(dv) = vertical_offset_px.filter(|d| d.abs() > 0.5) {
             tracing::warn!(offset_px = dv, "rectification: where the thread runs along the rows it is {:.2} px {} in the right image than in the left; row matching is biased by about that × cot(angle to the rows)", dv.abs(), if dv > 0.0 { "higher" } else { "lower" });
         }

@@ -79,11 +79,7 @@ pub fn evaluate_case(rec: &Reconstructor, settled: &World, name: &str, seed: u64
         res.thread_ms = t0.elapsed().as_secs_f64() * 1e3;
         if let Some(dir) = pictures {
             let stem = format!("{name}_noise{noise_std}_blur{blur_px}");
-            match super::overlay::record(dir, &stem, rec, &pair, &calib, est.as_ref(), Some(&gt), &format!("{name} σ={noise_std} blur={blur_px}")) {
-                Ok(p) => res.picture = Some(p.display().to_string()),
-                Err(e) if est.is_ok() => return Err(e.to_string()),
-                Err(e) => tracing::warn!("{e}"),
-            }
+            res.picture = super::overlay::record_for_eval(dir, &stem, rec, &pair, &calib, est.as_ref(), Some(&gt), &format!("{name} σ={noise_std} blur={blur_px}"))?;
         }
         let est = est.map_err(|e| e.to_string())?;
         let pts: Vec<Vector3<f64>> = est.samples.iter().map(|s| s.position).collect();

@@ -166,7 +166,9 @@ impl Img<'_> {
 }
 
 /// Keypoints with disparities along an ordered left path.
-pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &OrderedPath, cfg: &StereoMatchConfig) -> Result<Vec<Keypoint2>, PerceptionError> {
+/// `profiles`: the left and right images' column profiles ([`ColumnProfiles::of`]), for the
+/// shallow parts.
+pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&ColumnProfiles, &ColumnProfiles), path: &OrderedPath, cfg: &StereoMatchConfig) -> Result<Vec<Keypoint2>, PerceptionError> {
     let l = Img { mask: &left.mask, weight: &left.weight };
     let r = Img { mask: &right.mask, weight: &right.weight };
     let px = &path.pixels;
@@ -318,7 +320,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, path: &Ordere
     if cfg.tip_sigma > 0.0 {
         match_tips(&mut kps, px, left, right, cfg, min_sine)?;
     }
-    super::profile_disparity::fit_profile_disparities(&mut kps, &ColumnProfiles::new(&r)?, &ColumnProfiles::new(&l)?, cfg);
+    super::profile_disparity::fit_profile_disparities(&mut kps, profiles.1, profiles.0, cfg);
     trim_ends_to_right_view(kps, &right.mask, cfg.end_trim_px)
 }
 
@@ -399,11 +401,8 @@ impl ColumnProfiles {
     }
 
     /// The profiles of a segmented image.
-    pub(super) fn of(seg: &Segmentation) -> Result<Self, PerceptionError> {
-        Self::new(&Img { mask: &seg.mask, weight: &seg.weight })
-    }
-
-    fn new(img: &Img) -> Result<Self, PerceptionError> {
+    pub fn of(seg: &Segmentation) -> Result<Self, PerceptionError> {
+        let img = Img { mask: &seg.mask, weight: &seg.weight };
         let (h, w) = (img.mask.rows(), img.mask.cols() as usize);
         let mut on = vec![false; w];
         let mut acc = vec![(0.0f64, 0.0f64); w]; // (Σw, Σw·y) of the open run

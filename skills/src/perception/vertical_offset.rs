@@ -55,9 +55,13 @@ pub fn vertical_offset(kps: &[Keypoint2], regions: &[Region], left: &ColumnProfi
         if k.path_pos - last_at < EXTREMUM_HALF_WINDOW_PX {
             continue;
         }
-        let window = |lo: f64, hi: f64| kps.iter().filter(move |o| o.path_pos >= lo && o.path_pos <= hi);
-        let before: Vec<f64> = window(k.path_pos - EXTREMUM_HALF_WINDOW_PX, k.path_pos - 0.5).map(|o| o.v).collect();
-        let after: Vec<f64> = window(k.path_pos + 0.5, k.path_pos + EXTREMUM_HALF_WINDOW_PX).map(|o| o.v).collect();
+        // the keypoints within [lo, hi] of path (positions are non-decreasing along the path)
+        let window = |lo: f64, hi: f64| -> Vec<f64> {
+            let (a, b) = (kps.partition_point(|o| o.path_pos < lo), kps.partition_point(|o| o.path_pos <= hi));
+            kps[a..b.max(a)].iter().map(|o| o.v).collect()
+        };
+        let before = window(k.path_pos - EXTREMUM_HALF_WINDOW_PX, k.path_pos - 0.5);
+        let after = window(k.path_pos + 0.5, k.path_pos + EXTREMUM_HALF_WINDOW_PX);
         if before.len() < 5 || after.len() < 5 || kps.first().is_none_or(|f| k.path_pos - f.path_pos < EXTREMUM_HALF_WINDOW_PX) || kps.last().is_none_or(|l| l.path_pos - k.path_pos < EXTREMUM_HALF_WINDOW_PX) {
             continue;
         }

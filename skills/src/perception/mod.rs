@@ -8,6 +8,7 @@
 
 pub mod calibration;
 pub mod error;
+pub mod fold_tips;
 pub mod ordering;
 pub mod overlay;
 pub mod pair;

@@ -62,11 +62,14 @@ pub struct OrderingConfig {
     /// Longest extension (pixels) of a path end to the tip of the thread's silhouette, where
     /// thinning stopped short of it ([`extend_ends`]; 0 = off).
     pub end_extension: usize,
+    /// Longest extension (pixels) of a sharp fold to its tip, where thinning cut the corner
+    /// ([`super::fold_tips::extend_folds`]; 0 = off).
+    pub fold_extension: usize,
 }
 
 impl Default for OrderingConfig {
     fn default() -> Self {
-        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, min_piece_length: 15, min_gap_cosine: 0.0, max_occluded_gap: 160.0, min_occluded_gap_cosine: 0.5, hairpin_arm_cosine: -0.25, end_extension: 20 }
+        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, min_piece_length: 15, min_gap_cosine: 0.0, max_occluded_gap: 160.0, min_occluded_gap_cosine: 0.5, hairpin_arm_cosine: -0.25, end_extension: 20, fold_extension: 20 }
     }
 }
 
@@ -79,6 +82,9 @@ pub struct OrderedPath {
     pub crossing_distance: Vec<f64>,
     /// Indices where a gap was bridged (the path jumps between pieces before this index).
     pub gaps: Vec<usize>,
+    /// Index ranges routed through the tip of a fold where two strands touch
+    /// ([`super::fold_tips::extend_folds`]): straight lines on the modelled centre line.
+    pub folds: Vec<std::ops::Range<usize>>,
 }
 
 /// Where the needle is, for choosing the start of the walk.
@@ -411,7 +417,8 @@ impl Graph {
     }
 }
 
-fn unit(d: (f64, f64)) -> (f64, f64) {
+/// `d` scaled to length 1 ((0, 0) for a zero vector).
+pub(super) fn unit(d: (f64, f64)) -> (f64, f64) {
     let n = (d.0 * d.0 + d.1 * d.1).sqrt();
     if n > 0.0 { (d.0 / n, d.1 / n) } else { (0.0, 0.0) }
 }
@@ -818,6 +825,58 @@ fn piece_lengths(g: &Graph) -> Vec<usize> {
 /// that tip, stopped half the thread width (`half_width`) short of it (the centre line of a
 /// thread ends that far inside its silhouette), is added to the path. An end where the mask
 /// does not continue is left as it is.
+/// The 8-connected pixels of the straight line from pixel `from` (left out) to the point
+/// `to` (rounded), in order.
+pub(super) fn line_pixels(from: (i32, i32), to: (f64, f64)) -> Vec<(i32, i32)> {
+    let (dx, dy) = (to.0 - from.0 as f64, to.1 - from.1 as f64);
+    let steps = (dx.hypot(dy) * 1.5).ceil() as usize;
+    let mut line: Vec<(i32, i32)> = Vec::new();
+    for s in 1..=steps {
+        let t = s as f64 / steps as f64;
+        let q = ((from.0 as f64 + dx * t).round() as i32, (from.1 as f64 + dy * t).round() as i32);
+        if q != from && line.last() != Some(&q) {
+            line.push(q);
+        }
+    }
+    line
+}
+
+/// The farthest mask pixel ahead of `from` in direction `dir` (a unit vector): a flood fill
+/// over the mask pixels connected to `from` that lie ahead of it, within `corridor` pixels of
+/// the ray (and within ±45° of it near `from`) and at most `range` along it. Returns how far
+/// along the ray that pixel lies, and the pixel (`from` itself, at 0, when nothing is ahead).
+pub(super) fn silhouette_tip(mask: &Mat, from: (i32, i32), dir: (f64, f64), range: f64, corridor: f64) -> Result<(f64, (i32, i32)), PerceptionError> {
+    let (w, h) = (mask.cols(), mask.rows());
+    let on = |x: i32, y: i32| -> Result<bool, PerceptionError> {
+        if x < 0 || y < 0 || x >= w || y >= h {
+            return Ok(false);
+        }
+        Ok(*mask.at_2d::<u8>(y, x).stage("silhouette tip")? != 0)
+    };
+    let ahead = |q: (i32, i32)| -> (f64, f64) {
+        let (dx, dy) = ((q.0 - from.0) as f64, (q.1 - from.1) as f64);
+        (dx * dir.0 + dy * dir.1, (dx * dir.1 - dy * dir.0).abs())
+    };
+    let mut seen = std::collections::HashSet::from([from]);
+    let mut stack = vec![from];
+    let mut tip = (0.0f64, from);
+    while let Some(q) = stack.pop() {
+        for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+            let c = (q.0 + dx, q.1 + dy);
+            let (along, across) = ahead(c);
+            if along <= 0.0 || across > corridor.min(along + 1.0) || along > range || seen.contains(&c) || !on(c.0, c.1)? {
+                continue;
+            }
+            seen.insert(c);
+            stack.push(c);
+            if along > tip.0 {
+                tip = (along, c);
+            }
+        }
+    }
+    Ok(tip)
+}
+
 pub fn extend_ends(path: &mut OrderedPath, mask: &Mat, max_len: usize, tangent_len: usize, half_width: f64) -> Result<(), PerceptionError> {
     /// Path pixels at an end that may be a thinning hook, left out of the tangent.
     const HOOK_PX: usize = 3;
@@ -844,30 +903,7 @@ pub fn extend_ends(path: &mut OrderedPath, mask: &Mat, max_len: usize, tangent_l
         if !on(e.0, e.1)? || !(d.0.is_finite() && d.1.is_finite()) || d == (0.0, 0.0) {
             return Ok(None);
         }
-        let ahead = |q: (i32, i32)| -> (f64, f64) {
-            let (dx, dy) = ((q.0 - e.0) as f64, (q.1 - e.1) as f64);
-            (dx * d.0 + dy * d.1, (dx * d.1 - dy * d.0).abs())
-        };
-        // flood fill over the mask ahead of e, inside the cone
-        let r = max_len as f64 + half_width.ceil() + 1.0;
-        let corridor = half_width + CORRIDOR_PX;
-        let mut seen = std::collections::HashSet::from([e]);
-        let mut stack = vec![e];
-        let mut tip = (0.0f64, e);
-        while let Some(q) = stack.pop() {
-            for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
-                let c = (q.0 + dx, q.1 + dy);
-                let (along, across) = ahead(c);
-                if along <= 0.0 || across > corridor.min(along + 1.0) || along > r || seen.contains(&c) || !on(c.0, c.1)? {
-                    continue;
-                }
-                seen.insert(c);
-                stack.push(c);
-                if along > tip.0 {
-                    tip = (along, c);
-                }
-            }
-        }
+        let tip = silhouette_tip(mask, e, d, max_len as f64 + half_width.ceil() + 1.0, half_width + CORRIDOR_PX)?;
         // from the path's own end (hook included: its pixels stay) to the tip, shortened by
         // half the width
         let o = px[0];
@@ -877,15 +913,7 @@ pub fn extend_ends(path: &mut OrderedPath, mask: &Mat, max_len: usize, tangent_l
             return Ok(None);
         }
         let dir = unit((ox, oy));
-        let steps = (reach * 1.5).ceil() as usize;
-        let mut line: Vec<(i32, i32)> = Vec::new();
-        for s in 1..=steps {
-            let t = reach * s as f64 / steps as f64;
-            let q = ((o.0 as f64 + dir.0 * t).round() as i32, (o.1 as f64 + dir.1 * t).round() as i32);
-            if q != o && line.last() != Some(&q) {
-                line.push(q);
-            }
-        }
+        let mut line = line_pixels(o, (o.0 as f64 + dir.0 * reach, o.1 as f64 + dir.1 * reach));
         line.reverse();
         Ok(Some(line))
     };
@@ -899,6 +927,7 @@ pub fn extend_ends(path: &mut OrderedPath, mask: &Mat, max_len: usize, tangent_l
         cd.extend_from_slice(&path.crossing_distance);
         path.crossing_distance = cd;
         path.gaps.iter_mut().for_each(|g| *g += added);
+        path.folds.iter_mut().for_each(|r| *r = r.start + added..r.end + added);
     }
     let rev: Vec<(i32, i32)> = path.pixels.iter().rev().copied().collect();
     if let Some(tail) = grow(&rev)? {
@@ -1271,7 +1300,28 @@ mod tests {
         for (i, e) in g.edges.iter().enumerate().filter(|(_, e)| e.alive) {
             println!("edge {i}: {} -> {} len {} tip {} from {:?} to {:?}", e.a, e.b, e.pixels.len(), e.tip, e.pixels.first(), e.pixels.last());
         }
-        let path = order_skeleton(&skel, seg.mask.cols(), seg.mask.rows(), NeedleEnd::Auto, &cfg.ordering, None).unwrap();
+        let mut path = order_skeleton(&skel, seg.mask.cols(), seg.mask.rows(), NeedleEnd::Auto, &cfg.ordering, None).unwrap();
+        let half_width = 0.5 * seg.count().unwrap() as f64 / skel.len().max(1) as f64;
+        extend_ends(&mut path, &seg.mask, cfg.ordering.end_extension, cfg.ordering.direction_length, half_width).unwrap();
+        let folds = crate::perception::fold_tips::extend_folds(&mut path, &seg.mask, cfg.ordering.direction_length, cfg.ordering.fold_extension, half_width).unwrap();
+        println!("half width {half_width:.2}; folds {folds:?}");
         println!("path {} px from {:?} to {:?}, gaps {:?}", path.pixels.len(), path.pixels.first(), path.pixels.last(), path.gaps);
+        // REEL_WINDOW=u0,u1,v0,v1: the skeleton and the path inside that pixel window
+        if let Ok(w) = std::env::var("REEL_WINDOW") {
+            let w: Vec<i32> = w.split(',').map(|x| x.parse().expect("REEL_WINDOW=u0,u1,v0,v1")).collect();
+            for y in w[2]..=w[3] {
+                let row: String = (w[0]..=w[1])
+                    .map(|x| {
+                        let on_path = path.pixels.contains(&(x, y));
+                        let sk = skel.contains(&(x, y));
+                        let m = *seg.mask.at_2d::<u8>(y, x).unwrap() != 0;
+                        match (on_path, sk, m) { (true, _, _) => '#', (_, true, _) => 's', (_, _, true) => '.', _ => ' ' }
+                    })
+                    .collect();
+                println!("{y:4} {row}");
+            }
+            let inside: Vec<&(i32, i32)> = path.pixels.iter().filter(|p| p.0 >= w[0] && p.0 <= w[1] && p.1 >= w[2] && p.1 <= w[3]).collect();
+            println!("path order in the window: {inside:?}");
+        }
     }
 }

@@ -198,6 +198,10 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
         if x < 0 || y < 0 || x >= w || y >= h {
             continue;
         }
+        // routed through a fold's tip, where the two strands touch: a column run there can
+        // be both strands' cross-section, and its centroid lies between them
+        let in_fold = path.folds.iter().any(|f| f.contains(&i));
+        let column_v = |vc: f64| if in_fold && (vc - y as f64).abs() > cfg.max_run_offset_px { y as f64 } else { vc };
         let a = px[i.saturating_sub(k)];
         let b = px[(i + k).min(n - 1)];
         let (tx, ty) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
@@ -221,7 +225,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
                 // same run as the previous keypoint: a 2D-only keypoint (column centroid)
                 if last_col != Some(x) {
                     last_col = Some(x);
-                    let vc = l.column_centroid(x, y)?;
+                    let vc = column_v(l.column_centroid(x, y)?);
                     items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine }, cands: Vec::new() });
                 }
                 continue;
@@ -255,7 +259,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
             }
             last_key = Some(key);
             last_col = Some(x);
-            let vc = l.column_centroid(x, y)?;
+            let vc = column_v(l.column_centroid(x, y)?);
             items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine }, cands: Vec::new() });
         }
     }

@@ -12,10 +12,13 @@
 //! ±`direction_length` pixels, the mask is searched for its farthest pixel along the fold's
 //! outward bisector ([`super::ordering::silhouette_tip`], the search the path ends use). When
 //! the silhouette reaches more than half the thread's width and a pixel past the path there,
-//! the path's turn is replaced by two straight lines: from `direction_length` pixels before
-//! the turn to the fold's tip (half a width inside the silhouette, where the centre line of a
-//! folded thread turns) and on to `direction_length` pixels after it. A rounded turn of a
-//! thread wider than the fold, or a loop, leaves no silhouette beyond the path and is kept.
+//! the path's turn is replaced by two straight lines through the fold's tip (half a width
+//! inside the silhouette, where the centre line of a folded thread turns). They leave and
+//! rejoin the path where the strands part: the tip's distance plus a width either side of the
+//! turn (at most `direction_length`). A rounded turn of a thread wider than the fold, or a
+//! loop, leaves no silhouette beyond the path and is kept. The routed pixels are recorded in
+//! [`OrderedPath::folds`]: there a column run may span both strands, and the matcher takes the
+//! path pixel's height instead of its centroid.
 
 use opencv::core::Mat;
 
@@ -33,7 +36,7 @@ const MIN_REACH_PX: f64 = 1.0;
 /// One fold found on the path: the turn at `apex` is replaced by lines through `tip`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fold {
-    /// Index of the path pixel where the path turns most.
+    /// Index of the path pixel where the path turns most, in the path before routing.
     pub apex: usize,
     /// The fold's tip (pixels, sub-pixel): where the centre line turns.
     pub tip: (f64, f64),
@@ -53,28 +56,33 @@ pub fn extend_folds(path: &mut OrderedPath, mask: &Mat, k: usize, max_len: usize
     let px = &path.pixels;
     let max_cos = FOLD_MIN_TURN_DEG.to_radians().cos();
     let dir = |a: (i32, i32), b: (i32, i32)| unit(((b.0 - a.0) as f64, (b.1 - a.1) as f64));
-    let turn_cos = |i: usize| {
-        let (din, dout) = (dir(px[i - k], px[i]), dir(px[i], px[i + k]));
-        din.0 * dout.0 + din.1 * dout.1
-    };
-    let gap_near = |i: usize| path.gaps.iter().any(|&g| g + k > i && g <= i + k);
+    // cosine of the turn at every pixel that has k pixels on both sides and no bridged gap
+    // within them (None: not a turning point)
+    let turn: Vec<Option<f64>> = (0..n)
+        .map(|i| {
+            if i < k || i + k >= n || path.gaps.iter().any(|&g| g + k > i && g <= i + k) {
+                return None;
+            }
+            let (din, dout) = (dir(px[i - k], px[i]), dir(px[i], px[i + k]));
+            Some(din.0 * dout.0 + din.1 * dout.1).filter(|&c| c <= max_cos)
+        })
+        .collect();
     // apexes: the sharpest turn of each run of consecutive turning points
     let mut apexes: Vec<usize> = Vec::new();
-    let mut i = k;
-    while i + k < n {
-        if turn_cos(i) > max_cos || gap_near(i) {
+    let mut i = 0;
+    while i < n {
+        let Some(mut sharpest) = turn[i].map(|c| (c, i)) else {
             i += 1;
             continue;
-        }
-        let mut best = i;
-        while i + k < n && turn_cos(i) <= max_cos && !gap_near(i) {
-            if turn_cos(i) < turn_cos(best) {
-                best = i;
+        };
+        while let Some(c) = turn.get(i).copied().flatten() {
+            if c < sharpest.0 {
+                sharpest = (c, i);
             }
             i += 1;
         }
-        if apexes.last().is_none_or(|&a| best >= a + 2 * k) {
-            apexes.push(best);
+        if apexes.last().is_none_or(|&a| sharpest.1 >= a + 2 * k) {
+            apexes.push(sharpest.1);
         }
     }
     let mut folds = Vec::new();
@@ -89,11 +97,9 @@ pub fn extend_folds(path: &mut OrderedPath, mask: &Mat, k: usize, max_len: usize
             continue;
         }
         // the centre line turns half a width inside the silhouette, on the line from the apex
+        // (at least `along` − half a width ≥ MIN_REACH_PX away)
         let (fx, fy) = ((far.0 - px[a].0) as f64, (far.1 - px[a].1) as f64);
         let reach = fx.hypot(fy) - half_width;
-        if reach < MIN_REACH_PX {
-            continue;
-        }
         let d = unit((fx, fy));
         // the lines leave the path where the strands part: the tip's distance plus a width
         let span = ((reach + 2.0 * half_width).ceil() as usize).clamp(2, k);

@@ -813,18 +813,6 @@ fn piece_lengths(g: &Graph) -> Vec<usize> {
     (0..n).map(|i| { let r = find(&mut parent, i); len[r] }).collect()
 }
 
-/// Extend both ends of a path to where the thread's silhouette ends (at most `max_len`
-/// pixels): thinning shortens a line at its ends (more so at a tapered or faint end, where
-/// Zhang–Suen may also leave a sideways hook of a few pixels), so the skeleton stops short of
-/// the thread's real ends.
-///
-/// At each end the tangent is taken from path pixels `HOOK_PX` .. `HOOK_PX + tangent_len` in
-/// (so a hook does not turn it), and the mask pixels connected to that point and lying ahead of
-/// it within ±45° of the tangent (and within a corridor of the thread's width) are searched
-/// for the farthest one along it: the silhouette's tip. A straight line from the path's end to
-/// that tip, stopped half the thread width (`half_width`) short of it (the centre line of a
-/// thread ends that far inside its silhouette), is added to the path. An end where the mask
-/// does not continue is left as it is.
 /// The 8-connected pixels of the straight line from pixel `from` (left out) to the point
 /// `to` (rounded), in order.
 pub(super) fn line_pixels(from: (i32, i32), to: (f64, f64)) -> Vec<(i32, i32)> {
@@ -877,6 +865,18 @@ pub(super) fn silhouette_tip(mask: &Mat, from: (i32, i32), dir: (f64, f64), rang
     Ok(tip)
 }
 
+/// Extend both ends of a path to where the thread's silhouette ends (at most `max_len`
+/// pixels): thinning shortens a line at its ends (more so at a tapered or faint end, where
+/// Zhang–Suen may also leave a sideways hook of a few pixels), so the skeleton stops short of
+/// the thread's real ends.
+///
+/// At each end the tangent is taken from path pixels `HOOK_PX` .. `HOOK_PX + tangent_len` in
+/// (so a hook does not turn it), and the mask pixels connected to that point and lying ahead of
+/// it within ±45° of the tangent (and within a corridor of the thread's width) are searched
+/// for the farthest one along it: the silhouette's tip. A straight line from the path's end to
+/// that tip, stopped half the thread width (`half_width`) short of it (the centre line of a
+/// thread ends that far inside its silhouette), is added to the path. An end where the mask
+/// does not continue is left as it is.
 pub fn extend_ends(path: &mut OrderedPath, mask: &Mat, max_len: usize, tangent_len: usize, half_width: f64) -> Result<(), PerceptionError> {
     /// Path pixels at an end that may be a thinning hook, left out of the tangent.
     const HOOK_PX: usize = 3;

@@ -580,23 +580,43 @@ mod tests {
     }
 }
 
-/// A domain type carried on the blackboard by reference: implement it for a type, then use
-/// [`Shared<T>`] as the port value (no `Clone` needed, nothing copied between nodes).
-///
-/// ```
-/// struct ThreadEstimate { length_m: f64 }
-/// impl reel_engine::value::DomainType for ThreadEstimate {
-///     const NAME: &'static str = "ThreadEstimate";
-/// }
-/// let v = reel_engine::value::Shared::new(ThreadEstimate { length_m: 0.1 });
-/// assert_eq!(v.length_m, 0.1);
-/// ```
-pub trait DomainType: Send + Sync + 'static {
-    /// The type name shown in type errors and the schema.
-    const NAME: &'static str;
+/// The name of a domain type as shown in type errors and the schema: its Rust name with the
+/// module paths left out (`reel_perception::ThreadEstimate` → `ThreadEstimate`,
+/// `Vec<a::B>` → `Vec<B>`). Worked out once per type.
+pub fn domain_type_name<T: ?Sized + 'static>() -> &'static str {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static NAMES: OnceLock<Mutex<HashMap<std::any::TypeId, &'static str>>> = OnceLock::new();
+    let mut names = NAMES.get_or_init(Default::default).lock().unwrap_or_else(|p| p.into_inner());
+    names.entry(std::any::TypeId::of::<T>()).or_insert_with(|| {
+        let full = std::any::type_name::<T>();
+        let mut out = String::with_capacity(full.len());
+        let mut word = String::new();
+        for c in full.chars() {
+            if c.is_alphanumeric() || c == '_' || c == ':' {
+                word.push(c);
+            } else {
+                out.push_str(word.rsplit("::").next().unwrap_or(&word));
+                word.clear();
+                out.push(c);
+            }
+        }
+        out.push_str(word.rsplit("::").next().unwrap_or(&word));
+        Box::leak(out.into_boxed_str())
+    })
 }
 
-/// Shared, immutable reference to a domain value on the blackboard.
+/// Shared, immutable reference to a domain value on the blackboard: use `Shared<T>` as the
+/// port value of any `Send + Sync` type (no `Clone` needed, nothing copied between nodes). Its
+/// port type is named by [`domain_type_name`].
+///
+/// ```
+/// use reel_engine::PortValue;
+/// struct ThreadEstimate { length_m: f64 }
+/// let v = reel_engine::value::Shared::new(ThreadEstimate { length_m: 0.1 });
+/// assert_eq!(v.length_m, 0.1);
+/// assert_eq!(reel_engine::value::Shared::<ThreadEstimate>::port_type().to_string(), "ThreadEstimate");
+/// ```
 pub struct Shared<T>(pub Arc<T>);
 
 impl<T> Shared<T> {
@@ -624,12 +644,12 @@ impl<T: fmt::Debug> fmt::Debug for Shared<T> {
     }
 }
 
-impl<T: DomainType> PortValue for Shared<T> {
+impl<T: Send + Sync + 'static> PortValue for Shared<T> {
     fn port_type() -> PortType {
-        PortType::Custom(T::NAME)
+        PortType::Custom(domain_type_name::<T>())
     }
     fn into_value(self) -> Value {
-        Value::Any(AnyValue { type_name: T::NAME, value: self.0 })
+        Value::Any(AnyValue { type_name: domain_type_name::<T>(), value: self.0 })
     }
     fn from_value(v: &Value) -> Option<Self> {
         match v {

@@ -1,13 +1,15 @@
-//! reel-skills: everything about suturing.
+//! reel-skills: the suturing skills.
 //!
-//! - [`geometry`]: frames, poses, splines (nalgebra).
-//! - [`perception`]: segmentation, stereo, thread and tissue reconstruction (OpenCV, clarabel, kiddo).
-//! - [`manipulation`]: grasp selection, grasp, circular lift, lengthen, fishing and handoff.
-//! - [`robot`]: the CRTK-shaped robot interface, the safety filter and the backends.
-//! - [`nodes`]: the skills as behaviour-tree nodes.
+//! - [`manipulation`]: from the scene estimate to arm goals, as plain functions: grasp selection
+//!   (docs/method.md §3) and the gripper pose at the grasp (§4).
+//! - [`nodes`]: the skills as behaviour-tree nodes (ports, resources, registration), and the
+//!   adapters from robot types to perception's.
+//! - [`eval`]: evaluation harnesses: the published dataset and simulator renders against ground
+//!   truth, with one curve-error implementation.
+//!
+//! The rooms below: `reel-geometry` (frames, splines), `reel-perception` (reconstruction),
+//! `reel-robot` (the interface, the safety filter, the mock), `reel-sim` (the simulated dVRK).
 
-pub mod geometry;
+pub mod eval;
 pub mod manipulation;
 pub mod nodes;
-pub mod perception;
-pub mod robot;

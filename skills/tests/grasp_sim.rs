@@ -9,9 +9,9 @@ use std::sync::Arc;
 use nalgebra::Vector3;
 use reel_engine::{Registry, Status, tree_from_str};
 use reel_skills::nodes::{SkillContext, register};
-use reel_skills::perception::ReconstructConfig;
-use reel_skills::robot::SafeRobot;
-use reel_skills::robot::sim::{EventKind, SimRobot};
+use reel_perception::ReconstructConfig;
+use reel_robot::SafeRobot;
+use reel_sim::{EventKind, SimRobot};
 
 fn sim_perception() -> ReconstructConfig {
     ReconstructConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/reconstruct-sim.yaml")).expect("config/reconstruct-sim.yaml")

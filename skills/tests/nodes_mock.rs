@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use reel_engine::{Registry, Status, tree_from_str};
 use reel_skills::nodes::{SkillContext, register};
-use reel_skills::robot::mock::{Command, MockRobot, Outcome};
-use reel_skills::robot::{ArmId, SafeRobot};
+use reel_robot::mock::{Command, MockRobot, Outcome};
+use reel_robot::{ArmId, SafeRobot};
 
 fn setup() -> (Arc<MockRobot>, Registry) {
     let mock = Arc::new(MockRobot::new());

@@ -6,8 +6,8 @@
 
 use std::path::PathBuf;
 
-use reel_skills::perception::ReconstructConfig;
-use reel_skills::perception::dataset::evaluate_dataset;
+use reel_perception::ReconstructConfig;
+use reel_skills::eval::dataset::evaluate_dataset;
 
 fn dataset() -> Result<PathBuf, String> {
     if let Ok(p) = std::env::var("REEL_DATASET") {
@@ -25,7 +25,7 @@ fn dataset() -> Result<PathBuf, String> {
 
 /// The evaluation of the shared subset (pictures into `pictures` when given), or `None`
 /// (saying why) when it is absent.
-fn report(pictures: Option<&std::path::Path>) -> Option<reel_skills::perception::dataset::DatasetReport> {
+fn report(pictures: Option<&std::path::Path>) -> Option<reel_skills::eval::dataset::DatasetReport> {
     match dataset() {
         Ok(dir) => Some(evaluate_dataset(&dir, &ReconstructConfig::default(), pictures, |_, _, _| {}).expect("dataset evaluates")),
         Err(why) => {

@@ -7,10 +7,10 @@
 use std::path::PathBuf;
 
 use nalgebra::Vector3;
-use reel_skills::geometry::spline::BSpline;
-use reel_skills::perception::dataset::{DatasetItem, discover};
-use reel_skills::perception::npy::read_npy;
-use reel_skills::perception::{Calibration, ReconstructConfig, Reconstructor, StereoPair, ThreadHints};
+use reel_geometry::spline::BSpline;
+use reel_skills::eval::dataset::{DatasetItem, discover};
+use reel_skills::eval::npy::read_npy;
+use reel_perception::{Calibration, ReconstructConfig, Reconstructor, StereoPair, ThreadHints};
 
 /// `REEL_CONFIG=file.yaml` overrides the default configuration.
 fn config() -> ReconstructConfig {
@@ -42,7 +42,7 @@ fn diagnose_one_image() {
     use opencv::prelude::*;
     let rec = Reconstructor::new(config()).unwrap();
     {
-        use reel_skills::perception::segmentation::{Segmenter, ThresholdSegmenter};
+        use reel_perception::segmentation::{Segmenter, ThresholdSegmenter};
         let sg = ThresholdSegmenter::default();
         let (l, r) = (sg.segment(&pair.left).unwrap(), sg.segment(&pair.right).unwrap());
         println!("mask pixels left {} right {}", l.count().unwrap(), r.count().unwrap());
@@ -127,12 +127,12 @@ fn diagnose_one_image() {
     }
     let gtd: Vec<Vector3<f64>> = gt.sample_constant_speed(3000).into_iter().map(|x| x.1).collect();
     let worst = |from: &BSpline, to: &[Vector3<f64>]| {
-        from.sample_constant_speed(400).into_iter().map(|(s, p)| (s, p, reel_skills::geometry::spline::point_polyline_distance(&p, to))).max_by(|a, b| a.2.total_cmp(&b.2)).unwrap()
+        from.sample_constant_speed(400).into_iter().map(|(s, p)| (s, p, reel_geometry::spline::point_polyline_distance(&p, to))).max_by(|a, b| a.2.total_cmp(&b.2)).unwrap()
     };
     let (s1, p1, d1) = worst(&gt, &fitd);
     let (s2, p2, d2) = worst(&est.spline, &gtd);
     println!("worst gt->fit at s {s1:.3} px {:?} z {:.2} d {d1:.3}; fit->gt at s {s2:.3} px {:?} z {:.2} d {d2:.3}", cam.project_left(&p1), p1.z, cam.project_left(&p2), p2.z);
-    let (mean, max) = reel_skills::perception::dataset::curve_error(&est.spline, &gt);
+    let (mean, max) = reel_skills::eval::dataset::curve_error(&est.spline, &gt);
     println!("curve error mean {mean:.4} max {max:.4}; times {:?}", est.times);
 }
 
@@ -196,7 +196,7 @@ fn skeleton_window() {
     let rec = Reconstructor::new(config()).unwrap();
     let est = rec.reconstruct_thread(&pair, &calib, &ThreadHints::default()).unwrap();
     use opencv::prelude::*;
-    let (skel, _) = reel_skills::perception::ordering::skeletonize(&est.left_mask).unwrap();
+    let (skel, _) = reel_perception::ordering::skeletonize(&est.left_mask).unwrap();
     let skel: std::collections::HashSet<(i32, i32)> = skel.into_iter().collect();
     let kp: std::collections::HashMap<(i32, i32), usize> = est.regions.iter().enumerate().map(|(i, r)| ((r.u.round() as i32, r.v.round() as i32), i)).collect();
     for y in win[1]..=win[3] {
@@ -240,7 +240,7 @@ fn dump_real_pair() {
     std::fs::write(&path, out).unwrap();
     println!("wrote {path}; length {:.3}", est.length);
     use rand::{Rng, SeedableRng};
-    use reel_skills::perception::dataset::{reprojection, thread_pixels};
+    use reel_skills::eval::dataset::{reprojection, thread_pixels};
     for (side, img, proj) in [("left", &pair.left, 0), ("right", &pair.right, 1)] {
         let tree = thread_pixels(img).unwrap();
         let uv: Vec<(f64, f64)> = pts.iter().map(|p| if proj == 0 { est.camera.project_left(p) } else { est.camera.project_right(p) }).collect();

@@ -3,10 +3,10 @@
 //! config/reconstruct-sim.yaml and compared with the visible true centreline
 //! (`perception::sim_eval`; `reel eval reconstruct-sim` prints the same table).
 
-use reel_skills::perception::sim_eval::evaluate_case;
-use reel_skills::perception::{Calibration, ReconstructConfig, Reconstructor, StereoPair, ThreadHints};
-use reel_skills::robot::sim::SimRobot;
-use reel_skills::robot::sim::scene::SceneConfig;
+use reel_skills::eval::sim_eval::evaluate_case;
+use reel_perception::{ReconstructConfig, Reconstructor, StereoPair, ThreadHints};
+use reel_sim::SimRobot;
+use reel_sim::scene::SceneConfig;
 
 /// The perception settings shipped for the simulator (blue thread on pink tissue), as
 /// `reel run` and `reel eval reconstruct-sim` use them.
@@ -50,7 +50,7 @@ fn dump_render() {
     let scene = std::env::var("REEL_SCENE").unwrap_or_else(|_| "medium-7.yaml".into());
     let robot = SimRobot::from_scene_file(root.join(scene), 7).unwrap();
     let (frame, truth) = robot.render().unwrap();
-    let png = reel_skills::robot::sim::render::encode_png(&frame.left).unwrap();
+    let png = reel_sim::render::encode_png(&frame.left).unwrap();
     std::fs::write("/tmp/sim_left.png", png).unwrap();
     eprintln!("visible {} m of {}; calib {:?}", truth.visible_length_left_m, truth.thread_length_m, truth.calibration);
 }
@@ -63,10 +63,10 @@ fn diagnose_noisy_easy() {
     scene.camera.noise_std = 5.0;
     let robot = SimRobot::from_scene(scene, 7);
     let (frame, truth) = robot.render().unwrap();
-    let calib = Calibration::from_stereo_calibration(&truth.calibration);
+    let calib = reel_skills::nodes::robot_adapters::calibration(&truth.calibration);
     let rec = Reconstructor::new(blue_thread_config()).unwrap();
-    let est = rec.reconstruct_thread(&StereoPair::from_frame(&frame).unwrap(), &calib, &ThreadHints::default()).unwrap();
-    let meas: Vec<&reel_skills::perception::reliability::Region> = est.regions.iter().filter(|r| r.measured).collect();
+    let est = rec.reconstruct_thread(&reel_skills::nodes::robot_adapters::stereo_pair(&frame).unwrap(), &calib, &ThreadHints::default()).unwrap();
+    let meas: Vec<&reel_perception::reliability::Region> = est.regions.iter().filter(|r| r.measured).collect();
     eprintln!("regions {} measured {} status {}", est.regions.len(), meas.len(), est.fit_status);
     for (i, r) in est.regions.iter().enumerate().step_by(5) {
         eprintln!("{i} ({:.1},{:.1}) z {:.4} [{:.4},{:.4}] meas {} pos {:.0}", r.u, r.v, r.z, r.z_lower, r.z_upper, r.measured, r.path_pos);
@@ -85,14 +85,14 @@ fn diagnose_noisy_easy() {
 fn a_vertical_offset_between_the_views_is_measured_and_corrected() {
     use opencv::core::{BORDER_REPLICATE, Mat, Scalar};
     use opencv::prelude::*;
-    use reel_skills::perception::sim_eval::{polyline_curve_error, visible_centreline};
+    use reel_skills::eval::sim_eval::{polyline_curve_error, visible_centreline};
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
     let mut bad = Vec::new();
     for (scene, has_tops) in [("easy-7", false), ("medium-7", true), ("hard-7", true)] {
         let robot = SimRobot::from_scene_file(root.join(format!("{scene}.yaml")), 7).expect("scene");
         let (frame, truth) = robot.render().expect("render");
-        let calib = Calibration::from_stereo_calibration(&truth.calibration);
-        let exact = StereoPair::from_frame(&frame).unwrap();
+        let calib = reel_skills::nodes::robot_adapters::calibration(&truth.calibration);
+        let exact = reel_skills::nodes::robot_adapters::stereo_pair(&frame).unwrap();
         let m = Mat::from_slice_2d(&[[1.0f64, 0.0, 0.0], [0.0, 1.0, 1.0]]).unwrap();
         let mut lowered = Mat::default();
         opencv::imgproc::warp_affine(&exact.right, &mut lowered, &m, exact.right.size().unwrap(), opencv::imgproc::INTER_LINEAR, BORDER_REPLICATE, Scalar::default()).unwrap();

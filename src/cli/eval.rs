@@ -14,9 +14,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use reel_skills::perception::ReconstructConfig;
-use reel_skills::perception::dataset::{COVERAGE_PX, COVERAGE_WARN, DatasetReport, ImageResult, TRUTH_OFFSET_WARN_PX, VERTICAL_OFFSET_WARN_PX, evaluate_dataset};
-use reel_skills::perception::sim_eval::SimEvalResult;
+use reel_perception::ReconstructConfig;
+use reel_skills::eval::dataset::{COVERAGE_PX, COVERAGE_WARN, DatasetReport, ImageResult, TRUTH_OFFSET_WARN_PX, VERTICAL_OFFSET_WARN_PX, evaluate_dataset};
+use reel_skills::eval::sim_eval::SimEvalResult;
 
 use super::{CliError, CmdResult};
 
@@ -103,12 +103,12 @@ fn pictures_dir(dir: Option<&PathBuf>) -> Result<(), CliError> {
 
 #[allow(clippy::too_many_arguments)]
 fn reconstruct_sim(scenes: &[PathBuf], noise: &[f64], blur: u32, seed: u64, config: Option<&PathBuf>, json: Option<&PathBuf>, pictures: Option<&PathBuf>, quiet: bool) -> CmdResult {
-    use reel_skills::robot::sim::scene::SceneConfig;
+    use reel_sim::scene::SceneConfig;
     if let Some(bad) = noise.iter().find(|n| !(n.is_finite() && **n >= 0.0)) {
         return Err(CliError::msg(format!("--noise: each level must be a non-negative number of grey levels, got {bad}")));
     }
     let cfg = load_config(config.unwrap_or(&PathBuf::from(super::run::SIM_PERCEPTION)))?;
-    let rec = reel_skills::perception::Reconstructor::new(cfg).map_err(|e| CliError::Other(Box::new(e)))?;
+    let rec = reel_perception::Reconstructor::new(cfg).map_err(|e| CliError::Other(Box::new(e)))?;
     // every scene is read (and rejected with its file:line:col) before any work starts
     let mut loaded = Vec::new();
     for p in scenes {
@@ -122,10 +122,10 @@ fn reconstruct_sim(scenes: &[PathBuf], noise: &[f64], blur: u32, seed: u64, conf
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
     let mut rows = Vec::new();
     for (name, sc) in loaded {
-        let world = reel_skills::robot::sim::SimRobot::settled_world(sc, seed);
+        let world = reel_sim::SimRobot::settled_world(sc, seed);
         for &n in noise {
             bar.set_message(format!("{name} σ={n}"));
-            rows.push(reel_skills::perception::sim_eval::evaluate_case(&rec, &world, &name, seed, n, blur, pictures.map(|p| p.as_path())));
+            rows.push(reel_skills::eval::sim_eval::evaluate_case(&rec, &world, &name, seed, n, blur, pictures.map(|p| p.as_path())));
             bar.inc(1);
         }
     }

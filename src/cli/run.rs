@@ -70,15 +70,15 @@ pub enum Backend {
 }
 
 /// Starts the chosen backend and returns the skill context for it.
-fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String, Option<reel_skills::robot::sim::SimRobot>), CliError> {
+fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String, Option<reel_sim::SimRobot>), CliError> {
     use std::sync::Arc;
-    use reel_skills::robot::SafeRobot;
-    use reel_skills::robot::sim::{SimRobot, default_scene_path};
+    use reel_robot::SafeRobot;
+    use reel_sim::{SimRobot, default_scene_path};
     match args.backend {
         Backend::None => {
             let mut ctx = reel_skills::nodes::SkillContext::default();
             if let Some(p) = &args.perception {
-                ctx = ctx.with_perception(reel_skills::perception::ReconstructConfig::from_file(p).map_err(|e| CliError::msg(e.to_string()))?);
+                ctx = ctx.with_perception(reel_perception::ReconstructConfig::from_file(p).map_err(|e| CliError::msg(e.to_string()))?);
             }
             Ok((ctx, "no robot".into(), None))
         }
@@ -93,7 +93,7 @@ fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String, 
             sim.set_time_scale(args.time_scale);
             let robot = SafeRobot::new(Arc::new(sim.clone()));
             let perception_file = args.perception.clone().unwrap_or_else(|| PathBuf::from(SIM_PERCEPTION));
-            let perception = reel_skills::perception::ReconstructConfig::from_file(&perception_file).map_err(|e| CliError::msg(e.to_string()))?;
+            let perception = reel_perception::ReconstructConfig::from_file(&perception_file).map_err(|e| CliError::msg(e.to_string()))?;
             let ctx = reel_skills::nodes::SkillContext::new(robot).with_perception(perception);
             Ok((ctx, format!("simulated dVRK, scene {} seed {}", scene.display(), args.seed), Some(sim)))
         }
@@ -174,8 +174,8 @@ pub fn run(args: RunArgs) -> CmdResult {
 }
 
 /// What happened in the simulated world: grasps, pinches, needle dragging.
-fn sim_report(sim: &reel_skills::robot::sim::SimRobot) -> String {
-    use reel_skills::robot::sim::EventKind;
+fn sim_report(sim: &reel_sim::SimRobot) -> String {
+    use reel_sim::EventKind;
     let events = sim.events();
     let count = |f: fn(&EventKind) -> bool| events.iter().filter(|e| f(&e.kind)).count();
     let captures = count(|k| matches!(k, EventKind::Capture { .. }));

@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use reel_skills::robot::sim::generate::{Setup, generate};
+use reel_sim::generate::{Setup, generate};
 
 use super::{CliError, CmdResult};
 

@@ -4,10 +4,10 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use reel_skills::robot::sim::render::encode_png;
-use reel_skills::robot::sim::script::{self, Script};
-use reel_skills::robot::sim::{GroundTruth, SimRobot};
-use reel_skills::robot::{RobotError, StereoFrame};
+use reel_sim::render::encode_png;
+use reel_sim::script::{self, Script};
+use reel_sim::{GroundTruth, SimRobot};
+use reel_robot::{RobotError, StereoFrame};
 
 use super::{CliError, CmdResult};
 

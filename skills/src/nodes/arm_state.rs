@@ -30,8 +30,8 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         Ok(Box::new(move |p: &Ports| -> Result<bool, ActionError> {
             let robot = c.robot(p.node_path())?;
             let target = super::convert::to_isometry(&p.get("pose")?).translation.vector;
-            let dist = |id: crate::robot::ArmId| (robot.arm(id).registration().camera_t_base.translation.vector - target).norm();
-            let best = crate::robot::ArmId::ALL.into_iter().min_by(|a, b| dist(*a).total_cmp(&dist(*b))).unwrap_or(crate::robot::ArmId::Psm1);
+            let dist = |id: reel_robot::ArmId| (robot.arm(id).registration().camera_t_base.translation.vector - target).norm();
+            let best = reel_robot::ArmId::ALL.into_iter().min_by(|a, b| dist(*a).total_cmp(&dist(*b))).unwrap_or(reel_robot::ArmId::Psm1);
             p.set("arm", best.name().to_ascii_lowercase())?;
             Ok(true)
         }))

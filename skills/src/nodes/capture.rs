@@ -1,15 +1,11 @@
 //! `capture_stereo`: the latest synchronized rectified stereo pair from the endoscope, on the
 //! blackboard as a `StereoFrame` for perception nodes.
 
-use reel_engine::value::{DomainType, Shared};
+use reel_engine::value::Shared;
 use reel_engine::{Direction, NodeSpec, PortSpec, PortValue, Ports, Registry, Status};
 
 use super::{SkillContext, add_simple_action, failure};
-use crate::robot::StereoFrame;
-
-impl DomainType for StereoFrame {
-    const NAME: &'static str = "StereoFrame";
-}
+use reel_robot::StereoFrame;
 
 pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::action("capture_stereo", "Grab the latest rectified stereo pair.")

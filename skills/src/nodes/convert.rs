@@ -3,7 +3,7 @@
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
-use crate::geometry::frames::Pose;
+use reel_geometry::frames::Pose;
 
 /// Engine pose → nalgebra isometry (the quaternion is normalised).
 pub fn to_isometry(p: &reel_engine::Pose) -> Pose {

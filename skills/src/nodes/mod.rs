@@ -21,11 +21,12 @@ pub mod enable_arm;
 pub mod jaw;
 pub mod move_arm;
 pub mod reconstruct;
+pub mod robot_adapters;
 pub mod select_grasp;
 
 use reel_engine::{ActionError, PortType, Ports, Registry};
 
-use crate::robot::{ArmId, SafeArm, SafeRobot};
+use reel_robot::{ArmId, SafeArm, SafeRobot};
 
 /// What skill nodes need from the outside world.
 #[derive(Clone, Default)]
@@ -33,14 +34,14 @@ pub struct SkillContext {
     /// The robot behind the safety filter; `None` for checking trees without a backend.
     pub robot: Option<SafeRobot>,
     /// Perception settings (thread appearance etc.) for `reconstruct`.
-    pub perception: crate::perception::ReconstructConfig,
-    reconstructor: std::sync::Arc<std::sync::OnceLock<Result<std::sync::Arc<crate::perception::Reconstructor>, String>>>,
+    pub perception: reel_perception::ReconstructConfig,
+    reconstructor: std::sync::Arc<std::sync::OnceLock<Result<std::sync::Arc<reel_perception::Reconstructor>, String>>>,
     /// Where `reconstruct` writes a picture of every attempt (`reel run --record DIR`).
     pub recording: Option<std::sync::Arc<PerceptionRecording>>,
 }
 
 /// A directory receiving one numbered picture per reconstruction attempt
-/// (`reconstruct_001.png`, …; see [`crate::perception::overlay`]).
+/// (`reconstruct_001.png`, …; see [`reel_perception::overlay`]).
 #[derive(Debug)]
 pub struct PerceptionRecording {
     pub dir: std::path::PathBuf,
@@ -70,7 +71,7 @@ impl SkillContext {
     }
 
     /// With perception settings (e.g. the simulator's coloured thread).
-    pub fn with_perception(mut self, config: crate::perception::ReconstructConfig) -> Self {
+    pub fn with_perception(mut self, config: reel_perception::ReconstructConfig) -> Self {
         self.perception = config;
         self.reconstructor = Default::default();
         self
@@ -83,7 +84,7 @@ impl SkillContext {
     }
 
     /// The shared reconstructor, made on first use.
-    pub fn reconstructor(&self) -> Result<std::sync::Arc<crate::perception::Reconstructor>, String> {
+    pub fn reconstructor(&self) -> Result<std::sync::Arc<reel_perception::Reconstructor>, String> {
         self.reconstructor.get_or_init(|| reconstruct::make(&self.perception)).clone()
     }
 

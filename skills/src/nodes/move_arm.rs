@@ -8,7 +8,7 @@
 use reel_engine::{Direction, FnAction, NodeSpec, PortSpec, PortType, Ports, Registry, Status};
 
 use super::convert::{from_isometry, to_isometry};
-use crate::geometry::frames::{interpolate, translation_distance};
+use reel_geometry::frames::{interpolate, translation_distance};
 use super::{ARM, MovingArm, SkillContext, arm_id, failure};
 
 pub fn register(reg: &mut Registry, ctx: &SkillContext) {
@@ -29,7 +29,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .resource_from_port("arm");
     let c = ctx.clone();
     reg.add_action(spec, move |_| {
-        Ok(Box::new(arm_action(c.clone(), |p: &Ports, current: crate::geometry::frames::Pose| {
+        Ok(Box::new(arm_action(c.clone(), |p: &Ports, current: reel_geometry::frames::Pose| {
             let d: Vec<f64> = p.get("offset")?;
             if d.len() != 3 {
                 return Err(reel_engine::ActionError::fatal(format!("{}: `offset` needs 3 values, got {}", p.node_path(), d.len())));
@@ -41,7 +41,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     });
 }
 
-type GoalFn = fn(&Ports, crate::geometry::frames::Pose) -> Result<crate::geometry::frames::Pose, reel_engine::ActionError>;
+type GoalFn = fn(&Ports, reel_geometry::frames::Pose) -> Result<reel_geometry::frames::Pose, reel_engine::ActionError>;
 
 /// A move action: compute the goal from the ports (and the current pose), move, report.
 /// On halt the arm holds its current setpoint.

@@ -11,20 +11,12 @@
 use std::sync::Arc;
 
 use nalgebra::Point3;
-use reel_engine::value::{DomainType, Shared};
+use reel_engine::value::Shared;
 use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, PortValue, Ports, Registry, Status};
 
 use super::{SkillContext, add_simple_action, failure};
-use crate::perception::{Calibration, NeedleEnd, Reconstructor, StereoPair, ThreadEstimate, ThreadHints, TissueEstimate};
-use crate::robot::StereoFrame;
-
-impl DomainType for ThreadEstimate {
-    const NAME: &'static str = "ThreadEstimate";
-}
-
-impl DomainType for TissueEstimate {
-    const NAME: &'static str = "TissueEstimate";
-}
+use reel_perception::{NeedleEnd, Reconstructor, ThreadEstimate, ThreadHints, TissueEstimate};
+use reel_robot::StereoFrame;
 
 pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::action("reconstruct", "Reconstruct the thread (spline, reliability, depth bounds) and the tissue (cloud, normal) from a stereo pair.")
@@ -46,16 +38,16 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             Some(v) => return Err(ActionError::fatal(format!("{}: `needle_px` needs [u, v], got {} values", ports.node_path(), v.len()))),
             None => ThreadHints::default(),
         };
-        let calib = Calibration::from_stereo_calibration(&robot.calibration());
+        let calib = super::robot_adapters::calibration(&robot.calibration());
         let recording = ctx.recording.clone();
         let node = ports.node_path().to_string();
         let work = tokio::task::spawn_blocking(move || -> Result<(ThreadEstimate, TissueEstimate), String> {
-            let pair = StereoPair::from_frame(&frame).map_err(|e| e.to_string())?;
+            let pair = super::robot_adapters::stereo_pair(&frame).map_err(|e| e.to_string())?;
             let thread = rec.reconstruct_thread(&pair, &calib, &hints);
             if let Some(r) = &recording {
                 // A picture that cannot be written is reported, never a reason to stop the task.
                 let stem = r.next_stem();
-                if let Err(e) = crate::perception::overlay::record(&r.dir, &stem, &rec, &pair, &calib, thread.as_ref(), None, &format!("{stem} {node}")) {
+                if let Err(e) = reel_perception::overlay::record(&r.dir, &stem, &rec, &pair, &calib, thread.as_ref(), None, &format!("{stem} {node}")) {
                     tracing::warn!("{node}: {e}");
                 }
             }
@@ -66,7 +58,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         let (thread, tissue) = work.await.map_err(|e| ActionError::fatal(format!("reconstruction task: {e}")))?.map_err(failure)?;
         let unit = thread.unit_to_m.unwrap_or(1.0);
         let pts: Vec<Point3<f64>> = tissue.points.iter().map(|p| Point3::from(p * unit)).collect();
-        robot.set_tissue_estimate(crate::robot::TissueEstimate::new(&pts, tissue.normal));
+        robot.set_tissue_estimate(reel_robot::TissueEstimate::new(&pts, tissue.normal));
         ports.set("thread_length", thread.length * unit)?;
         ports.set("thread", Shared::new(thread))?;
         ports.set("tissue", Shared::new(tissue))?;
@@ -75,6 +67,6 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
 }
 
 /// The reconstructor of a context, made on first use.
-pub(crate) fn make(config: &crate::perception::ReconstructConfig) -> Result<Arc<Reconstructor>, String> {
+pub(crate) fn make(config: &reel_perception::ReconstructConfig) -> Result<Arc<Reconstructor>, String> {
     Reconstructor::new(config.clone()).map(Arc::new).map_err(|e| e.to_string())
 }

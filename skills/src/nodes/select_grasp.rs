@@ -14,7 +14,7 @@ use super::SkillContext;
 use super::convert::from_isometry;
 use crate::manipulation::grasp_selection::SampleM;
 use crate::manipulation::{GraspParams, grasp_pose, select_grasp};
-use crate::perception::{ThreadEstimate, TissueEstimate};
+use reel_perception::{ThreadEstimate, TissueEstimate};
 
 pub fn register(reg: &mut Registry, _ctx: &SkillContext) {
     let d = GraspParams::default();

@@ -1,0 +1,487 @@
+//! The reconstruction entry point a behaviour-tree node calls: [`Reconstructor`] runs the
+//! thread pipeline of METHOD §1 (segmentation → ordering → stereo → regions → iterated QP →
+//! N samples with reliability r_i and depth bounds k̲, k̄, §1.6) and the tissue pipeline of §2,
+//! and returns [`ThreadEstimate`] / [`TissueEstimate`] with per-stage times.
+
+use std::sync::Mutex;
+use std::time::Instant;
+
+use nalgebra::Vector3;
+use opencv::core::Mat;
+use opencv::prelude::*;
+
+use reel_geometry::spline::BSpline;
+
+use super::calibration::{Calibration, RectifiedCamera, Rectifier};
+use super::error::{CvContext, PerceptionError};
+use super::ordering::{self, NeedleEnd, OrderingConfig};
+use super::pair::StereoPair;
+use super::reliability::{self, Region, ReliabilityConfig};
+use super::segmentation::{Segmentation, SegmentationConfig, Segmenter, ThresholdSegmenter};
+use super::spline_fit::{self, SplineFitConfig};
+use super::stereo_match::{self, StereoMatchConfig};
+use super::tissue::{self, TissueConfig, TissueEstimate};
+
+/// All parameters of the reconstruction (serde: every field optional, defaults documented
+/// in docs/perception.md).
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReconstructConfig {
+    pub segmentation: SegmentationConfig,
+    pub ordering: OrderingConfig,
+    pub stereo: StereoMatchConfig,
+    pub reliability: ReliabilityConfig,
+    pub spline: SplineFitConfig,
+    pub tissue: TissueConfig,
+    /// Number N of samples of the thread estimate (0 = 100).
+    pub samples: usize,
+}
+
+impl ReconstructConfig {
+    /// Read a configuration from YAML (or JSON, a subset of YAML); missing fields default.
+    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Self, PerceptionError> {
+        let p = path.as_ref();
+        let text = std::fs::read_to_string(p).map_err(|e| PerceptionError::ConfigFile { path: p.to_path_buf(), reason: e.to_string() })?;
+        serde_yaml_ng::from_str(&text).map_err(|e| PerceptionError::ConfigFile { path: p.to_path_buf(), reason: e.to_string() })
+    }
+}
+
+/// Optional inputs for the thread: where the needle is, or a manual ordering.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ThreadHints {
+    pub needle: NeedleEnd,
+    /// 2D pixel waypoints (left rectified image) from the needle to the tail; replaces the
+    /// automatic ordering (see `ordering::read_waypoints`).
+    pub waypoints: Option<Vec<(f64, f64)>>,
+}
+
+/// One of the N samples of the thread (left rectified camera frame, calibration units).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ThreadSample {
+    pub position: Vector3<f64>,
+    /// Spline parameter (= arc-length fraction, constant speed).
+    pub s: f64,
+    /// Arc length from the needle end.
+    pub arc_length: f64,
+    /// Reliability r_i ∈ (0, 1].
+    pub reliability: f64,
+    /// Depth bounds k̲ ≤ z ≤ k̄: the fitted depth ± half the mean width of the nearby regions.
+    pub depth_lower: f64,
+    pub depth_upper: f64,
+}
+
+/// Wall-clock time of each stage, milliseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct StageTimes {
+    pub rectify_ms: f64,
+    pub segmentation_ms: f64,
+    pub ordering_ms: f64,
+    pub matching_ms: f64,
+    pub regions_ms: f64,
+    pub fit_ms: f64,
+    pub sampling_ms: f64,
+}
+
+impl StageTimes {
+    /// Segmentation → spline with reliability (the thread budget).
+    pub fn thread_total_ms(&self) -> f64 {
+        self.rectify_ms + self.segmentation_ms + self.ordering_ms + self.matching_ms + self.regions_ms + self.fit_ms + self.sampling_ms
+    }
+}
+
+/// What the thread reconstruction returns: what grasp selection (METHOD §3) needs.
+#[derive(Debug)]
+pub struct ThreadEstimate {
+    /// B(s), s ∈ [0, 1], s = 0 at the needle end.
+    pub spline: BSpline,
+    /// N samples equally spaced in arc length, needle end first.
+    pub samples: Vec<ThreadSample>,
+    /// Arc length of B.
+    pub length: f64,
+    /// The keypoints with their reliability regions, in order.
+    pub regions: Vec<Region>,
+    /// Keypoint parameters on B.
+    pub region_params: Vec<f64>,
+    /// The rectified camera all positions refer to.
+    pub camera: RectifiedCamera,
+    /// Calibration unit → metres, when known.
+    pub unit_to_m: Option<f64>,
+    /// Left rectified thread mask (CV_8U), used to drop thread pixels from the tissue cloud.
+    pub left_mask: Mat,
+    /// Right rectified thread mask (CV_8U), for pictures of the estimate.
+    pub right_mask: Mat,
+    /// How far the right image's thread sits above the left one's rows on its flat stretches
+    /// (px, positive: higher), a check of the rectification ([`super::vertical_offset`]);
+    /// `None` when too little of the thread runs along the rows.
+    pub vertical_offset_px: Option<f64>,
+    /// The vertical offset the right image was shifted by before matching
+    /// (`stereo.correct_vertical_offset_px`), if it was.
+    pub vertical_offset_corrected_px: Option<f64>,
+    pub fit_status: String,
+    pub times: StageTimes,
+}
+
+/// The last calibration and its rectification.
+type CachedRectification = (Calibration, RectifiedCamera, Option<std::sync::Arc<Rectifier>>);
+
+/// Runs thread and tissue reconstruction with one configuration.
+pub struct Reconstructor {
+    config: ReconstructConfig,
+    segmenter: Box<dyn Segmenter>,
+    cache: Mutex<Option<CachedRectification>>,
+}
+
+impl std::fmt::Debug for Reconstructor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Reconstructor").field("config", &self.config).finish_non_exhaustive()
+    }
+}
+
+/// A rectified pair ready for matching.
+pub struct Rectified {
+    pub left: Mat,
+    pub right: Mat,
+    pub camera: RectifiedCamera,
+}
+
+impl Reconstructor {
+    /// A reconstructor with the default classical segmenter configured by `config`.
+    pub fn new(config: ReconstructConfig) -> Result<Self, PerceptionError> {
+        let seg = ThresholdSegmenter::new(config.segmentation.clone());
+        Self::with_segmenter(config, Box::new(seg))
+    }
+
+    /// A reconstructor with a custom segmenter (e.g. a learned one).
+    pub fn with_segmenter(config: ReconstructConfig, segmenter: Box<dyn Segmenter>) -> Result<Self, PerceptionError> {
+        let c = &config;
+        let bad = |field: &'static str, reason: &str| Err(PerceptionError::Config { field, reason: reason.into() });
+        if c.stereo.max_disparity <= c.stereo.min_disparity || c.stereo.min_disparity < 0.0 {
+            return bad("stereo.max_disparity", "needs 0 ≤ min_disparity < max_disparity");
+        }
+        if c.spline.pixel_sigma <= 0.0 || c.spline.smoothing_wavelength_px <= 0.0 || c.spline.control_spacing_px <= 0.0 {
+            return bad("spline", "pixel_sigma, smoothing_wavelength_px and control_spacing_px must be positive");
+        }
+        if c.reliability.reliability_sigma_px <= 0.0 || c.reliability.pixel_bound <= 0.0 {
+            return bad("reliability", "reliability_sigma_px and pixel_bound must be positive");
+        }
+        Ok(Self { config, segmenter, cache: Mutex::new(None) })
+    }
+
+    pub fn config(&self) -> &ReconstructConfig {
+        &self.config
+    }
+
+    fn camera_for(&self, calib: &Calibration) -> Result<(RectifiedCamera, Option<std::sync::Arc<Rectifier>>), PerceptionError> {
+        let mut guard = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((c, cam, r)) = guard.as_ref()
+            && c == calib
+        {
+            return Ok((*cam, r.clone()));
+        }
+        let (cam, r) = calib.rectification()?;
+        let r = r.map(std::sync::Arc::new);
+        *guard = Some((calib.clone(), cam, r.clone()));
+        Ok((cam, r))
+    }
+
+    /// Check sizes and rectify when the calibration says the pair is not rectified.
+    pub fn rectify(&self, pair: &StereoPair, calib: &Calibration) -> Result<Rectified, PerceptionError> {
+        if pair.width() != calib.width || pair.height() != calib.height {
+            return Err(PerceptionError::CalibrationSize { calib: calib.source.clone(), w: pair.width(), h: pair.height(), cw: calib.width, ch: calib.height });
+        }
+        let (camera, rect) = self.camera_for(calib)?;
+        let (left, right) = match rect {
+            Some(r) => r.apply(&pair.left, &pair.right)?,
+            None => (pair.left.clone(), pair.right.clone()),
+        };
+        Ok(Rectified { left, right, camera })
+    }
+
+    /// Thread reconstruction (METHOD §1).
+    pub fn reconstruct_thread(&self, pair: &StereoPair, calib: &Calibration, hints: &ThreadHints) -> Result<ThreadEstimate, PerceptionError> {
+        let mut times = StageTimes::default();
+        let t = Instant::now();
+        let rect = self.rectify(pair, calib)?;
+        times.rectify_ms = ms(t);
+        let t = Instant::now();
+        let seg_l = self.segmenter.segment(&rect.left)?;
+        let seg_r = self.segmenter.segment(&rect.right)?;
+        times.segmentation_ms = ms(t);
+        let est = self.thread_from_segmentation(&seg_l, &seg_r, rect.camera, calib.unit_to_m, hints, times)?;
+        // a pair that is not quite rectified (when asked): shift the right image onto the
+        // left's rows and match again; the estimate keeps the offset measured on the pair
+        let limit = self.config.stereo.correct_vertical_offset_px;
+        match est.vertical_offset_px {
+            Some(dv) if limit > 0.0 && dv.abs() > limit && dv.abs() <= MAX_VERTICAL_CORRECTION_PX => {
+                let t = Instant::now();
+                let seg_r = self.segmenter.segment(&shift_down(&rect.right, dv)?)?;
+                let mut times = est.times;
+                times.segmentation_ms += ms(t);
+                let mut again = self.thread_from_segmentation(&seg_l, &seg_r, rect.camera, calib.unit_to_m, hints, times)?;
+                again.vertical_offset_px = Some(dv);
+                again.vertical_offset_corrected_px = Some(dv);
+                Ok(again)
+            }
+            _ => Ok(est),
+        }
+    }
+
+    /// The thread pipeline after segmentation (for callers with their own masks).
+    pub fn thread_from_segmentation(
+        &self,
+        seg_l: &Segmentation,
+        seg_r: &Segmentation,
+        cam: RectifiedCamera,
+        unit_to_m: Option<f64>,
+        hints: &ThreadHints,
+        mut times: StageTimes,
+    ) -> Result<ThreadEstimate, PerceptionError> {
+        let cfg = &self.config;
+        if seg_l.count()? == 0 {
+            return Err(PerceptionError::EmptyMask { side: "left" });
+        }
+        if seg_r.count()? == 0 {
+            return Err(PerceptionError::EmptyMask { side: "right" });
+        }
+        let t = Instant::now();
+        let (skel, _) = ordering::skeletonize(&seg_l.mask)?;
+        let mut path = match &hints.waypoints {
+            Some(w) => ordering::order_from_waypoints(&skel, w, 5.0)?,
+            None => ordering::order_skeleton(&skel, seg_l.mask.cols(), seg_l.mask.rows(), hints.needle, &cfg.ordering, None)?,
+        };
+        // thread width = mask area / skeleton length
+        let half_width = 0.5 * seg_l.count()? as f64 / skel.len().max(1) as f64;
+        ordering::extend_ends(&mut path, &seg_l.mask, cfg.ordering.end_extension, cfg.ordering.direction_length, half_width)?;
+        super::fold_tips::extend_folds(&mut path, &seg_l.mask, cfg.ordering.direction_length, cfg.ordering.fold_extension, half_width)?;
+        times.ordering_ms = ms(t);
+        let t = Instant::now();
+        let profiles = (stereo_match::ColumnProfiles::of(seg_l)?, stereo_match::ColumnProfiles::of(seg_r)?);
+        let kps = stereo_match::match_along_path(seg_l, seg_r, (&profiles.0, &profiles.1), &path, &cfg.stereo)?;
+        times.matching_ms = ms(t);
+        let t = Instant::now();
+        let regions = reliability::regions(&kps, &cam, &cfg.reliability)?;
+        let vertical_offset_px = super::vertical_offset::vertical_offset(&kps, &regions, &profiles.0, &profiles.1, &cam);
+        if let Some(dv) = vertical_offset_px.filter(|d| d.abs() > 0.5) {
+            tracing::warn!(offset_px = dv, "rectification: where the thread runs along the rows it is {:.2} px {} in the right image than in the left; row matching is biased by about that × cot(angle to the rows)", dv.abs(), if dv > 0.0 { "higher" } else { "lower" });
+        }
+        times.regions_ms = ms(t);
+        let t = Instant::now();
+        let fit = spline_fit::fit_spline(&regions, &cam, &cfg.spline)?;
+        times.fit_ms = ms(t);
+        let t = Instant::now();
+        let n = if cfg.samples == 0 { 100 } else { cfg.samples.max(2) };
+        let length = fit.spline.length();
+        let pts = fit.spline.sample_constant_speed(n);
+        let half = 0.5 / (n - 1) as f64;
+        let mut samples = Vec::with_capacity(n);
+        for (k, (s, p)) in pts.iter().enumerate() {
+            let frac = k as f64 / (n - 1) as f64;
+            // regions whose parameter falls within this sample's interval (nearest if none)
+            let lo = fit.region_params_partition(frac - half);
+            let hi = fit.region_params_partition(frac + half);
+            // (regions, arc length from the sample to the nearest of them when none is inside)
+            let (idx, away): (Vec<usize>, f64) = if hi > lo {
+                ((lo..hi).collect(), 0.0)
+            } else {
+                let j = lo.min(regions.len() - 1);
+                let j2 = j.saturating_sub(1);
+                let (d, d2) = ((fit.params[j] - frac).abs(), (fit.params[j2] - frac).abs());
+                if d <= d2 { (vec![j], d * length) } else { (vec![j2], d2 * length) }
+            };
+            // the size of the nearby regions: their mean depth-bound width, carried around the
+            // fitted depth (a union of the regions would measure the scatter of the noisy
+            // keypoint depths, which the residual term of ε_z already holds); a sample with no
+            // keypoint near it (a stretch bridged under an occluder, where nothing was seen)
+            // gets the bound's growth with its distance from the nearest one, as an
+            // unmeasured keypoint would (METHOD §1.4, |dz/ds| ≤ `max_depth_slope`)
+            let width = idx.iter().map(|&i| regions[i].z_upper - regions[i].z_lower).sum::<f64>() / idx.len() as f64 + 2.0 * cfg.reliability.max_depth_slope * (away - half * length).max(0.0);
+            let r = reliability::reliability(width, p.z, &cam, &cfg.reliability);
+            samples.push(ThreadSample { position: *p, s: *s, arc_length: frac * length, reliability: r, depth_lower: p.z - 0.5 * width, depth_upper: p.z + 0.5 * width });
+        }
+        times.sampling_ms = ms(t);
+        Ok(ThreadEstimate {
+            spline: fit.spline,
+            samples,
+            length,
+            regions,
+            region_params: fit.params,
+            camera: cam,
+            unit_to_m,
+            left_mask: seg_l.mask.clone(),
+            right_mask: seg_r.mask.clone(),
+            vertical_offset_px,
+            vertical_offset_corrected_px: None,
+            fit_status: fit.status,
+            times,
+        })
+    }
+
+    /// Tissue reconstruction (METHOD §2). With a thread estimate, its mask pixels and the
+    /// points within `tissue.thread_radius` of it are removed.
+    pub fn reconstruct_tissue(&self, pair: &StereoPair, calib: &Calibration, thread: Option<&ThreadEstimate>) -> Result<TissueEstimate, PerceptionError> {
+        let t = Instant::now();
+        let rect = self.rectify(pair, calib)?;
+        let rect_ms = ms(t);
+        let mut est = tissue::reconstruct(&rect.left, &rect.right, &rect.camera, thread, &self.config.tissue)?;
+        est.times.rectify_ms = rect_ms;
+        Ok(est)
+    }
+}
+
+impl spline_fit::SplineFit {
+    /// First region index whose parameter is ≥ s.
+    fn region_params_partition(&self, s: f64) -> usize {
+        self.params.partition_point(|&p| p < s)
+    }
+}
+
+/// Largest vertical offset (px) corrected by shifting the right image: more than that is a
+/// wrong calibration, not a residual.
+const MAX_VERTICAL_CORRECTION_PX: f64 = 3.0;
+
+/// The image moved down by `dv` pixels (sub-pixel, linear interpolation; rows entering at an
+/// edge repeat the border).
+fn shift_down(img: &Mat, dv: f64) -> Result<Mat, PerceptionError> {
+    use opencv::core::{BORDER_REPLICATE, Scalar};
+    let m = Mat::from_slice_2d(&[[1.0f64, 0.0, 0.0], [0.0, 1.0, dv]]).stage("vertical shift")?;
+    let mut out = Mat::default();
+    opencv::imgproc::warp_affine(img, &mut out, &m, img.size().stage("vertical shift")?, opencv::imgproc::INTER_LINEAR, BORDER_REPLICATE, Scalar::default()).stage("vertical shift")?;
+    Ok(out)
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use opencv::core::{self, Point, Scalar};
+
+    #[test]
+    fn a_misspelt_config_field_is_an_error_naming_it_and_its_place() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("perception.yaml");
+        std::fs::write(&path, "stereo:\n  tip_sigm: 0.2\n").unwrap();
+        let e = ReconstructConfig::from_file(&path).unwrap_err().to_string();
+        assert!(e.contains("perception.yaml") && e.contains("unknown field `tip_sigm`") && e.contains("tip_sigma") && e.contains("line 2 column 3"), "{e}");
+        std::fs::write(&path, "stereo:\n  tip_sigma: 0.2\n").unwrap();
+        assert_eq!(ReconstructConfig::from_file(&path).unwrap().stereo.tip_sigma, 0.2);
+    }
+
+    fn calib(w: i32, h: i32) -> Calibration {
+        Calibration {
+            source: "test".into(),
+            k1: nalgebra::Matrix3::new(800.0, 0.0, w as f64 / 2.0, 0.0, 800.0, h as f64 / 2.0, 0.0, 0.0, 1.0),
+            k2: nalgebra::Matrix3::new(800.0, 0.0, w as f64 / 2.0, 0.0, 800.0, h as f64 / 2.0, 0.0, 0.0, 1.0),
+            d1: vec![0.0; 5],
+            d2: vec![0.0; 5],
+            r: nalgebra::Matrix3::identity(),
+            t: Vector3::new(-0.005, 0.0, 0.0),
+            width: w,
+            height: h,
+            unit_to_m: Some(1.0),
+        }
+    }
+
+    fn blank(w: i32, h: i32) -> Mat {
+        Mat::new_rows_cols_with_default(h, w, core::CV_8UC3, Scalar::all(200.0)).unwrap()
+    }
+
+    #[test]
+    fn reconstructor_and_estimates_can_cross_threads() {
+        fn send_sync<T: Send + Sync>() {}
+        fn send<T: Send>() {}
+        send_sync::<Reconstructor>();
+        send::<ThreadEstimate>();
+        send::<TissueEstimate>();
+        send::<StereoPair>();
+    }
+
+    #[test]
+    fn bad_inputs_give_typed_errors_not_panics() {
+        let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+        // no thread
+        let pair = StereoPair::from_mats(blank(160, 120), blank(160, 120), "blank").unwrap();
+        let e = rec.reconstruct_thread(&pair, &calib(160, 120), &ThreadHints::default()).unwrap_err();
+        assert!(e.to_string().contains("no thread found"), "{e}");
+        // calibration for another size
+        let e = rec.reconstruct_thread(&pair, &calib(640, 480), &ThreadHints::default()).unwrap_err();
+        assert!(matches!(e, PerceptionError::CalibrationSize { .. }), "{e}");
+        // thread only in the left image
+        let mut l = blank(160, 120);
+        opencv::imgproc::line(&mut l, Point::new(80, 10), Point::new(90, 110), Scalar::all(40.0), 2, opencv::imgproc::LINE_AA, 0).unwrap();
+        let pair = StereoPair::from_mats(l, blank(160, 120), "left only").unwrap();
+        let e = rec.reconstruct_thread(&pair, &calib(160, 120), &ThreadHints::default()).unwrap_err();
+        assert!(e.to_string().contains("no thread found"), "{e}");
+        // bad configuration
+        let mut cfg = ReconstructConfig::default();
+        cfg.stereo.max_disparity = 0.0;
+        assert!(matches!(Reconstructor::new(cfg), Err(PerceptionError::Config { .. })));
+    }
+
+    /// The synthetic thread of these tests: a curve at depth 0.1–0.11 m.
+    pub(crate) fn synthetic_curve(t: f64) -> Vector3<f64> {
+        Vector3::new(-0.02 + 0.04 * t, -0.012 + 0.02 * (3.0 * t).sin() * 0.5 + 0.02 * t, 0.1 + 0.01 * t)
+    }
+
+    /// [`synthetic_curve`] rendered as a dark thread into both images of a 640x480 pair,
+    /// with its calibration.
+    pub(crate) fn synthetic_pair() -> (StereoPair, Calibration) {
+        synthetic_pair_hidden(None)
+    }
+
+    /// The same, with the thread hidden over the curve parameters `hidden` (an occluder).
+    fn synthetic_pair_hidden(hidden: Option<std::ops::Range<f64>>) -> (StereoPair, Calibration) {
+        let c = calib(640, 480);
+        let (cam, _) = c.rectification().unwrap();
+        let curve = synthetic_curve;
+        let mut l = blank(640, 480);
+        let mut r = blank(640, 480);
+        for i in 0..400 {
+            if hidden.as_ref().is_some_and(|h| h.contains(&(i as f64 / 400.0))) {
+                continue;
+            }
+            let (a, b) = (curve(i as f64 / 400.0), curve((i + 1) as f64 / 400.0));
+            let (la, lb) = (cam.project_left(&a), cam.project_left(&b));
+            let (ra, rb) = (cam.project_right(&a), cam.project_right(&b));
+            let p = |x: (f64, f64)| Point::new((x.0 * 16.0).round() as i32, (x.1 * 16.0).round() as i32);
+            opencv::imgproc::line(&mut l, p(la), p(lb), Scalar::all(60.0), 2, opencv::imgproc::LINE_AA, 4).unwrap();
+            opencv::imgproc::line(&mut r, p(ra), p(rb), Scalar::all(60.0), 2, opencv::imgproc::LINE_AA, 4).unwrap();
+        }
+        (StereoPair::from_mats(l, r, "synthetic").unwrap(), c)
+    }
+
+    #[test]
+    fn a_stretch_bridged_under_an_occluder_is_unreliable() {
+        // the thread hidden over 10 % of its length (≈ 40 px): the walk bridges the gap, and
+        // the samples there, where nothing was seen, must not pass for reliable
+        let (pair, c) = synthetic_pair_hidden(Some(0.45..0.55));
+        let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+        let est = rec.reconstruct_thread(&pair, &c, &ThreadHints::default()).unwrap();
+        let (cam, _) = c.rectification().unwrap();
+        let gap_mid = cam.project_left(&synthetic_curve(0.5));
+        // seen parts that run across the rows (around t = 0.75 the curve runs along them and
+        // has no measured depth, so it is unreliable anyway)
+        let (seen_a, seen_b) = (cam.project_left(&synthetic_curve(0.25)), cam.project_left(&synthetic_curve(0.6)));
+        let r_near = |q: (f64, f64)| est.samples.iter().min_by(|a, b| { let (pa, pb) = (cam.project_left(&a.position), cam.project_left(&b.position)); (pa.0 - q.0).hypot(pa.1 - q.1).total_cmp(&(pb.0 - q.0).hypot(pb.1 - q.1)) }).unwrap().reliability;
+        assert!(r_near(gap_mid) < 0.1, "mid-gap reliability {}", r_near(gap_mid));
+        assert!(r_near(seen_a) > 0.5 && r_near(seen_b) > 0.5, "seen parts: {} {}", r_near(seen_a), r_near(seen_b));
+    }
+
+    #[test]
+    fn synthetic_pair_gives_samples_with_bounds() {
+        let (pair, c) = synthetic_pair();
+        let curve = synthetic_curve;
+        let rec = Reconstructor::new(ReconstructConfig::default()).unwrap();
+        let est = rec.reconstruct_thread(&pair, &c, &ThreadHints::default()).unwrap();
+        assert_eq!(est.samples.len(), 100);
+        let truth_len: f64 = (0..1000).map(|i| (curve((i + 1) as f64 / 1000.0) - curve(i as f64 / 1000.0)).norm()).sum();
+        assert!((est.length - truth_len).abs() / truth_len < 0.05, "length {} vs {truth_len}", est.length);
+        for s in &est.samples {
+            assert!(s.depth_lower <= s.position.z && s.position.z <= s.depth_upper);
+            assert!(s.reliability > 0.0 && s.reliability <= 1.0);
+        }
+        assert!(est.samples.windows(2).all(|w| w[1].arc_length > w[0].arc_length));
+    }
+}

@@ -1,0 +1,69 @@
+//! Benchmarks of the simulated dVRK (issue 3 goals: ≥ 50× real time for a 45 cm thread with
+//! contacts, ≤ 20 ms per rendered stereo pair).
+//!
+//! `cargo bench -p reel-skills --bench sim`. Each physics sample advances 0.1 s of simulated
+//! time, so the real-time factor is 0.1 s divided by the reported time.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::Vector3;
+use reel_sim::arm::downward_gripper;
+use reel_sim::generate::{Setup, generate};
+use reel_sim::render::Renderer;
+use reel_sim::world::World;
+
+fn hard_world() -> World {
+    let scene = generate(Setup::Hard, 7).expect("hard scene");
+    let mut w = World::new(scene, 7);
+    w.run_for(1.0);
+    w
+}
+
+fn physics(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sim_physics_45cm");
+    g.sample_size(20);
+    // Thread at rest on the tissue with a loop (tissue and self contacts active), integrated
+    // every step (sleeping disabled) …
+    let mut w = hard_world();
+    w.scene.sim.sleep = false;
+    w.wake();
+    g.bench_function("resting_awake_0.1s", |b| b.iter(|| black_box(&mut w).run_for(0.1)));
+    // … and with sleeping (the default): a thread at rest costs nothing until grasped.
+    let mut w = hard_world();
+    g.bench_function("resting_sleeping_0.1s", |b| b.iter(|| black_box(&mut w).run_for(0.1)));
+    // Thread grasped and dragged back and forth over the tissue.
+    let mut w = hard_world();
+    let p = w.rope.centerline()[60];
+    w.arms[0].config.reach_m = 10.0;
+    w.arms[0].setpoint = downward_gripper(p);
+    w.arms[0].tip = w.arms[0].setpoint;
+    w.arms[0].jaw_rad = 0.8;
+    w.arms[0].start_jaw(-0.3);
+    w.run_for(1.0);
+    let mut k = 0usize;
+    g.bench_function("dragging_0.1s", |b| {
+        b.iter(|| {
+            if !w.arms[0].state.is_busy {
+                k += 1;
+                let dx: f64 = if k.is_multiple_of(2) { 0.01 } else { -0.01 };
+                let goal = w.arms[0].tip.translation.vector + Vector3::new(dx, 0.005 * dx.signum(), 0.0);
+                w.arms[0].start_move(downward_gripper(goal));
+            }
+            black_box(&mut w).run_for(0.1)
+        })
+    });
+    g.finish();
+}
+
+fn render(c: &mut Criterion) {
+    let w = hard_world();
+    let r = Renderer::new(&w);
+    let mut g = c.benchmark_group("sim_render");
+    g.sample_size(30);
+    g.bench_function("stereo_pair_640x480", |b| b.iter(|| black_box(r.render_stereo(&w, &[]))));
+    g.finish();
+}
+
+criterion_group!(benches, physics, render);
+criterion_main!(benches);

@@ -1,0 +1,277 @@
+//! A simulated PSM tool tip with its jaw: speed-limited Cartesian motion with the dVRK's
+//! busy → idle behaviour (no joint model), reach limits like the real arm (an unreachable
+//! goal leaves the arm busy at its limit), and the jaw state (angle, what it holds).
+//!
+//! Jaw geometry in the gripper frame (see `geometry::frames`): tips at the origin, the pivot
+//! `length_m` behind along −y, the blades opening symmetrically about the x = 0 plane by the
+//! jaw angle, `depth_m` wide along z.
+
+use nalgebra::{Point3, Rotation3, Vector3};
+
+use reel_geometry::frames::{Pose, interpolate, pose_from, rotation_distance, translation_distance};
+use reel_robot::interface::{ArmId, ArmState, OperatingState};
+use crate::scene::{ArmConfig, JawConfig};
+
+/// A straight-line move in progress (translation lerp, rotation slerp).
+#[derive(Debug, Clone)]
+pub struct Motion {
+    pub start: Pose,
+    pub goal: Pose,
+    pub duration_s: f64,
+    pub elapsed_s: f64,
+}
+
+/// One simulated arm.
+#[derive(Debug, Clone)]
+pub struct SimArm {
+    pub id: ArmId,
+    pub config: ArmConfig,
+    pub jaw_config: JawConfig,
+    pub world_t_base: Pose,
+    /// Measured tool-tip pose (world).
+    pub tip: Pose,
+    /// Current setpoint (world).
+    pub setpoint: Pose,
+    pub motion: Option<Motion>,
+    /// Target of `servo_cp` streaming (world).
+    pub servo_target: Option<Pose>,
+    pub state: OperatingState,
+    pub jaw_rad: f64,
+    pub jaw_target_rad: f64,
+    /// Jaw angle when the current close started (defines the swept capture volume).
+    pub closing_from_rad: Option<f64>,
+    /// Held thread particles and their positions in the gripper frame.
+    pub captured: Vec<(usize, Vector3<f64>)>,
+    /// Angle the jaw stops at while holding thread.
+    pub stop_rad: Option<f64>,
+    /// Simulated time of a pending slip.
+    pub slip_at_s: Option<f64>,
+    /// Incremented on every motion command (lets a waiting future see it was superseded).
+    pub command_seq: u64,
+    /// True while the tip is blocked at its reach limit.
+    pub at_limit: bool,
+}
+
+/// The gripper pointing down (approach +y along world −z), thread axis z along world x.
+pub fn downward_gripper(p: Vector3<f64>) -> Pose {
+    let y = -Vector3::z();
+    let z = Vector3::x();
+    let x = y.cross(&z);
+    pose_from(Rotation3::from_basis_unchecked(&[x, y, z]), p)
+}
+
+impl SimArm {
+    pub fn new(id: ArmId, config: ArmConfig, jaw_config: JawConfig) -> Self {
+        let world_t_base = pose_from(Rotation3::from_axis_angle(&Vector3::z_axis(), config.base_yaw_rad), Vector3::from(config.base_m));
+        let tip = downward_gripper(Vector3::from(config.tip_m));
+        let jaw = jaw_config.initial_rad;
+        SimArm {
+            id,
+            config,
+            jaw_config,
+            world_t_base,
+            tip,
+            setpoint: tip,
+            motion: None,
+            servo_target: None,
+            state: OperatingState { state: ArmState::Enabled, is_homed: true, is_busy: false },
+            jaw_rad: jaw,
+            jaw_target_rad: jaw,
+            closing_from_rad: None,
+            captured: Vec::new(),
+            stop_rad: None,
+            slip_at_s: None,
+            command_seq: 0,
+            at_limit: false,
+        }
+    }
+
+    fn reachable(&self, p: &Vector3<f64>) -> bool {
+        (p - self.world_t_base.translation.vector).norm() <= self.config.reach_m
+    }
+
+    /// Starts a move to `goal` (world).
+    pub fn start_move(&mut self, goal: Pose) {
+        let dist = translation_distance(&self.setpoint, &goal);
+        let ang = rotation_distance(&self.setpoint, &goal);
+        let duration_s = (dist / self.config.max_speed_m_s).max(ang / self.config.max_angular_speed_rad_s).max(0.005);
+        self.motion = Some(Motion { start: self.setpoint, goal, duration_s, elapsed_s: 0.0 });
+        self.servo_target = None;
+        self.command_seq += 1;
+        self.state.is_busy = true;
+    }
+
+    /// Streams a setpoint (world).
+    pub fn servo(&mut self, target: Pose) {
+        self.motion = None;
+        self.servo_target = Some(target);
+    }
+
+    /// Stops at the current setpoint.
+    pub fn hold(&mut self) {
+        self.motion = None;
+        self.servo_target = None;
+        self.command_seq += 1;
+        self.update_busy();
+    }
+
+    /// Starts a jaw motion.
+    pub fn start_jaw(&mut self, angle_rad: f64) {
+        if angle_rad < self.jaw_rad {
+            self.closing_from_rad = Some(self.jaw_rad.max(self.closing_from_rad.unwrap_or(f64::MIN)));
+        } else {
+            self.closing_from_rad = None;
+        }
+        self.jaw_target_rad = angle_rad;
+        self.command_seq += 1;
+        self.update_busy();
+    }
+
+    fn jaw_goal(&self) -> f64 {
+        match self.stop_rad {
+            Some(s) if self.jaw_target_rad < s => s,
+            _ => self.jaw_target_rad,
+        }
+    }
+
+    /// Whether the jaw is still moving.
+    pub fn jaw_moving(&self) -> bool {
+        (self.jaw_rad - self.jaw_goal()).abs() > 1e-9
+    }
+
+    fn update_busy(&mut self) {
+        self.state.is_busy = self.motion.is_some() || self.jaw_moving();
+    }
+
+    /// Advances the tip and the jaw by `dt`. Returns true when the jaw crossed the contact
+    /// angle while closing (the world then decides what it caught).
+    pub fn advance(&mut self, dt: f64) {
+        if self.state.state != ArmState::Enabled {
+            self.motion = None;
+            self.servo_target = None;
+        }
+        if let Some(mut m) = self.motion.take() {
+            let t_next = (m.elapsed_s + dt).min(m.duration_s);
+            let cand = interpolate(&m.start, &m.goal, t_next / m.duration_s);
+            if self.reachable(&cand.translation.vector) {
+                m.elapsed_s = t_next;
+                self.setpoint = cand;
+                self.at_limit = false;
+                if m.elapsed_s < m.duration_s {
+                    self.motion = Some(m);
+                }
+            } else {
+                // Like the dVRK: stays busy at the limit, no error.
+                self.at_limit = true;
+                self.motion = Some(m);
+            }
+        } else if let Some(target) = self.servo_target {
+            let d = translation_distance(&self.setpoint, &target);
+            let a = rotation_distance(&self.setpoint, &target);
+            let max_frac = ((self.config.max_speed_m_s * dt) / d.max(1e-15)).min((self.config.max_angular_speed_rad_s * dt) / a.max(1e-15)).min(1.0);
+            let cand = interpolate(&self.setpoint, &target, max_frac);
+            if self.reachable(&cand.translation.vector) {
+                self.setpoint = cand;
+            }
+            if max_frac >= 1.0 {
+                self.servo_target = None;
+            }
+        }
+        self.tip = self.setpoint;
+        let goal = self.jaw_goal();
+        let step = self.jaw_config.speed_rad_s * dt;
+        self.jaw_rad = if (goal - self.jaw_rad).abs() <= step { goal } else { self.jaw_rad + step * (goal - self.jaw_rad).signum() };
+        self.update_busy();
+    }
+
+    /// The angle at which the jaw tips touch something `half_width_m` thick at the tips.
+    pub fn contact_angle(&self, half_width_m: f64) -> f64 {
+        2.0 * (half_width_m / self.jaw_config.length_m).clamp(0.0, 1.0).asin()
+    }
+
+    /// Whether a point in the gripper frame lies inside the volume between the blades when
+    /// they are `opening_rad` apart, inflated by `margin_m`.
+    pub fn in_jaw_volume(&self, local: &Vector3<f64>, opening_rad: f64, margin_m: f64) -> bool {
+        let l = self.jaw_config.length_m;
+        let r = local.y + l; // distance from the pivot along the jaw
+        if r < -margin_m || r > l + margin_m {
+            return false;
+        }
+        let half_gap = r.clamp(0.0, l) * (opening_rad.max(0.0) / 2.0).tan();
+        local.x.abs() <= half_gap + margin_m && local.z.abs() <= self.jaw_config.depth_m / 2.0 + margin_m
+    }
+
+    /// Sample points of the jaw volume at `opening_rad` (gripper frame), for pinch tests.
+    pub fn jaw_volume_samples(&self, opening_rad: f64) -> Vec<Vector3<f64>> {
+        let l = self.jaw_config.length_m;
+        let mut out = Vec::new();
+        for i in 0..=6 {
+            let r = l * i as f64 / 6.0;
+            let half = r * (opening_rad.max(0.0) / 2.0).tan();
+            for j in -2..=2 {
+                for k in -1..=1 {
+                    out.push(Vector3::new(half * j as f64 / 2.0, r - l, self.jaw_config.depth_m / 2.0 * k as f64));
+                }
+            }
+        }
+        out
+    }
+
+    /// World points of the two blades (pivot, tip) for rendering.
+    pub fn blade_segments(&self) -> [(Point3<f64>, Point3<f64>); 2] {
+        let l = self.jaw_config.length_m;
+        let half = self.jaw_rad.max(0.0) / 2.0;
+        let pivot = self.tip * Point3::new(0.0, -l, 0.0);
+        let t1 = self.tip * Point3::new(l * half.sin(), -l + l * half.cos(), 0.0);
+        let t2 = self.tip * Point3::new(-l * half.sin(), -l + l * half.cos(), 0.0);
+        [(pivot, t1), (pivot, t2)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::ArmsConfig;
+
+    fn arm() -> SimArm {
+        SimArm::new(ArmId::Psm1, ArmsConfig::default().psm1, JawConfig::default())
+    }
+
+    #[test]
+    fn move_is_speed_limited_and_goes_idle() {
+        let mut a = arm();
+        let goal = downward_gripper(a.tip.translation.vector + Vector3::new(0.02, 0.0, 0.0));
+        a.start_move(goal);
+        assert!(a.state.is_busy);
+        let mut t = 0.0;
+        while a.state.is_busy && t < 5.0 {
+            a.advance(0.001);
+            t += 0.001;
+        }
+        assert!((t - 0.02 / a.config.max_speed_m_s).abs() < 0.003, "took {t}");
+        assert!(translation_distance(&a.tip, &goal) < 1e-9);
+    }
+
+    #[test]
+    fn unreachable_goal_stays_busy_at_the_limit() {
+        let mut a = arm();
+        let goal = downward_gripper(Vector3::new(0.5, 0.5, 0.0));
+        a.start_move(goal);
+        for _ in 0..20000 {
+            a.advance(0.001);
+        }
+        assert!(a.state.is_busy && a.at_limit);
+        assert!((a.tip.translation.vector - a.world_t_base.translation.vector).norm() <= a.config.reach_m + 1e-9);
+    }
+
+    #[test]
+    fn jaw_volume_is_a_wedge() {
+        let a = arm();
+        let open = 0.8;
+        assert!(a.in_jaw_volume(&Vector3::new(0.0, -0.001, 0.0), open, 0.0));
+        assert!(a.in_jaw_volume(&Vector3::new(0.003, -0.0005, 0.0), open, 0.0));
+        assert!(!a.in_jaw_volume(&Vector3::new(0.003, -0.008, 0.0), open, 0.0), "narrow near the pivot");
+        assert!(!a.in_jaw_volume(&Vector3::new(0.0, 0.002, 0.0), open, 0.0), "beyond the tips");
+        assert!(!a.in_jaw_volume(&Vector3::new(0.0, -0.001, 0.003), open, 0.0), "beside the blades");
+    }
+}

@@ -1,0 +1,173 @@
+//! The simulated dVRK through the robot interface (and the safety filter): busy → idle moves,
+//! cancellation, timeout at the reach limit, IK errors, FAULT, refused commands, grasping and
+//! measurable needle dragging.
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use reel_geometry::frames::Pose;
+use reel_sim::arm::downward_gripper;
+use reel_sim::scene::SceneConfig;
+use reel_sim::{EventKind, SimRobot};
+use reel_robot::{ArmId, Robot, RobotError, SafeRobot, SafetyRule};
+
+fn small_scene() -> SceneConfig {
+    let mut s = SceneConfig::from_yaml("thread:\n  length_m: 0.1\n  path_m: [[-0.03, 0.0, 0.0004], [0.07, 0.0, 0.0004]]\n", "small.yaml").unwrap();
+    s.sim.settle_s = 0.3;
+    s.tissue.size_m = [0.3, 0.3];
+    s
+}
+
+fn robot() -> (SimRobot, SafeRobot, Pose) {
+    let sim = SimRobot::from_scene(small_scene(), 1);
+    let safe = SafeRobot::new(Arc::new(sim.clone()));
+    let cam_t_world = sim.with_world(|w| w.world_t_camera.inverse()).unwrap();
+    (sim, safe, cam_t_world)
+}
+
+#[tokio::test]
+async fn move_completes_on_busy_to_idle_at_the_speed_limit() {
+    let (sim, safe, c_t_w) = robot();
+    let arm = safe.arm(ArmId::Psm1);
+    let start = arm.measured_cp().unwrap();
+    let goal = Isometry3::from_parts((start.translation.vector + Vector3::new(0.02, 0.0, 0.0)).into(), start.rotation);
+    let t0 = safe.now_s();
+    arm.move_cp(goal).await.unwrap();
+    let took = safe.now_s() - t0;
+    let speed = sim.with_world(|w| w.arms[0].config.max_speed_m_s).unwrap();
+    assert!((took - 0.02 / speed).abs() < 0.02, "took {took} s");
+    assert!(!arm.operating_state().is_busy);
+    let m = arm.measured_cp().unwrap();
+    assert!((m.translation.vector - goal.translation.vector).norm() < 1e-9);
+    // The camera-frame pose is the world tip seen through camera_T_world.
+    let tip_w = sim.with_world(|w| w.arms[0].tip).unwrap();
+    assert!(((c_t_w * tip_w).translation.vector - m.translation.vector).norm() < 1e-9);
+}
+
+#[tokio::test]
+async fn dropping_a_move_stops_the_arm_where_it_is() {
+    let (_sim, safe, _) = robot();
+    let arm = safe.arm(ArmId::Psm2);
+    let start = arm.measured_cp().unwrap();
+    let goal = Isometry3::from_parts((start.translation.vector + Vector3::new(-0.03, 0.0, 0.0)).into(), start.rotation);
+    tokio::select! {
+        r = arm.move_cp(goal) => panic!("finished early: {r:?}"),
+        _ = safe.sleep(0.2) => {}
+    }
+    let stopped = arm.setpoint_cp().unwrap();
+    let moved = (stopped.translation.vector - start.translation.vector).norm();
+    assert!(moved > 0.002 && moved < 0.025, "moved {moved}");
+    safe.sleep(0.5).await;
+    assert!((arm.measured_cp().unwrap().translation.vector - stopped.translation.vector).norm() < 1e-12);
+    assert!(!arm.operating_state().is_busy);
+}
+
+#[tokio::test]
+async fn reach_limit_times_out_and_far_goals_are_ik_errors() {
+    let (sim, _safe, _) = robot();
+    let arm = sim.arm(ArmId::Psm1);
+    let base = arm.measured_cp().unwrap();
+    // Beyond the reach (0.3 m) but not absurd: busy at the limit, then a timeout.
+    let dir = base.translation.vector.normalize();
+    let out = Isometry3::from_parts((dir * 0.4).into(), base.rotation);
+    match arm.move_cp(out).await {
+        Err(RobotError::Timeout { arm, command, .. }) => assert_eq!((arm.as_str(), command.as_str()), ("PSM1", "move_cp")),
+        r => panic!("expected a timeout, got {r:?}"),
+    }
+    let at = sim.with_world(|w| w.arms[0].at_limit).unwrap();
+    assert!(at);
+    let before = arm.measured_cp().unwrap();
+    let far = Isometry3::from_parts((dir * 2.0).into(), base.rotation);
+    assert!(matches!(arm.move_cp(far).await, Err(RobotError::Unreachable { .. })));
+    assert_eq!(arm.measured_cp().unwrap(), before, "an IK failure does not move the arm");
+}
+
+#[tokio::test]
+async fn fault_during_a_move_is_reported() {
+    let (sim, safe, _) = robot();
+    let arm = safe.arm(ArmId::Psm1);
+    let start = arm.measured_cp().unwrap();
+    let goal = Isometry3::from_parts((start.translation.vector + Vector3::new(0.0, 0.03, 0.0)).into(), start.rotation);
+    let r = tokio::join!(arm.move_cp(goal), async {
+        safe.sleep(0.1).await;
+        sim.inject_fault(ArmId::Psm1).unwrap();
+    })
+    .0;
+    assert!(matches!(r, Err(RobotError::Fault { .. })), "{r:?}");
+    assert!(matches!(arm.move_cp(start).await, Err(RobotError::Fault { .. })));
+}
+
+#[tokio::test]
+async fn refused_commands_never_move_the_arm() {
+    let (sim, safe, c_t_w) = robot();
+    let arm = safe.arm(ArmId::Psm1);
+    let before = sim.with_world(|w| (w.arms[0].tip, w.arms[0].jaw_rad, w.arms[0].command_seq)).unwrap();
+    // Into the tissue (below the configured plane), and far outside the workspace.
+    let into = c_t_w * downward_gripper(Vector3::new(0.0, 0.0, -0.01));
+    let e = arm.move_cp(into).await.unwrap_err();
+    assert!(matches!(&e, RobotError::Safety(v) if matches!(v.rule, SafetyRule::TissueClearance { .. })), "{e}");
+    let e = arm.move_cp(c_t_w * downward_gripper(Vector3::new(0.0, 0.0, 0.5))).await.unwrap_err();
+    assert!(matches!(&e, RobotError::Safety(v) if matches!(v.rule, SafetyRule::Workspace { .. })), "{e}");
+    let e = arm.jaw_move(1.6).await.unwrap_err();
+    assert!(matches!(&e, RobotError::Safety(v) if matches!(v.rule, SafetyRule::JawLimit { .. })), "{e}");
+    let after = sim.with_world(|w| (w.arms[0].tip, w.arms[0].jaw_rad, w.arms[0].command_seq)).unwrap();
+    assert_eq!(before, after);
+}
+
+/// Grasps the thread `mm_from_needle` along it with PSM1 through the interface.
+async fn grasp(sim: &SimRobot, safe: &SafeRobot, c_t_w: &Pose, index: usize) {
+    let arm = safe.arm(ArmId::Psm1);
+    let p = sim.with_world(|w| w.rope.centerline()[index]).unwrap();
+    arm.jaw_move(0.8).await.unwrap();
+    arm.move_cp(c_t_w * downward_gripper(p + Vector3::new(0.0, 0.0, 0.01))).await.unwrap();
+    arm.move_cp(c_t_w * downward_gripper(p)).await.unwrap();
+    arm.jaw_move(-0.3).await.unwrap();
+}
+
+#[tokio::test]
+async fn grasp_through_the_interface_holds_and_dragging_moves_the_needle() {
+    let (sim, safe, c_t_w) = robot();
+    // 15 mm from the needle (10 segments of 1.5 mm).
+    grasp(&sim, &safe, &c_t_w, 10).await;
+    let arm = safe.arm(ArmId::Psm1);
+    let jaw = arm.jaw_measured().unwrap();
+    assert!(jaw > 0.0, "a jaw holding thread stops before closing fully ({jaw})");
+    assert!(sim.events().iter().any(|e| matches!(e.kind, EventKind::Capture { strands: 1, .. })));
+    let drag0 = sim.with_world(|w| w.needle_drag_m).unwrap();
+    // Pull along the tissue, away from the needle: the needle is dragged.
+    let tip = sim.with_world(|w| w.arms[0].tip.translation.vector).unwrap();
+    arm.move_cp(c_t_w * downward_gripper(tip + Vector3::new(0.03, 0.0, 0.001))).await.unwrap();
+    safe.sleep(0.3).await;
+    let drag = sim.with_world(|w| w.needle_drag_m).unwrap() - drag0;
+    assert!(drag > 0.01, "needle drag {drag}");
+    // Opening lets go.
+    arm.jaw_move(0.8).await.unwrap();
+    assert!(sim.with_world(|w| w.arms[0].captured.is_empty()).unwrap());
+    let _ = Point3::<f64>::origin();
+}
+
+#[tokio::test]
+async fn slip_probability_one_always_slips() {
+    let mut scene = small_scene();
+    scene.jaw.slip_probability = 1.0;
+    let sim = SimRobot::from_scene(scene, 9);
+    let safe = SafeRobot::new(Arc::new(sim.clone()));
+    let c_t_w = sim.with_world(|w| w.world_t_camera.inverse()).unwrap();
+    grasp(&sim, &safe, &c_t_w, 40).await;
+    safe.sleep(1.2).await;
+    let ev = sim.events();
+    assert!(ev.iter().any(|e| matches!(e.kind, EventKind::Slip { .. })), "{ev:?}");
+    assert!(safe.arm(ArmId::Psm1).jaw_measured().unwrap() < 0.0, "after a slip the jaw closes fully");
+}
+
+#[tokio::test]
+async fn commands_can_run_on_spawned_tasks() {
+    // Tree nodes run actions as spawned tasks: the futures must be Send + 'static.
+    let (_sim, safe, _) = robot();
+    let arm = safe.arm(ArmId::Psm2);
+    let start = arm.measured_cp().unwrap();
+    let goal = Isometry3::from_parts((start.translation.vector + Vector3::new(0.0, 0.0, 0.005)).into(), start.rotation);
+    let task = tokio::spawn(async move { arm.move_cp(goal).await });
+    task.await.unwrap().unwrap();
+    assert!((safe.arm(ArmId::Psm2).measured_cp().unwrap().translation.vector - goal.translation.vector).norm() < 1e-9);
+}

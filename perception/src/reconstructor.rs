@@ -322,7 +322,7 @@ impl Reconstructor {
         let t = Instant::now();
         let rect = self.rectify(pair, calib)?;
         let rect_ms = ms(t);
-        let mut est = tissue::reconstruct(&rect.left, &rect.right, &rect.camera, thread, &self.config.tissue)?;
+        let mut est = tissue::reconstruct(&rect.left, &rect.right, &rect.camera, calib.unit_to_m.unwrap_or(1.0), thread, &self.config.tissue)?;
         est.times.rectify_ms = rect_ms;
         Ok(est)
     }

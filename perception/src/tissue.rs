@@ -13,6 +13,8 @@ use opencv::core::{self, Mat, Point, Scalar, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
 
+use reel_geometry::TissueSurface;
+
 use super::calibration::RectifiedCamera;
 use super::error::{CvContext, PerceptionError};
 use super::reconstructor::ThreadEstimate;
@@ -60,22 +62,14 @@ impl TissueTimes {
     }
 }
 
-/// The tissue estimate: filtered, downsampled cloud Q with normals and the mean normal n.
+/// The tissue estimate: the filtered, downsampled cloud Q with per-point normals and the mean
+/// normal n as the shared [`TissueSurface`] (metres, left camera frame; in the calibration's
+/// unit when that unit is not known), and the stage times.
 #[derive(Debug, Clone)]
 pub struct TissueEstimate {
-    pub points: Vec<Vector3<f64>>,
-    pub normals: Vec<Vector3<f64>>,
-    /// Mean normal, unit, pointing towards the camera.
-    pub normal: Vector3<f64>,
+    /// Shared with whoever needs the tissue (grasp selection, the safety filter): built once.
+    pub surface: std::sync::Arc<TissueSurface>,
     pub times: TissueTimes,
-}
-
-impl TissueEstimate {
-    /// Nearest tissue point to `p` (for the grasp distance d(p_i, Q)).
-    pub fn kd_tree(&self) -> Option<kiddo::ImmutableKdTree<f64, 3>> {
-        let pts: Vec<[f64; 3]> = self.points.iter().map(|p| [p.x, p.y, p.z]).collect();
-        kiddo::ImmutableKdTree::new_from_slice(&pts).ok()
-    }
 }
 
 fn grey(m: &Mat, ds: i32) -> Result<Mat, PerceptionError> {
@@ -93,8 +87,8 @@ fn grey(m: &Mat, ds: i32) -> Result<Mat, PerceptionError> {
     Ok(g)
 }
 
-/// Tissue from a rectified pair.
-pub fn reconstruct(left: &Mat, right: &Mat, cam: &RectifiedCamera, thread: Option<&ThreadEstimate>, cfg: &TissueConfig) -> Result<TissueEstimate, PerceptionError> {
+/// Tissue from a rectified pair; `unit_to_m` scales the camera's unit to metres for the surface.
+pub fn reconstruct(left: &Mat, right: &Mat, cam: &RectifiedCamera, unit_to_m: f64, thread: Option<&ThreadEstimate>, cfg: &TissueConfig) -> Result<TissueEstimate, PerceptionError> {
     let ds = cfg.downscale.max(1);
     if cfg.num_disparities < 16 || cfg.block_size < 1 || cfg.block_size % 2 == 0 {
         return Err(PerceptionError::Config { field: "tissue", reason: "num_disparities ≥ 16 and an odd block_size are needed".into() });
@@ -179,7 +173,8 @@ pub fn reconstruct(left: &Mat, right: &Mat, cam: &RectifiedCamera, thread: Optio
     }
     let normal = normal.try_normalize(1e-12).ok_or_else(|| PerceptionError::Tissue { reason: "degenerate normals".into() })?;
     times.normals_ms = t.elapsed().as_secs_f64() * 1e3;
-    Ok(TissueEstimate { points, normals, normal, times })
+    let surface = TissueSurface::scaled(&points, normals, normal, unit_to_m).map_err(|e| PerceptionError::Tissue { reason: e.to_string() })?;
+    Ok(TissueEstimate { surface: std::sync::Arc::new(surface), times })
 }
 
 /// PCA normals of the k nearest neighbours, oriented towards the camera at the origin.
@@ -270,15 +265,15 @@ mod tests {
         let left = render(&cam, &n_true, &p0, Vector3::zeros());
         let right = render(&cam, &n_true, &p0, Vector3::new(cam.baseline, 0.0, 0.0));
         let cfg = TissueConfig { min_disparity: 16, num_disparities: 48, ..Default::default() };
-        let est = reconstruct(&left, &right, &cam, None, &cfg).unwrap();
-        assert!(est.points.len() > 1000, "{}", est.points.len());
-        assert!(est.points.len() <= cfg.max_points * 2);
-        let angle = est.normal.dot(&n_true).clamp(-1.0, 1.0).acos().to_degrees();
-        assert!(angle < 3.0, "normal {:?} is {angle}° off", est.normal);
+        let est = reconstruct(&left, &right, &cam, 1.0, None, &cfg).unwrap().surface;
+        assert!(est.points().len() > 1000, "{}", est.points().len());
+        assert!(est.points().len() <= cfg.max_points * 2);
+        let angle = est.normal().dot(&n_true).clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(angle < 3.0, "normal {:?} is {angle}° off", est.normal());
         // every point normal faces the camera, so they agree pairwise in sign
-        assert!(est.normals.iter().all(|n| n.dot(&est.normal) > 0.0));
+        assert!(est.normals().iter().all(|n| n.dot(&est.normal()) > 0.0));
         // points lie on the plane (median distance below 1 mm, 0.4 px of disparity here)
-        let mut d: Vec<f64> = est.points.iter().map(|p| n_true.dot(&(p - p0)).abs()).collect();
+        let mut d: Vec<f64> = est.points().iter().map(|p| n_true.dot(&(p - p0)).abs()).collect();
         d.sort_by(f64::total_cmp);
         assert!(d[d.len() / 2] < 1e-3, "median plane distance {}", d[d.len() / 2]);
     }

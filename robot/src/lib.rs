@@ -22,4 +22,4 @@ pub use interface::{
     Arm, ArmId, ArmState, BoxFut, Image, OperatingState, Robot, StereoCalibration, StereoCamera, StereoFrame,
 };
 pub use safe_robot::{SafeArm, SafeRobot};
-pub use safety_filter::{SafetyConfig, SafetyFilter, SafetyRule, SafetyViolation, TissueEstimate};
+pub use safety_filter::{SafetyConfig, SafetyFilter, SafetyRule, SafetyViolation};

@@ -3,7 +3,7 @@
 //!
 //! A refused command returns [`RobotError::Safety`] and never reaches the backend, so the arm
 //! does not move. The filter uses the latest tissue estimate given with
-//! [`SafeRobot::set_tissue_estimate`] (perception) or the backend's configured plane.
+//! [`SafeRobot::set_tissue`] (perception) or the backend's configured plane.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, RwLock};
@@ -11,12 +11,14 @@ use std::sync::{Arc, Mutex, RwLock};
 use reel_geometry::frames::{Pose, Registration};
 use crate::error::{RobotError, RobotResult};
 use crate::interface::{Arm, ArmId, OperatingState, Robot, StereoCalibration, StereoCamera, StereoFrame};
-use crate::safety_filter::{SafetyConfig, SafetyFilter, TissueEstimate};
+use reel_geometry::TissueSurface;
+
+use crate::safety_filter::{SafetyConfig, SafetyFilter};
 
 struct Inner {
     backend: Arc<dyn Robot>,
     filter: SafetyFilter,
-    tissue: RwLock<Option<Arc<TissueEstimate>>>,
+    tissue: RwLock<Option<Arc<TissueSurface>>>,
     /// Last servo setpoint (camera frame) and its backend time, per arm.
     last_servo: Mutex<HashMap<ArmId, (Pose, f64)>>,
 }
@@ -83,14 +85,16 @@ impl SafeRobot {
         cam.latest().await
     }
 
-    /// Replaces the tissue estimate used by the clearance rule (camera frame).
-    pub fn set_tissue_estimate(&self, estimate: Option<TissueEstimate>) {
+    /// Replaces the tissue surface used by the clearance rule (camera frame, m): the one
+    /// perception built, shared, not copied.
+    pub fn set_tissue(&self, surface: Option<Arc<TissueSurface>>) {
         if let Ok(mut t) = self.inner.tissue.write() {
-            *t = estimate.map(Arc::new);
+            *t = surface;
         }
     }
 
-    fn tissue(&self) -> Option<Arc<TissueEstimate>> {
+    /// The tissue surface the clearance rule uses now, if perception gave one.
+    pub fn tissue(&self) -> Option<Arc<TissueSurface>> {
         self.inner.tissue.read().ok().and_then(|t| t.clone())
     }
 

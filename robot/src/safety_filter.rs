@@ -14,8 +14,8 @@
 //! values; the command is not forwarded, so the arm does not move. The configuration is a
 //! YAML mapping (the `safety:` section of a scene or of a backend configuration).
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
-use nalgebra::{Point3, Unit, Vector3};
+use nalgebra::{Point3, Vector3};
+use reel_geometry::TissueSurface;
 use serde::{Deserialize, Serialize};
 
 use reel_geometry::frames::Pose;
@@ -154,39 +154,6 @@ pub struct SafetyViolation {
     pub rule: SafetyRule,
 }
 
-/// The current tissue estimate (from perception): points in the camera frame and the normal
-/// pointing out of the tissue.
-pub struct TissueEstimate {
-    points: Vec<[f64; 3]>,
-    tree: ImmutableKdTree<f64, 3>,
-    normal: Unit<Vector3<f64>>,
-}
-
-impl std::fmt::Debug for TissueEstimate {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("TissueEstimate").field("points", &self.points.len()).field("normal", &self.normal).finish()
-    }
-}
-
-impl TissueEstimate {
-    /// Builds an estimate; `None` when there are no points or the normal is zero.
-    pub fn new(points: &[Point3<f64>], normal: Vector3<f64>) -> Option<Self> {
-        if points.is_empty() {
-            return None;
-        }
-        let normal = Unit::try_new(normal, 1e-12)?;
-        let pts: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
-        let tree = ImmutableKdTree::new_from_slice(&pts).ok()?;
-        Some(TissueEstimate { points: pts, tree, normal })
-    }
-    /// Height of `p` above the tissue along the normal, from the nearest tissue point.
-    pub fn clearance(&self, p: &Point3<f64>) -> f64 {
-        let nn = self.tree.query(&[p.x, p.y, p.z]).nearest_one::<SquaredEuclidean<f64>>().execute();
-        let q = self.points[nn.item as usize];
-        (p - Point3::new(q[0], q[1], q[2])).dot(&self.normal)
-    }
-}
-
 /// The rules, applied to camera-frame commands.
 #[derive(Debug, Clone)]
 pub struct SafetyFilter {
@@ -205,7 +172,7 @@ impl SafetyFilter {
         Box::new(SafetyViolation { arm: arm.to_string(), command: command.to_string(), rule })
     }
 
-    fn check_point(&self, arm: &str, command: &str, goal: &Pose, tissue: Option<&TissueEstimate>) -> Result<(), Box<SafetyViolation>> {
+    fn check_point(&self, arm: &str, command: &str, goal: &Pose, tissue: Option<&TissueSurface>) -> Result<(), Box<SafetyViolation>> {
         let p = goal.translation.vector;
         let q = goal.rotation.coords;
         if !p.iter().chain(q.iter()).all(|v| v.is_finite()) {
@@ -221,7 +188,7 @@ impl SafetyFilter {
         }
         let pt = Point3::from(p);
         let clearance = match (tissue, &c.tissue_plane) {
-            (Some(t), _) => Some((t.clearance(&pt), "tissue estimate")),
+            (Some(t), _) => Some((t.clearance(&pt.coords), "tissue estimate")),
             (None, Some(plane)) => {
                 let n = Vector3::from(plane.normal).normalize();
                 Some(((pt - Point3::from(plane.point_m)).dot(&n), "configured plane"))
@@ -241,7 +208,7 @@ impl SafetyFilter {
     }
 
     /// Checks a `move_cp` goal against the current setpoint.
-    pub fn check_move(&self, arm: &str, current: &Pose, goal: &Pose, tissue: Option<&TissueEstimate>) -> Result<(), Box<SafetyViolation>> {
+    pub fn check_move(&self, arm: &str, current: &Pose, goal: &Pose, tissue: Option<&TissueSurface>) -> Result<(), Box<SafetyViolation>> {
         self.check_point(arm, "move_cp", goal, tissue)?;
         let step_m = (goal.translation.vector - current.translation.vector).norm();
         if step_m > self.config.max_step_m {
@@ -251,7 +218,7 @@ impl SafetyFilter {
     }
 
     /// Checks a streamed `servo_cp` setpoint against the previous one, `dt_s` later.
-    pub fn check_servo(&self, arm: &str, previous: &Pose, setpoint: &Pose, dt_s: f64, tissue: Option<&TissueEstimate>) -> Result<(), Box<SafetyViolation>> {
+    pub fn check_servo(&self, arm: &str, previous: &Pose, setpoint: &Pose, dt_s: f64, tissue: Option<&TissueSurface>) -> Result<(), Box<SafetyViolation>> {
         self.check_point(arm, "servo_cp", setpoint, tissue)?;
         let step_m = (setpoint.translation.vector - previous.translation.vector).norm();
         if step_m > self.config.max_servo_step_m {
@@ -344,8 +311,8 @@ mod tests {
     fn tissue_estimate_overrides_plane() {
         let f = SafetyFilter::new(config());
         // A tissue bump at z = 0.105 near the goal: 0.104 is only 1 mm ... above it, 0.1045 is 0.5 mm.
-        let pts: Vec<Point3<f64>> = (0..21).flat_map(|i| (0..21).map(move |j| Point3::new(-0.01 + 0.001 * i as f64, -0.01 + 0.001 * j as f64, 0.105))).collect();
-        let est = TissueEstimate::new(&pts, Vector3::new(0.0, 0.0, -1.0)).unwrap();
+        let pts: Vec<Vector3<f64>> = (0..21).flat_map(|i| (0..21).map(move |j| Vector3::new(-0.01 + 0.001 * i as f64, -0.01 + 0.001 * j as f64, 0.105))).collect();
+        let est = TissueSurface::new(pts, vec![], Vector3::new(0.0, 0.0, -1.0)).unwrap();
         assert!(f.check_move("PSM1", &at(0.0, 0.0, 0.1), &at(0.0, 0.0, 0.1035), Some(&est)).is_ok());
         let err = f.check_move("PSM1", &at(0.0, 0.0, 0.1), &at(0.0, 0.0, 0.1045), Some(&est)).unwrap_err();
         assert!(matches!(err.rule, SafetyRule::TissueClearance { source_name: "tissue estimate", .. }));

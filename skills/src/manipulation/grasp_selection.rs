@@ -11,8 +11,8 @@
 //! failure [`GraspSelectionError::NoSafeGraspPoint`], with how many samples each constraint
 //! removed, so a tree can recover (re-image, re-segment, ask the operator).
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::Vector3;
+use reel_geometry::TissueSurface;
 
 /// One thread sample as grasp selection needs it (metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,8 +80,6 @@ pub struct GraspSelection {
 pub enum GraspSelectionError {
     #[error("no thread samples")]
     NoThread,
-    #[error("no tissue points")]
-    NoTissue,
     #[error("no safe grasp point: of {samples} samples {} are too close to the tissue, {} unreliable (r <= {min_reliability}), {} on steep segments", rejected.below_tissue, rejected.unreliable, rejected.steep)]
     NoSafeGraspPoint { samples: usize, rejected: Rejections, min_reliability: f64 },
     #[error("invalid parameter {name} = {value}")]
@@ -89,7 +87,7 @@ pub enum GraspSelectionError {
 }
 
 /// Selects the grasp point.
-pub fn select_grasp(samples: &[SampleM], tissue_m: &[Vector3<f64>], params: &GraspParams) -> Result<GraspSelection, GraspSelectionError> {
+pub fn select_grasp(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParams) -> Result<GraspSelection, GraspSelectionError> {
     for (name, value) in [("alpha", params.alpha), ("beta", params.beta), ("safety_margin_m", params.safety_margin_m), ("max_depth_step_m", params.max_depth_step_m)] {
         if !value.is_finite() || value < 0.0 {
             return Err(GraspSelectionError::InvalidParameter { name, value });
@@ -98,19 +96,13 @@ pub fn select_grasp(samples: &[SampleM], tissue_m: &[Vector3<f64>], params: &Gra
     if samples.is_empty() {
         return Err(GraspSelectionError::NoThread);
     }
-    let pts: Vec<[f64; 3]> = tissue_m.iter().filter(|p| p.iter().all(|x| x.is_finite())).map(|p| [p.x, p.y, p.z]).collect();
-    if pts.is_empty() {
-        return Err(GraspSelectionError::NoTissue);
-    }
-    let tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&pts).map_err(|_| GraspSelectionError::NoTissue)?;
     let mut rejected = Rejections::default();
     let mut candidates = Vec::new();
     for (i, s) in samples.iter().enumerate() {
-        let nn = tree.query(&[s.position.x, s.position.y, s.position.z]).nearest_one::<SquaredEuclidean<f64>>().execute();
-        let q = pts[nn.item as usize];
-        let d = nn.distance.sqrt();
+        let nn = tissue.nearest(&s.position);
+        let (q, d) = (nn.point_m, nn.distance_m);
         let mut ok = true;
-        if !(s.depth_upper + params.safety_margin_m < q[2]) {
+        if !(s.depth_upper + params.safety_margin_m < q.z) {
             rejected.below_tissue += 1;
             ok = false;
         }
@@ -153,14 +145,14 @@ mod tests {
             .collect()
     }
 
-    fn plane(z: f64) -> Vec<Vector3<f64>> {
+    fn plane(z: f64) -> TissueSurface {
         let mut v = Vec::new();
         for i in -10..60 {
             for j in -10..10 {
                 v.push(Vector3::new(i as f64 * 1e-3, j as f64 * 1e-3, z));
             }
         }
-        v
+        TissueSurface::new(v, vec![], Vector3::new(0.0, 0.0, -1.0)).unwrap()
     }
 
     #[test]
@@ -207,6 +199,5 @@ mod tests {
         let e = select_grasp(&t, &plane(0.11), &GraspParams::default()).unwrap_err();
         assert!(e.to_string().contains("10 unreliable"), "{e}");
         assert_eq!(select_grasp(&[], &plane(0.11), &GraspParams::default()).unwrap_err(), GraspSelectionError::NoThread);
-        assert_eq!(select_grasp(&t, &[], &GraspParams::default()).unwrap_err(), GraspSelectionError::NoTissue);
     }
 }

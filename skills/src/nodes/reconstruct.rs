@@ -10,7 +10,6 @@
 
 use std::sync::Arc;
 
-use nalgebra::Point3;
 use reel_engine::value::Shared;
 use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, PortValue, Ports, Registry, Status};
 
@@ -57,8 +56,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         });
         let (thread, tissue) = work.await.map_err(|e| ActionError::fatal(format!("reconstruction task: {e}")))?.map_err(failure)?;
         let unit = thread.unit_to_m.unwrap_or(1.0);
-        let pts: Vec<Point3<f64>> = tissue.points.iter().map(|p| Point3::from(p * unit)).collect();
-        robot.set_tissue_estimate(reel_robot::TissueEstimate::new(&pts, tissue.normal));
+        robot.set_tissue(Some(tissue.surface.clone()));
         ports.set("thread_length", thread.length * unit)?;
         ports.set("thread", Shared::new(thread))?;
         ports.set("tissue", Shared::new(tissue))?;

@@ -51,12 +51,11 @@ pub fn register(reg: &mut Registry, _ctx: &SkillContext) {
                 .iter()
                 .map(|s| SampleM { position: s.position * unit, arc_length: s.arc_length * unit, reliability: s.reliability, depth_upper: s.depth_upper * unit })
                 .collect();
-            let tissue_m: Vec<Vector3<f64>> = tissue.points.iter().map(|q| q * unit).collect();
-            let sel = select_grasp(&samples, &tissue_m, &params).map_err(ActionError::failure)?;
+            let sel = select_grasp(&samples, &tissue.surface, &params).map_err(ActionError::failure)?;
             let i = sel.best.index;
             let prev = if i > 0 { samples[i - 1].position } else { 2.0 * samples[i].position - samples[(i + 1).min(samples.len() - 1)].position };
             let approach: String = p.get("approach")?;
-            let mut pose = if approach == "normal" { crate::manipulation::grasp_pose_normal(samples[i].position, prev, tissue.normal, offset) } else { grasp_pose(samples[i].position, prev, tissue.normal, offset) }
+            let mut pose = if approach == "normal" { crate::manipulation::grasp_pose_normal(samples[i].position, prev, tissue.surface.normal(), offset) } else { grasp_pose(samples[i].position, prev, tissue.surface.normal(), offset) }
                 .ok_or_else(|| ActionError::failure("grasp point geometry is degenerate (thread along the line of sight)"))?;
             if p.get::<bool>("reach_depth_bound")? {
                 let y = pose.grasp.rotation * Vector3::y();

@@ -17,19 +17,64 @@ fn check_reports_errors_with_positions_and_suggestions() {
     assert!(err.contains("      - retyr:"), "the source line is shown: {err}");
 }
 
+/// Every tree file under trees/ (idioms and libraries included, substitution rules in `rules/`
+/// folders left out).
+fn shipped_trees() -> Vec<std::path::PathBuf> {
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        let mut entries: Vec<_> = std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok().map(|e| e.path())).collect();
+        entries.sort();
+        for p in entries {
+            if p.is_dir() {
+                if p.file_name().is_some_and(|n| n != "rules") {
+                    walk(&p, out);
+                }
+            } else if p.extension().is_some_and(|x| x == "yaml") {
+                out.push(p);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/trees")), &mut out);
+    out
+}
+
 #[test]
 fn check_accepts_the_shipped_trees() {
-    let trees: Vec<String> = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/trees"))
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
-        .map(|p| p.display().to_string())
-        .collect();
-    assert!(!trees.is_empty());
+    let trees: Vec<String> = shipped_trees().iter().map(|p| p.display().to_string()).collect();
+    assert!(trees.len() >= 10, "{trees:?}");
     let mut args = vec!["check"];
     args.extend(trees.iter().map(|s| s.as_str()));
     let (code, out, err) = reel(&args);
     assert_eq!(code, 0, "{out}{err}");
+}
+
+/// Each shipped tree that says how to run it (`# run: ARGS` and `# expect: STATUS` in its
+/// header) runs that way and ends as it says: the idioms in trees/idioms/ teach by running.
+#[test]
+fn shipped_trees_run_as_their_headers_say() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mut ran = Vec::new();
+    for path in shipped_trees() {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let header = |key: &str| text.lines().take_while(|l| l.starts_with('#')).find_map(|l| l.strip_prefix(key).map(|v| v.trim().to_string()));
+        let Some(args) = header("# run:") else { continue };
+        let expect = header("# expect:").unwrap_or_else(|| panic!("{}: `# run:` without `# expect:`", path.display()));
+        let rel = path.strip_prefix(root).unwrap().display().to_string();
+        let mut argv = vec!["run", rel.as_str(), "--quiet"];
+        argv.extend(args.split_whitespace());
+        let (code, out, err) = reel(&argv);
+        let want = match expect.as_str() {
+            "success" => 0,
+            "failure" => 1,
+            other => panic!("{rel}: unknown expectation `{other}`"),
+        };
+        assert_eq!(code, want, "{rel} (reel {}): expected {expect}\n{out}\n{err}", argv.join(" "));
+        assert!(out.contains(&format!("finished: {expect}")), "{rel}: {out}");
+        ran.push(rel);
+    }
+    for idiom in ["retry_with_backoff", "recovery_node", "try_catch_cleanup", "reactive_guard", "timeout", "parallel_arms", "include_subtree", "substitution"] {
+        assert!(ran.iter().any(|r| r.ends_with(&format!("idioms/{idiom}.yaml"))), "idiom {idiom} not run: {ran:?}");
+    }
 }
 
 #[test]

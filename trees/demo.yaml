@@ -1,4 +1,7 @@
 # A demo of the engine's recovery patterns (runs without a robot).
+#
+# run: --backend none
+# expect: success
 main: demo
 blackboard:
   max_attempts: 3

@@ -2,6 +2,9 @@
 # re-images the scene, picks the grasp point (closest to the needle, away from the tissue,
 # reliable, not steep), approaches from the pre-grasp point and closes the jaw; a missed or
 # slipped grasp opens the jaw and backs off before the next attempt.
+#
+# run: --scene scenes/easy-7.yaml
+# expect: success
 main: grasp_thread
 trees:
   grasp_thread:

@@ -1,6 +1,9 @@
 # Arm primitives on the simulated dVRK: enable both arms, grab a stereo pair, then a small
 # pick-and-release motion with PSM1 whose cleanup (open the jaw, back off) also runs if the
 # motion fails or is halted.
+#
+# run: --scene scenes/default.yaml
+# expect: success
 main: arms
 trees:
   arms:

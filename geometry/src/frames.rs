@@ -4,7 +4,7 @@
 //! - **Camera frame** (left rectified camera): x right, y down, z forward = depth.
 //! - **Arm base frame**: what the dVRK reports in `measured_cp`; each arm has a registration
 //!   `camera_T_base` ([`Registration`]) so that `p_camera = camera_T_base · p_base`.
-//! - **Gripper (tool-tip) frame** (METHOD §4, eq. 13): origin at the jaw tips, +y is the
+//! - **Gripper (tool-tip) frame** (docs/method.md §4, eq. 13): origin at the jaw tips, +y is the
 //!   approach direction (from the wrist towards the tips; "y points into the tissue"), the jaws
 //!   close along ±x, and a grasped thread runs along z.
 //! - **Simulator world frame**: z up (gravity is −z), the tissue lies near z = 0.

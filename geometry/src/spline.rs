@@ -1,8 +1,8 @@
 //! Cubic B-splines in 3D: evaluation, derivatives, arc length, uniform and constant-speed
 //! sampling, closest points.
 //!
-//! This is the curve representation B(s), s ∈ [0, 1], of the thread (METHOD §1.5, the seed
-//! paper's thread spline): a clamped B-spline of degree 3 with knots
+//! This is the curve representation B(s), s ∈ [0, 1], of the thread (docs/method.md §1,
+//! step 5): a clamped B-spline of degree 3 with knots
 //! `[0,0,0] ++ linspace(0, 1, M−2) ++ [1,1,1]` (clamped, uniform interior knots), evaluated by
 //! the Cox–de Boor recursion. Third derivatives are piecewise constant, which is what the
 //! minimum-variation objective of the fit (`perception::spline_fit`) integrates.

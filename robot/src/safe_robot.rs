@@ -148,9 +148,24 @@ impl SafeArm {
         Ok(self.registration.to_camera(&self.arm.setpoint_cp()?))
     }
 
-    /// Moves to a camera-frame goal (busy → idle). Refused goals never reach the backend.
-    /// Dropping the future stops the arm at its current setpoint.
+    /// Fails fast, before anything is sent, when the arm cannot take motion commands: in
+    /// FAULT (it stays there until re-enabled), or not enabled and homed.
+    fn ensure_ready(&self, command: &str) -> RobotResult<()> {
+        let st = self.arm.operating_state();
+        if st.state == crate::interface::ArmState::Fault {
+            return Err(RobotError::Fault { arm: self.id.name().into(), command: command.into(), reason: "arm is in FAULT (re-enable it first)".into() });
+        }
+        if !st.is_ready() {
+            return Err(RobotError::NotReady { arm: self.id.name().into(), command: command.into(), state: format!("{}{}", st.state, if st.is_homed { "" } else { ", not homed" }) });
+        }
+        Ok(())
+    }
+
+    /// Moves to a camera-frame goal (busy → idle). Refused goals never reach the backend, nor
+    /// do commands to an arm in FAULT or not ready. Dropping the future stops the arm at its
+    /// current setpoint.
     pub async fn move_cp(&self, goal: Pose) -> RobotResult<()> {
+        self.ensure_ready("move_cp")?;
         let current = self.setpoint_cp()?;
         let tissue = self.robot.tissue();
         self.robot.inner.filter.check_move(self.id.name(), &current, &goal, tissue.as_deref())?;
@@ -160,6 +175,7 @@ impl SafeArm {
 
     /// Streams one camera-frame setpoint (checked for step, speed, workspace, clearance).
     pub fn servo_cp(&self, setpoint: Pose) -> RobotResult<()> {
+        self.ensure_ready("servo_cp")?;
         let now = self.robot.now_s();
         let tissue = self.robot.tissue();
         let mut last = self
@@ -187,6 +203,7 @@ impl SafeArm {
 
     /// Moves the jaw (limits checked).
     pub async fn jaw_move(&self, angle_rad: f64) -> RobotResult<()> {
+        self.ensure_ready("jaw_move")?;
         self.robot.inner.filter.check_jaw(self.id.name(), angle_rad)?;
         self.arm.jaw_move(angle_rad).await
     }

@@ -1,7 +1,7 @@
-//! Benchmarks of the simulated dVRK (issue 3 goals: ≥ 50× real time for a 45 cm thread with
-//! contacts, ≤ 20 ms per rendered stereo pair).
+//! Benchmarks of the simulated dVRK: physics of a 45 cm thread with contacts (resting and
+//! dragged), and one rendered stereo pair.
 //!
-//! `cargo bench -p reel-skills --bench sim`. Each physics sample advances 0.1 s of simulated
+//! `cargo bench -p reel-sim --bench sim`. Each physics sample advances 0.1 s of simulated
 //! time, so the real-time factor is 0.1 s divided by the reported time.
 
 use std::hint::black_box;

@@ -1,4 +1,4 @@
-//! Scene generator for the paper's four setups (METHOD §8):
+//! Scene generator for the paper's four setups (docs/method.md §8):
 //!
 //! | setup | visible thread | elevation above tissue | overlaps | occluders |
 //! |---|---|---|---|---|

@@ -1,6 +1,23 @@
-//! The simulated dVRK: thread physics (PBD rope with self-contact), rigid needle, textured
-//! tissue, two PSM tool tips with jaws, and a stereo renderer; [`SimRobot`] exposes it through
-//! the robot interface. See docs/simulator.md.
+//! reel-sim: the simulated dVRK. Thread physics (PBD rope with self-contact), rigid needle,
+//! textured tissue, two PSM tool tips with jaws, a stereo renderer and the generator of the
+//! paper's setups; [`SimRobot`] exposes it through the robot interface. See docs/simulator.md.
+//!
+//! This wing depends on the robot interface (`reel-robot`), the shared geometry, and the
+//! engine's position-keeping YAML reader (for file:line:col errors in scenes) — on nothing of
+//! perception or the skills, so anything it simulates is seen only through the interface.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`scene`] | the scene file (YAML, validated with positions) |
+//! | [`generate`] | the paper's Easy / Medium / Hard / Occlusion setups from a seed |
+//! | [`tissue`] | the tissue height field and its texture |
+//! | [`rope`] | thread and needle as one particle system with contacts |
+//! | [`arm`] | a PSM tool tip with its jaw |
+//! | [`world`] | everything together, one physics step at a time, and the event log |
+//! | [`render`] | the stereo renderer (z-buffer, textures, noise, blur) |
+//! | [`ground_truth`] | what really is where, for scoring |
+//! | [`script`] | scripted moves (`reel sim step`) |
+//! | [`yaml_out`] | writing scenes back as YAML |
 //!
 //! Time: the simulation advances only while a command is being awaited (`move_cp`,
 //! `jaw_move`, [`Robot::sleep`]), in chunks of 10 ms of simulated time; with `time_scale`

@@ -11,6 +11,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use reel_robot::safety_filter::SafetyConfig;
+pub use crate::tissue::{BumpConfig, TissueConfig};
 use crate::tissue::HeightField;
 
 /// A whole scene.
@@ -45,54 +46,6 @@ pub struct SceneConfig {
     /// Safety limits (camera frame); derived from the tissue and camera when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub safety: Option<SafetyConfig>,
-}
-
-/// A Gaussian bump of the tissue surface.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BumpConfig {
-    pub center_m: [f64; 2],
-    /// Peak height (negative for a dip).
-    pub height_m: f64,
-    /// Standard deviation of the Gaussian (m).
-    pub radius_m: f64,
-}
-
-/// The tissue: a height field z = slope·(x, y) + Σ bumps, textured.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TissueConfig {
-    /// Extent (x, y), centred on the origin (m).
-    #[serde(default = "d_tissue_size")]
-    pub size_m: [f64; 2],
-    /// Grid cell of the height field (m).
-    #[serde(default = "d_tissue_cell")]
-    pub cell_m: f64,
-    /// dz/dx and dz/dy of the base plane.
-    #[serde(default)]
-    pub slope: [f64; 2],
-    #[serde(default)]
-    pub bumps: Vec<BumpConfig>,
-    /// Coulomb friction coefficient thread/needle on tissue.
-    #[serde(default = "d_tissue_friction")]
-    pub friction: f64,
-    /// Seed of the procedural texture (default: the scene seed).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub texture_seed: Option<u64>,
-}
-fn d_tissue_size() -> [f64; 2] {
-    [0.4, 0.4]
-}
-fn d_tissue_cell() -> f64 {
-    0.002
-}
-fn d_tissue_friction() -> f64 {
-    0.5
-}
-impl Default for TissueConfig {
-    fn default() -> Self {
-        TissueConfig { size_m: d_tissue_size(), cell_m: d_tissue_cell(), slope: [0.0, 0.0], bumps: vec![], friction: d_tissue_friction(), texture_seed: None }
-    }
 }
 
 /// The suture thread (a PBD rope).

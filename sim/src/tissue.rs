@@ -6,7 +6,55 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::scene::TissueConfig;
+use serde::{Deserialize, Serialize};
+
+/// A Gaussian bump of the tissue surface.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BumpConfig {
+    pub center_m: [f64; 2],
+    /// Peak height (negative for a dip).
+    pub height_m: f64,
+    /// Standard deviation of the Gaussian (m).
+    pub radius_m: f64,
+}
+
+/// The tissue: a height field z = slope·(x, y) + Σ bumps, textured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TissueConfig {
+    /// Extent (x, y), centred on the origin (m).
+    #[serde(default = "d_tissue_size")]
+    pub size_m: [f64; 2],
+    /// Grid cell of the height field (m).
+    #[serde(default = "d_tissue_cell")]
+    pub cell_m: f64,
+    /// dz/dx and dz/dy of the base plane.
+    #[serde(default)]
+    pub slope: [f64; 2],
+    #[serde(default)]
+    pub bumps: Vec<BumpConfig>,
+    /// Coulomb friction coefficient thread/needle on tissue.
+    #[serde(default = "d_tissue_friction")]
+    pub friction: f64,
+    /// Seed of the procedural texture (default: the scene seed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub texture_seed: Option<u64>,
+}
+fn d_tissue_size() -> [f64; 2] {
+    [0.4, 0.4]
+}
+fn d_tissue_cell() -> f64 {
+    0.002
+}
+fn d_tissue_friction() -> f64 {
+    0.5
+}
+impl Default for TissueConfig {
+    fn default() -> Self {
+        TissueConfig { size_m: d_tissue_size(), cell_m: d_tissue_cell(), slope: [0.0, 0.0], bumps: vec![], friction: d_tissue_friction(), texture_seed: None }
+    }
+}
 
 /// A height field z = h(x, y) on a regular grid, bilinearly interpolated.
 #[derive(Debug, Clone)]
@@ -192,7 +240,6 @@ impl Texture {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::BumpConfig;
 
     #[test]
     fn height_field_matches_the_analytic_surface() {

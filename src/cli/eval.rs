@@ -6,8 +6,7 @@
 //!
 //! `reel eval reconstruct-sim --scene FILE… [--noise 0,2,5,10] [--blur PX] [--seed N]
 //! [--config FILE] [--json OUT] [--pictures DIR]` reconstructs the thread from the simulated dVRK's renders at
-//! each noise level and prints the curve error against the simulator's visible ground truth
-//! (issue 4, item 7; `perception::sim_eval`).
+//! each noise level and prints the curve error against the simulator's visible ground truth (`reel_skills::eval::sim_eval`).
 //!
 //! `--pictures DIR` writes a picture of every attempt (`perception::overlay`).
 
@@ -24,7 +23,7 @@ use super::{CliError, CmdResult};
 pub enum EvalCommand {
     /// Thread reconstruction against the published dataset.
     Reconstruct {
-        /// Dataset directory (layout of shared/datasets/thread-reconstruction).
+        /// Dataset directory (the published thread-reconstruction dataset's layout: simulated/, real/, README.md).
         #[arg(long)]
         dataset: PathBuf,
         /// Write one JSON object per image plus a summary to this file.

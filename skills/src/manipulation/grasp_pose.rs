@@ -1,12 +1,12 @@
 //! The gripper orientation at the grasp point and the pre-grasp point (the paper's eq. 13,
-//! METHOD §4).
+//! docs/method.md §4).
 //!
 //! z = unit(p_grasp − p_prev) with p_prev the neighbouring sample closer to the needle,
 //! x = unit(p̂_grasp × z), y = z × x, R = [x y z]; x and y are flipped so that y·n < 0 (y
 //! points into the tissue, n being the tissue normal towards the camera). The gripper first
 //! aligns with R at the pre-grasp point p_grasp − δoffset·y, then moves to p_grasp.
 //! (The paper's text says z points "towards the needle" while its formula points away from
-//! it; we follow the formula, as METHOD.md does.)
+//! it; we follow the formula; docs/method.md §4.)
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 

@@ -1,4 +1,4 @@
-//! Grasp-point selection on the reconstructed thread (the paper's eqs. 9–12, METHOD §3).
+//! Grasp-point selection on the reconstructed thread (the paper's eqs. 9–12, docs/method.md §3).
 //!
 //! argmin over samples i of α·l(p_i) − β·d(p_i, Q), where l is the arc length from the needle
 //! end and d the distance to the nearest tissue point q*_i (kiddo), subject to

@@ -1,7 +1,7 @@
 //! Manipulation: from the scene estimate to arm goals.
 //!
-//! - [`grasp_selection`]: the grasp point on the thread (METHOD §3, eqs. 9–12).
-//! - [`grasp_pose`]: the gripper orientation and pre-grasp point (METHOD §4, eq. 13).
+//! - [`grasp_selection`]: the grasp point on the thread (docs/method.md §3, eqs. 9–12).
+//! - [`grasp_pose`]: the gripper orientation and pre-grasp point (docs/method.md §4, eq. 13).
 
 pub mod grasp_pose;
 pub mod grasp_selection;

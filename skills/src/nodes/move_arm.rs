@@ -1,7 +1,7 @@
 //! `move_arm` (to a camera-frame pose) and `move_arm_by` (a camera-frame translation from the
 //! current pose). The path is split into waypoints at most `step` apart (interpolating the
-//! orientation), so the arm follows a straight Cartesian line rather than its joint-space path
-//! (see DVRK.md) and no single command exceeds the safety filter's step limit. Every waypoint
+//! orientation), so the arm follows a straight Cartesian line rather than the joint-space path the dVRK's
+//! `move_cp` takes between poses (it goes through inverse kinematics), and no single command exceeds the safety filter's step limit. Every waypoint
 //! goes through the safety filter and completes on the arm's busy → idle transition; a halt
 //! stops the arm at its current setpoint.
 

@@ -1,4 +1,4 @@
-//! `reconstruct`: thread and tissue from the stereo endoscope (METHOD §1–2) onto the
+//! `reconstruct`: thread and tissue from the stereo endoscope (docs/method.md §1–2) onto the
 //! blackboard, and the tissue estimate into the safety filter (minimum clearance above the
 //! tissue is then checked against what was seen, not a configured plane).
 //!

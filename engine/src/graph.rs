@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use crate::runner::Tree;
+use crate::tree::Tree;
 
 fn escape(s: &str) -> String {
     s.replace('\\', "\\\\").replace('"', "\\\"")

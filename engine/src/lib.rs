@@ -35,11 +35,11 @@ pub mod observe;
 pub mod ports;
 pub mod registry;
 pub mod resources;
-pub mod runner;
 pub mod schema;
 pub mod status;
 pub mod substitute;
-mod tree;
+pub mod tree;
+mod tree_core;
 pub mod value;
 pub mod yaml;
 
@@ -52,10 +52,12 @@ pub use loader::{Library, LoadError};
 pub use observe::{Observer, TraceWriter, Transition};
 pub use ports::{Direction, PortSpec, Ports};
 pub use registry::{Category, NodeConfig, NodeSpec, Registry};
-pub use runner::{RunOptions, RunOutcome, Tree};
+pub use tree::{RunOptions, RunOutcome, Tree};
+/// The former name of [`tree`], kept so `reel_engine::runner::NodeView` still resolves.
+pub use tree as runner;
 pub use status::Status;
 pub use substitute::Substitution;
-pub use tree::{NodeInfo, ResourceRef};
+pub use tree_core::{NodeInfo, ResourceRef};
 pub use value::{Pose, PortType, PortValue, Value};
 
 /// Loads a tree from YAML text and builds it with `registry` (for tests and embedded trees).

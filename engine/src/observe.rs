@@ -5,7 +5,7 @@ use std::io::Write;
 use std::time::Duration;
 
 use crate::status::Status;
-use crate::tree::NodeInfo;
+use crate::tree_core::NodeInfo;
 
 /// One status change (or, when `from == to`, a note about a node such as a resource wait).
 pub struct Transition<'a> {

@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use crate::action::{Action, Condition};
 use crate::ports::PortSpec;
-use crate::tree::ResourceRef;
+use crate::tree_core::ResourceRef;
 
 /// What kind of node a type is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

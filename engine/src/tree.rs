@@ -1,617 +1,240 @@
-//! A loaded tree: the node arena, ticking, halting, resources, statistics and observers.
+//! The public [`Tree`]: a built tree and how to run it (event-driven ticking until the root
+//! finishes, Ctrl-C or any shutdown future halting it cleanly, waiting for every cleanup
+//! before returning), with its statistics, live view and structure.
 //!
-//! Nodes live in one `Vec` and refer to their children by index. `tick` dispatches on the
-//! node kind (controls in `controls/`, decorators in `decorators/`, leaves here); `halt`
-//! stops a running subtree. Actions and timers are futures polled in place with the engine's
-//! waker, so a tick never blocks and the run loop ([`crate::runner`]) sleeps until something
-//! progresses.
+//! The loop ticks, then sleeps until a running action's future, a timer, a finished cleanup
+//! or a released resource wakes it: no busy loop. `max_rate_hz` bounds how often it ticks.
 
-use std::pin::Pin;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::task::{Context, Poll, Wake, Waker};
+use std::future::Future;
+use std::pin::pin;
 use std::time::Duration;
 
-use tokio::sync::Notify;
-use tokio::time::{Instant, Sleep};
-
-use crate::action::{Action, ActionFuture, Condition, HaltFuture};
 use crate::blackboard::Blackboard;
-use crate::error::{ActionError, EngineError};
-use crate::observe::{NodeStats, Observer, Transition};
-use crate::ports::Ports;
-use crate::resources::ResourceTable;
+use crate::error::EngineError;
+use crate::observe::{Observer, StatsRow};
 use crate::status::Status;
-use crate::{controls, decorators};
+use crate::tree_core::{NodeInfo, TreeCore};
 
-pub(crate) type TickResult = Result<Status, Box<EngineError>>;
-
-/// Wakes the run loop: set by any action future, timer or released resource.
-pub(crate) struct EngineWake {
-    pub(crate) notify: Notify,
+/// How to run.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// At most this many ticks per second (None: tick whenever something progressed).
+    pub max_rate_hz: Option<f64>,
+    /// Stop with [`EngineError::TickBudget`] after this many ticks (a guard for trials).
+    pub max_ticks: Option<u64>,
 }
 
-impl Wake for EngineWake {
-    fn wake(self: Arc<Self>) {
-        self.notify.notify_one();
-    }
-    fn wake_by_ref(self: &Arc<Self>) {
-        self.notify.notify_one();
-    }
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunOutcome {
+    /// The root's final status (`Failure` when interrupted).
+    pub status: Status,
+    /// The shutdown future fired and the tree was halted.
+    pub interrupted: bool,
+    pub ticks: u64,
 }
 
-/// Per-action waker: marks the action as worth polling, then wakes the loop.
-pub(crate) struct ActionWake {
-    pub(crate) ready: AtomicBool,
-    engine: Arc<EngineWake>,
+/// A runnable tree instance.
+pub struct Tree {
+    pub(crate) core: TreeCore,
+    root: usize,
+    name: String,
+    ticks: u64,
 }
 
-impl Wake for ActionWake {
-    fn wake(self: Arc<Self>) {
-        self.wake_by_ref();
-    }
-    fn wake_by_ref(self: &Arc<Self>) {
-        self.ready.store(true, Ordering::Release);
-        self.engine.notify.notify_one();
-    }
-}
-
-/// Where a resource name comes from.
+/// One line of a live view: indentation depth, label and status.
 #[derive(Clone, Debug)]
-pub enum ResourceRef {
-    Fixed(Arc<str>),
-    /// The string value of an input port (e.g. `arm: psm1`).
-    Port(String),
-}
-
-pub(crate) enum ActionPhase {
-    Idle,
-    /// Waiting for a resource held by another node.
-    Pending,
-    Running(ActionFuture),
-}
-
-pub(crate) struct ActionSlot {
-    pub(crate) action: Box<dyn Action>,
-    pub(crate) resources: Vec<ResourceRef>,
-    pub(crate) phase: ActionPhase,
-    pub(crate) wake: Arc<ActionWake>,
-    pub(crate) waker: Waker,
-    pub(crate) halt_timeout: Duration,
-    /// Reason of the last failure, for the trace.
-    pub(crate) reason: Option<String>,
-}
-
-/// A timer polled in place.
-pub(crate) type Timer = Option<Pin<Box<Sleep>>>;
-
-pub(crate) enum Kind {
-    Sequence { memory: bool, current: usize },
-    ReactiveSequence,
-    Fallback { current: usize },
-    ReactiveFallback,
-    Parallel { done: Vec<Status>, successes: usize, failures: usize },
-    IfThenElse { branch: Option<usize> },
-    WhileDoElse,
-    Recovery { retries: u32, recovering: bool },
-    TryCatch(controls::try_catch::TryCatchState),
-    Inverter,
-    ForceSuccess,
-    ForceFailure,
-    Retry(decorators::retry::RetryState),
-    Repeat { cycles: u32 },
-    Timeout { timer: Timer },
-    Delay { timer: Timer, elapsed: bool },
-    RunOnce { result: Option<Status> },
-    KeepRunningUntilFailure,
-    Subtree,
-    /// `always_success` / `always_failure`: built in so they cost no call.
-    Constant(Status),
-    /// A condition, and why its last check failed with an error (reported with the failure
-    /// transition).
-    Condition(Box<dyn Condition>, Option<String>),
-    Action(Box<ActionSlot>),
-}
-
-/// Static facts about a node instance.
-#[derive(Clone, Debug)]
-pub struct NodeInfo {
-    /// Unique path, e.g. `pickup/root/retry/grasp`.
-    pub path: Arc<str>,
-    /// Node type (`sequence`, `grasp_thread`).
-    pub type_name: Arc<str>,
-    /// The `name` given in the tree file.
-    pub name: Option<String>,
-    /// `file:line:col` of the node in its tree file.
-    pub location: String,
+pub struct NodeView {
     pub depth: usize,
+    pub label: String,
+    pub type_name: String,
+    pub status: Status,
 }
 
-pub(crate) struct Node {
-    pub(crate) kind: Kind,
-    pub(crate) children: Box<[usize]>,
-    pub(crate) status: Status,
-    pub(crate) ports: Ports,
-    pub(crate) info: NodeInfo,
-    pub(crate) stats: NodeStats,
-    /// Executions started (1 = first), reported as `attempt` in traces.
-    pub(crate) executions: u32,
-}
-
-/// Everything a tick needs.
-pub(crate) struct TreeCore {
-    pub(crate) nodes: Vec<Node>,
-    pub(crate) bb: Blackboard,
-    pub(crate) resources: ResourceTable,
-    pub(crate) halting: Vec<Halting>,
-    /// try_catch nodes running their catch child after being halted.
-    pub(crate) detached: Vec<usize>,
-    pub(crate) engine_wake: Arc<EngineWake>,
-    pub(crate) waker: Waker,
-    pub(crate) observers: Vec<Box<dyn Observer>>,
-    pub(crate) start: Instant,
-    pub(crate) epoch: u64,
-    /// Set by nodes that want another tick right away (repeat, keep_running_until_failure).
-    pub(crate) retick: bool,
-    /// Actions waiting for a resource or their own cleanup: a release wakes the loop only
-    /// when someone waits (otherwise a reactive restart-and-halt would spin).
-    pub(crate) pending: usize,
-}
-
-/// An action whose cleanup is being awaited.
-pub(crate) struct Halting {
-    pub(crate) node: usize,
-    pub(crate) fut: HaltFuture,
-    pub(crate) deadline: Pin<Box<Sleep>>,
-    pub(crate) timeout: Duration,
-}
-
-impl TreeCore {
-    pub(crate) fn new(bb: Blackboard) -> Self {
-        let engine_wake = Arc::new(EngineWake { notify: Notify::new() });
-        let waker = Waker::from(engine_wake.clone());
-        TreeCore {
-            nodes: Vec::new(),
-            bb,
-            resources: ResourceTable::default(),
-            halting: Vec::new(),
-            detached: Vec::new(),
-            engine_wake,
-            waker,
-            observers: Vec::new(),
-            start: Instant::now(),
-            epoch: 0,
-            retick: false,
-            pending: 0,
-        }
+impl Tree {
+    pub(crate) fn new(core: TreeCore, name: String) -> Self {
+        let root = core.nodes.len() - 1;
+        Tree { core, root, name, ticks: 0 }
     }
 
-    pub(crate) fn new_action_slot(&self, action: Box<dyn Action>, resources: Vec<ResourceRef>, halt_timeout: Duration) -> ActionSlot {
-        let wake = Arc::new(ActionWake { ready: AtomicBool::new(false), engine: self.engine_wake.clone() });
-        ActionSlot {
-            action,
-            resources,
-            phase: ActionPhase::Idle,
-            waker: Waker::from(wake.clone()),
-            wake,
-            halt_timeout,
-            reason: None,
-        }
+    /// The name of the tree that was instantiated.
+    pub fn name(&self) -> &str {
+        &self.name
     }
 
-    /// Ticks a node and records its status transition.
-    #[inline]
-    pub(crate) fn tick(&mut self, id: usize) -> TickResult {
-        let st = self.tick_kind(id)?;
-        let quiet = self.observers.is_empty();
-        let n = &mut self.nodes[id];
-        n.stats.ticks += 1;
-        match st {
-            Status::Success => n.stats.successes += 1,
-            Status::Failure => n.stats.failures += 1,
-            _ => {}
-        }
-        if st != n.status {
-            if quiet && st != Status::Running && n.status != Status::Running {
-                // Nothing to time or report: the common case of a finishing condition.
-                n.status = st;
-            } else {
-                self.set_status(id, st);
-            }
+    pub fn blackboard(&self) -> &Blackboard {
+        &self.core.bb
+    }
+
+    pub fn add_observer(&mut self, o: Box<dyn Observer>) {
+        self.core.observers.push(o);
+    }
+
+    /// Number of nodes in the instantiated tree (subtrees expanded).
+    pub fn node_count(&self) -> usize {
+        self.core.nodes.len()
+    }
+
+    /// The root's current status.
+    pub fn status(&self) -> Status {
+        self.core.nodes[self.root].status
+    }
+
+    /// One engine cycle: tick the root, detached cleanups, and halting actions.
+    pub fn tick_once(&mut self) -> Result<Status, EngineError> {
+        self.core.epoch += 1;
+        self.core.retick = false;
+        self.ticks += 1;
+        let st = self.core.tick(self.root).map_err(|e| *e)?;
+        self.core.tick_detached().map_err(|e| *e)?;
+        self.core.poll_halting().map_err(|e| *e)?;
+        for o in &mut self.core.observers {
+            o.on_cycle();
         }
         Ok(st)
     }
 
-    fn tick_kind(&mut self, id: usize) -> TickResult {
-        let n = &mut self.nodes[id];
-        if n.status == Status::Idle {
-            n.executions += 1;
-        }
-        match &n.kind {
-            Kind::Constant(s) => Ok(*s),
-            Kind::Sequence { memory, .. } => {
-                let m = *memory;
-                controls::sequence::tick(self, id, m)
-            }
-            Kind::ReactiveSequence => controls::reactive::tick(self, id, Status::Success),
-            Kind::Fallback { .. } => controls::fallback::tick(self, id),
-            Kind::ReactiveFallback => controls::reactive::tick(self, id, Status::Failure),
-            Kind::Parallel { .. } => controls::parallel::tick(self, id),
-            Kind::IfThenElse { .. } => controls::if_then_else::tick(self, id),
-            Kind::WhileDoElse => controls::while_do_else::tick(self, id),
-            Kind::Recovery { .. } => controls::recovery::tick(self, id),
-            Kind::TryCatch(_) => controls::try_catch::tick(self, id),
-            Kind::Inverter | Kind::ForceSuccess | Kind::ForceFailure => decorators::invert_force::tick(self, id),
-            Kind::Retry(_) => decorators::retry::tick(self, id),
-            Kind::Repeat { .. } => decorators::repeat::tick(self, id),
-            Kind::Timeout { .. } => decorators::timeout::tick(self, id),
-            Kind::Delay { .. } => decorators::delay::tick(self, id),
-            Kind::RunOnce { .. } => decorators::run_once::tick(self, id),
-            Kind::KeepRunningUntilFailure => decorators::keep_running::tick(self, id),
-            Kind::Subtree => {
-                let c = self.nodes[id].children[0];
-                self.tick(c)
-            }
-            Kind::Condition(..) => self.tick_condition(id),
-            Kind::Action(_) => self.tick_action(id),
-        }
+    /// Halts whatever runs (cleanups continue in the background of later cycles) and resets the
+    /// tree to idle, so the next tick starts it afresh.
+    pub fn reset(&mut self) {
+        self.core.halt(self.root);
     }
 
-    fn tick_condition(&mut self, id: usize) -> TickResult {
-        let n = &mut self.nodes[id];
-        let Kind::Condition(c, note) = &mut n.kind else { unreachable!() };
-        if note.is_some() {
-            *note = None;
-        }
-        match c.check(&n.ports) {
-            Ok(true) => Ok(Status::Success),
-            Ok(false) => Ok(Status::Failure),
-            Err(e) if e.fatal => Err(Box::new(EngineError::ActionFatal { node: n.info.path.to_string(), message: e.message })),
-            Err(e) => {
-                *note = Some(e.message);
-                Ok(Status::Failure)
-            }
-        }
+    /// Ticks until the root finishes, then waits for cleanups.
+    pub async fn run(&mut self) -> Result<RunOutcome, EngineError> {
+        self.run_with(RunOptions::default(), std::future::pending()).await
     }
 
-    /// Resolves the resource names of an action (port-valued ones are read now).
-    fn action_resources(&self, id: usize) -> Result<Vec<Arc<str>>, Box<EngineError>> {
-        let n = &self.nodes[id];
-        let Kind::Action(slot) = &n.kind else { unreachable!() };
-        let mut out = Vec::with_capacity(slot.resources.len());
-        for r in &slot.resources {
-            match r {
-                ResourceRef::Fixed(s) => out.push(s.clone()),
-                ResourceRef::Port(p) => {
-                    let v: String = n.ports.get(p).map_err(|e| Box::new(EngineError::Node(e)))?;
-                    // Resource names are case-insensitive; an empty name means "no resource".
-                    if !v.is_empty() {
-                        out.push(v.to_ascii_lowercase().into());
+    /// Like [`Tree::run`], halting the tree when `shutdown` completes (e.g. Ctrl-C).
+    pub async fn run_with<F: Future<Output = ()>>(&mut self, opts: RunOptions, shutdown: F) -> Result<RunOutcome, EngineError> {
+        let out = self.run_inner(opts, shutdown).await;
+        for o in &mut self.core.observers {
+            o.on_finish();
+        }
+        out
+    }
+
+    async fn run_inner<F: Future<Output = ()>>(&mut self, opts: RunOptions, shutdown: F) -> Result<RunOutcome, EngineError> {
+        let mut shutdown = pin!(shutdown);
+        let period = opts.max_rate_hz.filter(|r| *r > 0.0).map(|r| Duration::from_secs_f64(1.0 / r));
+        let start_ticks = self.ticks;
+        loop {
+            let before = tokio::time::Instant::now();
+            let st = self.tick_once()?;
+            if let Some(max) = opts.max_ticks {
+                if self.ticks - start_ticks >= max && !st.is_done() {
+                    self.halt_and_drain().await?;
+                    return Err(EngineError::TickBudget { ticks: max });
+                }
+            }
+            if st.is_done() {
+                self.core.halt(self.root);
+                self.drain().await?;
+                return Ok(RunOutcome { status: st, interrupted: false, ticks: self.ticks - start_ticks });
+            }
+            if !self.core.retick {
+                tokio::select! {
+                    _ = self.core.engine_wake.notify.notified() => {}
+                    _ = &mut shutdown => {
+                        self.halt_and_drain().await?;
+                        return Ok(RunOutcome { status: Status::Failure, interrupted: true, ticks: self.ticks - start_ticks });
                     }
                 }
             }
+            if let Some(p) = period {
+                tokio::time::sleep_until(before + p).await;
+            }
         }
-        Ok(out)
     }
 
-    fn tick_action(&mut self, id: usize) -> TickResult {
-        // Start (or retry a start blocked on a resource).
-        let starting = {
-            let Kind::Action(slot) = &self.nodes[id].kind else { unreachable!() };
-            matches!(slot.phase, ActionPhase::Idle | ActionPhase::Pending)
-        };
-        if starting {
-            if self.halting.iter().any(|h| h.node == id) {
-                // Its own cleanup from an earlier halt is still running.
-                self.set_pending(id, None);
-                return Ok(Status::Running);
+    /// Halts everything that runs and waits for every cleanup (bounded by halt deadlines).
+    pub async fn halt_and_drain(&mut self) -> Result<(), EngineError> {
+        self.core.halt(self.root);
+        self.drain().await
+    }
+
+    /// Polls halting actions and detached cleanups until none is left (each is bounded by
+    /// its halt deadline, so this ends).
+    async fn drain(&mut self) -> Result<(), EngineError> {
+        loop {
+            self.core.epoch += 1;
+            self.core.tick_detached().map_err(|e| *e)?;
+            self.core.poll_halting().map_err(|e| *e)?;
+            for o in &mut self.core.observers {
+                o.on_cycle();
             }
-            let names = if let Kind::Action(slot) = &self.nodes[id].kind {
-                if slot.resources.is_empty() { Vec::new() } else { self.action_resources(id)? }
-            } else {
-                unreachable!()
-            };
-            if !names.is_empty()
-                && let Err((res, holder)) = self.resources.try_acquire(id, &names) {
-                    self.set_pending(id, Some((res, holder)));
-                    return Ok(Status::Running);
+            if self.core.halting.is_empty() && self.core.detached.is_empty() {
+                return Ok(());
+            }
+            self.core.engine_wake.notify.notified().await;
+        }
+    }
+
+    /// True while any action runs, waits for a resource, or cleans up.
+    pub fn anything_active(&self) -> bool {
+        self.core.anything_active()
+    }
+
+    /// Resources currently held, as (resource, node path).
+    pub fn held_resources(&self) -> Vec<(String, String)> {
+        self.core.resources.held().iter().map(|(r, n)| (r.to_string(), self.core.nodes[*n].info.path.to_string())).collect()
+    }
+
+    fn preorder(&self) -> Vec<usize> {
+        let mut out = Vec::with_capacity(self.core.nodes.len());
+        let mut stack = vec![self.root];
+        while let Some(i) = stack.pop() {
+            out.push(i);
+            for &c in self.core.nodes[i].children.iter().rev() {
+                stack.push(c);
+            }
+        }
+        out
+    }
+
+    /// Per-node statistics in tree order.
+    pub fn stats(&self) -> Vec<StatsRow> {
+        self.preorder()
+            .into_iter()
+            .map(|i| {
+                let n = &self.core.nodes[i];
+                StatsRow {
+                    path: n.info.path.to_string(),
+                    depth: n.info.depth,
+                    ticks: n.stats.ticks,
+                    successes: n.stats.successes,
+                    failures: n.stats.failures,
+                    running_s: n.stats.running_time.as_secs_f64(),
                 }
-            let n = &mut self.nodes[id];
-            let Kind::Action(slot) = &mut n.kind else { unreachable!() };
-            if matches!(slot.phase, ActionPhase::Pending) {
-                self.pending -= 1;
-            }
-            slot.reason = None;
-            let fut = slot.action.start(n.ports.clone());
-            slot.phase = ActionPhase::Running(fut);
-            slot.wake.ready.store(true, Ordering::Relaxed);
-        }
-        let n = &mut self.nodes[id];
-        let Kind::Action(slot) = &mut n.kind else { unreachable!() };
-        // Poll only when woken since the last poll.
-        if !slot.wake.ready.load(Ordering::Acquire) {
-            return Ok(Status::Running);
-        }
-        slot.wake.ready.store(false, Ordering::Relaxed);
-        let ActionPhase::Running(fut) = &mut slot.phase else { unreachable!() };
-        let mut cx = Context::from_waker(&slot.waker);
-        let out = match fut.as_mut().poll(&mut cx) {
-            Poll::Pending => return Ok(Status::Running),
-            Poll::Ready(r) => r,
-        };
-        slot.phase = ActionPhase::Idle;
-        let path = n.info.path.clone();
-        self.release(id);
-        match out {
-            Ok(s @ (Status::Success | Status::Failure)) => Ok(s),
-            Ok(status) => Err(Box::new(EngineError::BadActionStatus { node: path.to_string(), status })),
-            Err(ActionError { fatal: true, message }) => Err(Box::new(EngineError::ActionFatal { node: path.to_string(), message })),
-            Err(ActionError { fatal: false, message }) => {
-                if let Kind::Action(slot) = &mut self.nodes[id].kind {
-                    slot.reason = Some(message);
-                }
-                Ok(Status::Failure)
-            }
-        }
+            })
+            .collect()
     }
 
-    fn set_pending(&mut self, id: usize, conflict: Option<(Arc<str>, usize)>) {
-        let first = {
-            let Kind::Action(slot) = &mut self.nodes[id].kind else { unreachable!() };
-            let first = !matches!(slot.phase, ActionPhase::Pending);
-            slot.phase = ActionPhase::Pending;
-            first
-        };
-        if first {
-            self.pending += 1;
-        }
-        if first && !self.observers.is_empty() {
-            let msg = match conflict {
-                Some((res, holder)) => format!("waiting for `{res}` held by {}", self.nodes[holder].info.path),
-                None => "waiting for its own cleanup to finish".to_string(),
-            };
-            self.emit_note(id, &msg);
-        }
+    /// The tree with current statuses, in tree order (for live views and graphs).
+    pub fn view(&self) -> Vec<NodeView> {
+        self.preorder()
+            .into_iter()
+            .map(|i| {
+                let n = &self.core.nodes[i];
+                let label = match &n.info.name {
+                    Some(name) => format!("{} ({})", name, n.info.type_name),
+                    None => n.info.type_name.to_string(),
+                };
+                NodeView { depth: n.info.depth, label, type_name: n.info.type_name.to_string(), status: n.status }
+            })
+            .collect()
     }
 
-    pub(crate) fn wake_engine(&self) {
-        self.engine_wake.notify.notify_one();
-    }
-
-    /// Releases a node's resources; wakes the loop if an action waits for one.
-    fn release(&mut self, id: usize) {
-        self.resources.release(id);
-        if self.pending > 0 {
-            self.wake_engine();
-        }
-    }
-
-    /// Records a status change: statistics, then observers.
-    pub(crate) fn set_status(&mut self, id: usize, to: Status) {
-        let now = if self.observers.is_empty() && to != Status::Running && self.nodes[id].status != Status::Running {
-            None
-        } else {
-            Some(Instant::now())
-        };
-        let n = &mut self.nodes[id];
-        let from = n.status;
-        n.status = to;
-        if to == Status::Running {
-            n.stats.running_since = now;
-        } else if from == Status::Running
-            && let (Some(since), Some(now)) = (n.stats.running_since.take(), now) {
-                n.stats.running_time += now - since;
-            }
-        // Resets of finished nodes back to idle carry no information; halts (running → idle) do.
-        if self.observers.is_empty() || (to == Status::Idle && from != Status::Running) {
-            return;
-        }
-        let reason = match (&n.kind, to) {
-            (Kind::Action(slot), Status::Failure) => slot.reason.clone(),
-            (Kind::Condition(_, note), Status::Failure) => note.clone(),
-            _ => None,
-        };
-        let t = Transition {
-            time_s: (now.unwrap_or_else(Instant::now) - self.start).as_secs_f64(),
-            node: &n.info,
-            from,
-            to,
-            attempt: n.executions,
-            note: reason.as_deref(),
-        };
-        for o in &mut self.observers {
-            o.on_transition(&t);
-        }
-    }
-
-    /// A message about a node without a status change (a wait, a recoverable error).
-    pub(crate) fn emit_note(&mut self, id: usize, note: &str) {
-        if self.observers.is_empty() {
-            return;
-        }
-        let n = &self.nodes[id];
-        let t = Transition {
-            time_s: (Instant::now() - self.start).as_secs_f64(),
-            node: &n.info,
-            from: n.status,
-            to: n.status,
-            attempt: n.executions,
-            note: Some(note),
-        };
-        for o in &mut self.observers {
-            o.on_transition(&t);
-        }
-    }
-
-    /// Stops a node and everything running under it; finished nodes are reset to idle.
-    #[inline]
-    pub(crate) fn halt(&mut self, id: usize) {
-        let n = &mut self.nodes[id];
-        if n.status == Status::Idle {
-            return;
-        }
-        // Conditions have nothing to stop: back to idle without the bookkeeping of a transition
-        // (finished → idle is never reported), so their next tick is a new execution.
-        if matches!(n.kind, Kind::Condition(..) | Kind::Constant(_)) {
-            n.status = Status::Idle;
-            return;
-        }
-        let was_running = self.nodes[id].status == Status::Running;
-        if was_running {
-            self.halt_kind(id);
-        } else {
-            self.reset_kind(id);
-        }
-        self.set_status(id, Status::Idle);
-    }
-
-    /// Halts children from `from` on.
-    pub(crate) fn halt_children(&mut self, id: usize, from: usize) {
-        for i in from..self.nodes[id].children.len() {
-            let c = self.nodes[id].children[i];
-            self.halt(c);
-        }
-    }
-
-    /// Halts one child by index.
-    pub(crate) fn halt_child(&mut self, id: usize, index: usize) {
-        let c = self.nodes[id].children[index];
-        self.halt(c);
-    }
-
-    fn halt_kind(&mut self, id: usize) {
-        match &mut self.nodes[id].kind {
-            Kind::Action(_) => self.halt_action(id),
-            Kind::TryCatch(_) => controls::try_catch::halt(self, id),
-            Kind::Condition(..) | Kind::Constant(_) => {}
-            _ => {
-                self.reset_kind(id);
-                self.halt_children(id, 0);
-            }
-        }
-    }
-
-    /// Clears per-execution state of a control or decorator.
-    pub(crate) fn reset_kind(&mut self, id: usize) {
-        match &mut self.nodes[id].kind {
-            Kind::Sequence { current, .. } | Kind::Fallback { current } => *current = 0,
-            Kind::Parallel { done, successes, failures } => {
-                done.iter_mut().for_each(|d| *d = Status::Idle);
-                *successes = 0;
-                *failures = 0;
-            }
-            Kind::IfThenElse { branch } => *branch = None,
-            Kind::Recovery { retries, recovering } => {
-                *retries = 0;
-                *recovering = false;
-            }
-            Kind::TryCatch(s) => s.reset(),
-            Kind::Retry(s) => s.reset(),
-            Kind::Repeat { cycles } => *cycles = 0,
-            Kind::Timeout { timer } => *timer = None,
-            Kind::Delay { timer, elapsed } => {
-                *timer = None;
-                *elapsed = false;
-            }
-            _ => {}
-        }
-    }
-
-    fn halt_action(&mut self, id: usize) {
-        let n = &mut self.nodes[id];
-        let Kind::Action(slot) = &mut n.kind else { unreachable!() };
-        let phase = std::mem::replace(&mut slot.phase, ActionPhase::Idle);
-        match phase {
-            ActionPhase::Idle => {}
-            ActionPhase::Pending => self.pending -= 1,
-            ActionPhase::Running(fut) => {
-                drop(fut); // cancels the work
-                match slot.action.halt() {
-                    Some(cleanup) => {
-                        let timeout = slot.halt_timeout;
-                        let mut h = Halting { node: id, fut: cleanup, deadline: Box::pin(tokio::time::sleep(timeout)), timeout };
-                        // Poll once now: a cleanup that is already done frees the resources at once.
-                        let mut cx = Context::from_waker(&self.waker);
-                        if h.fut.as_mut().poll(&mut cx).is_ready() {
-                            self.release(id);
-                        } else {
-                            self.halting.push(h);
-                        }
-                    }
-                    None => self.release(id),
-                }
-            }
-        }
-    }
-
-    /// Polls cleanups of halted actions; an overrun is an error naming the node.
-    pub(crate) fn poll_halting(&mut self) -> Result<(), Box<EngineError>> {
-        if self.halting.is_empty() {
-            return Ok(());
-        }
-        let mut cx = Context::from_waker(&self.waker);
-        let mut i = 0;
-        while i < self.halting.len() {
-            let h = &mut self.halting[i];
-            if h.fut.as_mut().poll(&mut cx).is_ready() {
-                let node = h.node;
-                self.halting.swap_remove(i);
-                self.resources.release(node);
-                // Its own restart or another action may wait for this cleanup.
-                if self.pending > 0 {
-                    self.wake_engine();
-                }
-                continue;
-            }
-            if h.deadline.as_mut().poll(&mut cx).is_ready() {
-                let (node, timeout) = (h.node, h.timeout);
-                return Err(Box::new(EngineError::HaltOverrun { node: self.nodes[node].info.path.to_string(), timeout }));
-            }
-            i += 1;
-        }
-        Ok(())
-    }
-
-    /// Ticks try_catch nodes cleaning up after a halt.
-    pub(crate) fn tick_detached(&mut self) -> Result<(), Box<EngineError>> {
-        let mut i = 0;
-        while i < self.detached.len() {
-            let id = self.detached[i];
-            if controls::try_catch::tick_cleanup(self, id)? {
-                self.detached.retain(|&d| d != id);
-            } else {
-                i += 1;
-            }
-        }
-        Ok(())
-    }
-
-    /// Polls a timer with the engine waker; true when it fired.
-    pub(crate) fn poll_timer(&self, timer: &mut Pin<Box<Sleep>>) -> bool {
-        let mut cx = Context::from_waker(&self.waker);
-        timer.as_mut().poll(&mut cx).is_ready()
-    }
-
-    /// Mutable access to a node's kind for control implementations.
-    #[inline]
-    pub(crate) fn kind(&mut self, id: usize) -> &mut Kind {
-        &mut self.nodes[id].kind
-    }
-
-    #[inline]
-    pub(crate) fn child(&self, id: usize, index: usize) -> usize {
-        self.nodes[id].children[index]
-    }
-
-    #[inline]
-    pub(crate) fn child_count(&self, id: usize) -> usize {
-        self.nodes[id].children.len()
-    }
-
-    /// Any action running, pending, halting, or cleanup detached?
-    pub(crate) fn anything_active(&self) -> bool {
-        !self.halting.is_empty()
-            || !self.detached.is_empty()
-            || self.nodes.iter().any(|n| matches!(&n.kind, Kind::Action(s) if !matches!(s.phase, ActionPhase::Idle)))
+    /// Static facts of every node in tree order, with child indices into the same list.
+    pub fn structure(&self) -> Vec<(NodeInfo, Vec<usize>)> {
+        let order = self.preorder();
+        let pos: std::collections::HashMap<usize, usize> = order.iter().enumerate().map(|(k, &i)| (i, k)).collect();
+        order
+            .iter()
+            .map(|&i| {
+                let n = &self.core.nodes[i];
+                (n.info.clone(), n.children.iter().map(|c| pos[c]).collect())
+            })
+            .collect()
     }
 }

@@ -3,7 +3,7 @@
 //! A running child is resumed on the next tick; the node fails when every child failed.
 
 use crate::status::Status;
-use crate::tree::{Kind, TickResult, TreeCore};
+use crate::tree_core::{Kind, TickResult, TreeCore};
 
 fn current(tree: &mut TreeCore, id: usize) -> &mut usize {
     match tree.kind(id) {

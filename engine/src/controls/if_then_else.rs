@@ -4,7 +4,7 @@
 //! runs); success runs the second child, failure the third, or fails when there is none.
 
 use crate::status::Status;
-use crate::tree::{Kind, TickResult, TreeCore};
+use crate::tree_core::{Kind, TickResult, TreeCore};
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let n = tree.child_count(id);

@@ -5,7 +5,7 @@
 //! when the node finishes, the children still running are halted.
 
 use crate::status::Status;
-use crate::tree::{Kind, TickResult, TreeCore};
+use crate::tree_core::{Kind, TickResult, TreeCore};
 
 fn threshold(t: i64, n: usize) -> usize {
     if t < 0 { (n as i64 + t + 1).max(0) as usize } else { t as usize }

@@ -12,7 +12,7 @@
 //! cannot happen), see [`crate::resources`].
 
 use crate::status::Status;
-use crate::tree::{TickResult, TreeCore};
+use crate::tree_core::{TickResult, TreeCore};
 
 /// `go_on`: the child status that moves to the next child (Success for a sequence, Failure
 /// for a fallback); the other finished status ends the node with it.

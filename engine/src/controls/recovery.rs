@@ -5,7 +5,7 @@
 //! task succeeds and fails when the recovery fails or the retries are used up.
 
 use crate::status::Status;
-use crate::tree::{Kind, TickResult, TreeCore};
+use crate::tree_core::{Kind, TickResult, TreeCore};
 
 fn state(tree: &mut TreeCore, id: usize) -> (&mut u32, &mut bool) {
     match tree.kind(id) {

@@ -5,7 +5,7 @@
 //! `sequence_with_memory` resumes at the failed child (children before it are not re-run).
 
 use crate::status::Status;
-use crate::tree::{Kind, TickResult, TreeCore};
+use crate::tree_core::{Kind, TickResult, TreeCore};
 
 fn current(tree: &mut TreeCore, id: usize) -> &mut usize {
     match tree.kind(id) {

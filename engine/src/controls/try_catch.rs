@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use crate::error::EngineError;
 use crate::status::Status;
-use crate::tree::{Kind, TickResult, Timer, TreeCore};
+use crate::tree_core::{Kind, TickResult, Timer, TreeCore};
 
 #[derive(Default)]
 pub(crate) struct TryCatchState {

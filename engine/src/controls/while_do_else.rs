@@ -5,7 +5,7 @@
 //! that was running.
 
 use crate::status::Status;
-use crate::tree::{TickResult, TreeCore};
+use crate::tree_core::{TickResult, TreeCore};
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let n = tree.child_count(id);

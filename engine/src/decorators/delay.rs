@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use crate::status::Status;
-use crate::tree::{Kind, TickResult, TreeCore};
+use crate::tree_core::{Kind, TickResult, TreeCore};
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let (mut timer, elapsed) = match tree.kind(id) {

@@ -2,7 +2,7 @@
 //! child's finished status; `Running` passes through.
 
 use crate::status::Status;
-use crate::tree::{Kind, TickResult, TreeCore};
+use crate::tree_core::{Kind, TickResult, TreeCore};
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let c = tree.child(id, 0);

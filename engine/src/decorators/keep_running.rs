@@ -2,7 +2,7 @@
 //! succeeds (reporting `Running`); fail when it fails.
 
 use crate::status::Status;
-use crate::tree::{TickResult, TreeCore};
+use crate::tree_core::{TickResult, TreeCore};
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let c = tree.child(id, 0);

@@ -6,7 +6,7 @@
 //! always be halted and traced cycle by cycle.
 
 use crate::status::Status;
-use crate::tree::{Kind, TickResult, TreeCore};
+use crate::tree_core::{Kind, TickResult, TreeCore};
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let max: i64 = tree.nodes[id].ports.get("num_cycles").map_err(|e| Box::new(e.into()))?;

@@ -11,7 +11,7 @@
 use std::time::Duration;
 
 use crate::status::Status;
-use crate::tree::{Kind, TickResult, Timer, TreeCore};
+use crate::tree_core::{Kind, TickResult, Timer, TreeCore};
 
 #[derive(Default)]
 pub(crate) struct RetryState {

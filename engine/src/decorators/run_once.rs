@@ -3,7 +3,7 @@
 //! Difference: reel has no SKIPPED status, so `then_skip: true` is not offered.
 
 use crate::status::Status;
-use crate::tree::{Kind, TickResult, TreeCore};
+use crate::tree_core::{Kind, TickResult, TreeCore};
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     if let Kind::RunOnce { result: Some(r) } = tree.kind(id) {

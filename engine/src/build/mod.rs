@@ -1,0 +1,163 @@
+//! The builder: instantiating a tree of the library as a node arena ([`build`]), or checking
+//! every tree of it ([`check`]).
+//!
+//! | file | what it holds |
+//! |---|---|
+//! | `mod.rs` | the entry points, [`BuildOptions`] and the builder's state |
+//! | `node.rs` | node syntax: a YAML node to an arena node (type, body, children, paths, substitutions) |
+//! | `binding.rs` | port binding: keys, literals and defaults, and the blackboard scopes they resolve in |
+//! | `subtree.rs` | subtree calls: their own scope, key remapping, recursion |
+//! | `type_check.rs` | the load-time type check over every key that connects ports |
+//!
+//! Node syntax (docs/tree-format.md has the full reference):
+//! ```yaml
+//! - always_success                      # a leaf without ports
+//! - wait: {duration: 0.5s}              # ports as a mapping
+//! - sequence: [a, b]                    # a control: its children as a list
+//! - retry: {max_attempts: 3, child: X}  # a decorator: ports and `child`
+//! - sequence: {name: root, children: [a, b]}
+//! - subtree: {tree: grasp, ports: {thread: "{thread}"}}
+//! ```
+//! A port value `"{key}"` (or unquoted `{key}`) binds a blackboard key; anything else is a
+//! literal parsed into the port's type.
+
+mod binding;
+mod node;
+mod subtree;
+mod type_check;
+
+use std::collections::HashSet;
+use std::time::Duration;
+
+use crate::blackboard::{Blackboard, SlotId};
+use crate::diagnostic::{Diagnostic, FileId, Severity};
+use crate::loader::{Library, LoadError};
+use crate::registry::Registry;
+use crate::substitute::Substitution;
+use crate::tree::Tree;
+use crate::tree_core::TreeCore;
+use crate::value::PortType;
+use crate::yaml::Span;
+use binding::{Scope, SlotUse};
+
+/// Options of [`build`].
+#[derive(Clone, Default)]
+pub struct BuildOptions {
+    /// The tree to instantiate (default: the library's main tree).
+    pub tree: Option<String>,
+    /// Nodes to replace by scripted ones.
+    pub substitutions: Vec<Substitution>,
+    /// Default halt deadline of actions (default 2 s).
+    pub halt_timeout: Option<Duration>,
+}
+
+struct Builder<'a> {
+    lib: &'a Library,
+    reg: &'a Registry,
+    opts: &'a BuildOptions,
+    core: TreeCore,
+    diags: Vec<Diagnostic>,
+    scopes: Vec<Scope>,
+    uses: Vec<SlotUse>,
+    /// Slots given initial values in `blackboard:`.
+    initialised: HashSet<SlotId>,
+    stack: Vec<String>,
+    halt_timeout: Duration,
+}
+
+/// Builds the runnable tree. Warnings are returned with the tree; errors fail the build.
+pub fn build(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Result<(Tree, Vec<Diagnostic>), LoadError> {
+    let fail = |diags: Vec<Diagnostic>| LoadError { diagnostics: diags, sources: lib.sources.clone() };
+    let mut diags = lib.diagnostics.clone();
+    if lib.has_errors() {
+        return Err(fail(diags));
+    }
+    let name = match lib.main_tree(opts.tree.as_deref()) {
+        Ok(n) => n,
+        Err(d) => {
+            diags.push(d);
+            return Err(fail(diags));
+        }
+    };
+    let (core, mut more) = build_core(lib, reg, opts, &name, true);
+    diags.append(&mut more);
+    if diags.iter().any(|d| d.severity == Severity::Error) {
+        return Err(fail(diags));
+    }
+    Ok((Tree::new(core, name), diags))
+}
+
+/// Checks every tree of the library (the main tree and any tree not reached from it),
+/// returning all diagnostics, deduplicated.
+pub fn check(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Vec<Diagnostic> {
+    let mut diags = lib.diagnostics.clone();
+    let mut names: Vec<String> = Vec::new();
+    if !lib.trees.is_empty() {
+        match lib.main_tree(opts.tree.as_deref()) {
+            Ok(main) => names.push(main),
+            Err(d) if lib.main.is_some() || opts.tree.is_some() => diags.push(d),
+            Err(_) => {} // several trees and no `main:` is fine for a library file
+        }
+    }
+    for n in lib.trees.keys() {
+        if !names.contains(n) {
+            names.push(n.clone());
+        }
+    }
+    for (i, n) in names.iter().enumerate() {
+        // Only the main tree's blackboard gets initial values; other trees are checked as
+        // subtrees would be, without "nothing writes" warnings for their interface keys.
+        let (_, mut d) = build_core(lib, reg, opts, n, i == 0);
+        diags.append(&mut d);
+    }
+    let mut seen = HashSet::new();
+    // The same problem found from several roots (a recursion seen from each tree in it) once.
+    diags.retain(|d| seen.insert((d.file.map(|f| f.0), d.span.start, d.message.split(':').next().unwrap_or("").to_string())));
+    diags.sort_by_key(|d| (d.file.map(|f| f.0), d.span.start));
+    diags
+}
+
+fn build_core(lib: &Library, reg: &Registry, opts: &BuildOptions, name: &str, is_main: bool) -> (TreeCore, Vec<Diagnostic>) {
+    let mut b = Builder {
+        lib,
+        reg,
+        opts,
+        core: TreeCore::new(Blackboard::new()),
+        diags: Vec::new(),
+        scopes: vec![Scope::new(None, String::new())],
+        uses: Vec::new(),
+        initialised: HashSet::new(),
+        stack: vec![name.to_string()],
+        halt_timeout: opts.halt_timeout.unwrap_or(Duration::from_secs(2)),
+    };
+    if is_main {
+        for (k, file, v) in &lib.initial {
+            let slot = b.slot(0, k);
+            match PortType::Any.parse_literal(v) {
+                Ok(val) => {
+                    b.core.bb.set(slot, val);
+                    b.initialised.insert(slot);
+                }
+                Err(e) => b.diags.push(Diagnostic::error(*file, v.span, format!("blackboard `{k}`: {e}"))),
+            }
+        }
+    }
+    let def = &lib.trees[name];
+    b.build_node(def.file, &def.root, name, name, 0, 0);
+    if !is_main {
+        // A tree checked on its own: its keys are its interface, written by whoever uses it.
+        b.uses.iter().map(|u| u.slot).collect::<Vec<_>>().into_iter().for_each(|s| {
+            b.initialised.insert(s);
+        });
+    }
+    b.type_check();
+    (b.core, b.diags)
+}
+
+impl Builder<'_> {
+    /// Records an error; the caller may add help or a related location.
+    fn err(&mut self, file: FileId, span: Span, msg: impl Into<String>) -> &mut Diagnostic {
+        self.diags.push(Diagnostic::error(file, span, msg));
+        self.diags.last_mut().unwrap()
+    }
+}

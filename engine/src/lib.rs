@@ -29,6 +29,7 @@ mod decorators;
 pub mod diagnostic;
 pub mod error;
 pub mod graph;
+mod kind;
 mod leaves;
 pub mod loader;
 pub mod observe;

@@ -1,7 +1,8 @@
 //! The node registry: every node type a tree may use, with its ports and documentation.
 //!
-//! Controls and decorators are built in; leaves (actions and conditions) are registered by
-//! name with their ports and resources, and a factory that makes one instance per tree node.
+//! [`Registry::default`] holds the built-in nodes (the list in `builtins.rs`); leaves
+//! (actions and conditions) are registered by name with their ports and resources, and a
+//! factory that makes one instance per tree node.
 //! `reel check` and `reel schema` read the registry, so a registered skill is checked and
 //! completed in editors like the built-ins.
 
@@ -9,6 +10,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use crate::action::{Action, Condition};
+use crate::kind::Kind;
 use crate::ports::PortSpec;
 use crate::tree_core::ResourceRef;
 
@@ -44,9 +46,18 @@ pub struct NodeConfig<'a> {
 pub type ActionFactory = Arc<dyn Fn(&NodeConfig) -> Result<Box<dyn Action>, String> + Send + Sync>;
 pub type ConditionFactory = Arc<dyn Fn(&NodeConfig) -> Result<Box<dyn Condition>, String> + Send + Sync>;
 
+/// Makes the fresh state of a built-in node instance from its number of children.
+pub(crate) type MakeKind = fn(children: usize) -> Kind;
+
+/// How a node type makes its instances.
 #[derive(Clone)]
 pub(crate) enum Factory {
-    Builtin,
+    /// A spec from [`NodeSpec::action`] or [`NodeSpec::condition`] before
+    /// [`Registry::add_action`] or [`Registry::add_condition`] gives it its factory; the
+    /// registry never holds one.
+    Unset,
+    /// A built-in node: its node file makes its state.
+    Builtin(MakeKind),
     Action(ActionFactory),
     Condition(ConditionFactory),
 }
@@ -60,19 +71,48 @@ pub struct NodeSpec {
     pub doc: String,
     pub resources: Vec<ResourceRef>,
     pub(crate) factory: Factory,
+    /// Graphviz attributes of its nodes in `reel graph` (built-ins; see [`crate::graph`]).
+    pub(crate) graph_style: Option<&'static str>,
 }
 
 impl NodeSpec {
-    fn new(name: &str, category: Category, doc: &str) -> Self {
-        NodeSpec { name: name.into(), category, ports: Vec::new(), doc: doc.into(), resources: Vec::new(), factory: Factory::Builtin }
+    fn new(name: &str, category: Category, doc: &str, factory: Factory) -> Self {
+        NodeSpec { name: name.into(), category, ports: Vec::new(), doc: doc.into(), resources: Vec::new(), factory, graph_style: None }
+    }
+    /// A built-in node type; `make` gives the state of a new instance.
+    pub(crate) fn builtin(name: &str, category: Category, doc: &str, make: MakeKind) -> Self {
+        Self::new(name, category, doc, Factory::Builtin(make))
     }
     /// An action type; finish with [`Registry::add_action`].
     pub fn action(name: &str, doc: &str) -> Self {
-        Self::new(name, Category::Action, doc)
+        Self::new(name, Category::Action, doc, Factory::Unset)
     }
     /// A condition type; finish with [`Registry::add_condition`].
     pub fn condition(name: &str, doc: &str) -> Self {
-        Self::new(name, Category::Condition, doc)
+        Self::new(name, Category::Condition, doc, Factory::Unset)
+    }
+    /// Gives an action type its factory (what [`Registry::add_action`] does before adding it).
+    pub(crate) fn with_action<F>(mut self, factory: F) -> Self
+    where
+        F: Fn(&NodeConfig) -> Result<Box<dyn Action>, String> + Send + Sync + 'static,
+    {
+        self.category = Category::Action;
+        self.factory = Factory::Action(Arc::new(factory));
+        self
+    }
+    /// Gives a condition type its factory (what [`Registry::add_condition`] does before adding it).
+    pub(crate) fn with_condition<F>(mut self, factory: F) -> Self
+    where
+        F: Fn(&NodeConfig) -> Result<Box<dyn Condition>, String> + Send + Sync + 'static,
+    {
+        self.category = Category::Condition;
+        self.factory = Factory::Condition(Arc::new(factory));
+        self
+    }
+    /// How `reel graph` draws its nodes (Graphviz node attributes).
+    pub(crate) fn graph(mut self, style: &'static str) -> Self {
+        self.graph_style = Some(style);
+        self
     }
     pub fn port(mut self, p: PortSpec) -> Self {
         self.ports.push(p);
@@ -102,39 +142,30 @@ pub struct Registry {
 impl Default for Registry {
     /// The built-in controls, decorators and leaves.
     fn default() -> Self {
-        let mut r = Registry { specs: BTreeMap::new() };
-        crate::builtins::register(&mut r);
-        r
+        Registry { specs: crate::builtins::specs().map(|s| (s.name.clone(), s)).collect() }
     }
 }
 
 impl Registry {
     /// Registers an action type.
-    pub fn add_action<F>(&mut self, mut spec: NodeSpec, factory: F) -> &mut Self
+    pub fn add_action<F>(&mut self, spec: NodeSpec, factory: F) -> &mut Self
     where
         F: Fn(&NodeConfig) -> Result<Box<dyn Action>, String> + Send + Sync + 'static,
     {
-        spec.category = Category::Action;
-        spec.factory = Factory::Action(Arc::new(factory));
-        self.specs.insert(spec.name.clone(), spec);
-        self
+        self.add(spec.with_action(factory))
     }
 
     /// Registers a condition type.
-    pub fn add_condition<F>(&mut self, mut spec: NodeSpec, factory: F) -> &mut Self
+    pub fn add_condition<F>(&mut self, spec: NodeSpec, factory: F) -> &mut Self
     where
         F: Fn(&NodeConfig) -> Result<Box<dyn Condition>, String> + Send + Sync + 'static,
     {
-        spec.category = Category::Condition;
-        spec.factory = Factory::Condition(Arc::new(factory));
-        self.specs.insert(spec.name.clone(), spec);
-        self
+        self.add(spec.with_condition(factory))
     }
 
-    pub(crate) fn add_builtin(&mut self, name: &str, category: Category, doc: &str, ports: Vec<PortSpec>) {
-        let mut s = NodeSpec::new(name, category, doc);
-        s.ports = ports;
-        self.specs.insert(name.into(), s);
+    fn add(&mut self, spec: NodeSpec) -> &mut Self {
+        self.specs.insert(spec.name.clone(), spec);
+        self
     }
 
     pub fn get(&self, name: &str) -> Option<&NodeSpec> {

@@ -2,8 +2,8 @@
 //! statistics and observers.
 //!
 //! Nodes live in one `Vec` and refer to their children by index. `tick` dispatches on the
-//! node kind (controls in `controls/`, decorators in `decorators/`, leaves here); `halt`
-//! stops a running subtree. Actions and timers are futures polled in place with the engine's
+//! node's [`Kind`] to its node file (`controls/`, `decorators/`, `leaves/`; registered
+//! conditions and actions are ticked here); `halt` stops a running subtree. Actions and timers are futures polled in place with the engine's
 //! waker, so a tick never blocks and the run loop ([`crate::tree`]) sleeps until something
 //! progresses.
 
@@ -16,14 +16,15 @@ use std::time::Duration;
 use tokio::sync::Notify;
 use tokio::time::{Instant, Sleep};
 
-use crate::action::{Action, ActionFuture, Condition, HaltFuture};
+use crate::action::{Action, ActionFuture, HaltFuture};
 use crate::blackboard::Blackboard;
 use crate::error::{ActionError, EngineError};
 use crate::observe::{NodeStats, Observer, Transition};
 use crate::ports::Ports;
 use crate::resources::ResourceTable;
 use crate::status::Status;
-use crate::{controls, decorators};
+use crate::controls::try_catch;
+use crate::kind::{self, Kind};
 
 pub(crate) type TickResult = Result<Status, Box<EngineError>>;
 
@@ -85,34 +86,6 @@ pub(crate) struct ActionSlot {
 
 /// A timer polled in place.
 pub(crate) type Timer = Option<Pin<Box<Sleep>>>;
-
-pub(crate) enum Kind {
-    Sequence { memory: bool, current: usize },
-    ReactiveSequence,
-    Fallback { current: usize },
-    ReactiveFallback,
-    Parallel { done: Vec<Status>, successes: usize, failures: usize },
-    IfThenElse { branch: Option<usize> },
-    WhileDoElse,
-    Recovery { retries: u32, recovering: bool },
-    TryCatch(controls::try_catch::TryCatchState),
-    Inverter,
-    ForceSuccess,
-    ForceFailure,
-    Retry(decorators::retry::RetryState),
-    Repeat { cycles: u32 },
-    Timeout { timer: Timer },
-    Delay { timer: Timer, elapsed: bool },
-    RunOnce { result: Option<Status> },
-    KeepRunningUntilFailure,
-    Subtree,
-    /// `always_success` / `always_failure`: built in so they cost no call.
-    Constant(Status),
-    /// A condition, and why its last check failed with an error (reported with the failure
-    /// transition).
-    Condition(Box<dyn Condition>, Option<String>),
-    Action(Box<ActionSlot>),
-}
 
 /// Static facts about a node instance.
 #[derive(Clone, Debug)]
@@ -203,7 +176,7 @@ impl TreeCore {
     /// Ticks a node and records its status transition.
     #[inline]
     pub(crate) fn tick(&mut self, id: usize) -> TickResult {
-        let st = self.tick_kind(id)?;
+        let st = kind::tick(self, id)?;
         let quiet = self.observers.is_empty();
         let n = &mut self.nodes[id];
         n.stats.ticks += 1;
@@ -223,42 +196,8 @@ impl TreeCore {
         Ok(st)
     }
 
-    fn tick_kind(&mut self, id: usize) -> TickResult {
-        let n = &mut self.nodes[id];
-        if n.status == Status::Idle {
-            n.executions += 1;
-        }
-        match &n.kind {
-            Kind::Constant(s) => Ok(*s),
-            Kind::Sequence { memory, .. } => {
-                let m = *memory;
-                controls::sequence::tick(self, id, m)
-            }
-            Kind::ReactiveSequence => controls::reactive::tick(self, id, Status::Success),
-            Kind::Fallback { .. } => controls::fallback::tick(self, id),
-            Kind::ReactiveFallback => controls::reactive::tick(self, id, Status::Failure),
-            Kind::Parallel { .. } => controls::parallel::tick(self, id),
-            Kind::IfThenElse { .. } => controls::if_then_else::tick(self, id),
-            Kind::WhileDoElse => controls::while_do_else::tick(self, id),
-            Kind::Recovery { .. } => controls::recovery::tick(self, id),
-            Kind::TryCatch(_) => controls::try_catch::tick(self, id),
-            Kind::Inverter | Kind::ForceSuccess | Kind::ForceFailure => decorators::invert_force::tick(self, id),
-            Kind::Retry(_) => decorators::retry::tick(self, id),
-            Kind::Repeat { .. } => decorators::repeat::tick(self, id),
-            Kind::Timeout { .. } => decorators::timeout::tick(self, id),
-            Kind::Delay { .. } => decorators::delay::tick(self, id),
-            Kind::RunOnce { .. } => decorators::run_once::tick(self, id),
-            Kind::KeepRunningUntilFailure => decorators::keep_running::tick(self, id),
-            Kind::Subtree => {
-                let c = self.nodes[id].children[0];
-                self.tick(c)
-            }
-            Kind::Condition(..) => self.tick_condition(id),
-            Kind::Action(_) => self.tick_action(id),
-        }
-    }
-
-    fn tick_condition(&mut self, id: usize) -> TickResult {
+    /// Ticks a registered condition.
+    pub(crate) fn tick_condition(&mut self, id: usize) -> TickResult {
         let n = &mut self.nodes[id];
         let Kind::Condition(c, note) = &mut n.kind else { unreachable!() };
         if note.is_some() {
@@ -295,7 +234,8 @@ impl TreeCore {
         Ok(out)
     }
 
-    fn tick_action(&mut self, id: usize) -> TickResult {
+    /// Ticks a registered action: start it (once its resources are free), then poll it.
+    pub(crate) fn tick_action(&mut self, id: usize) -> TickResult {
         // Start (or retry a start blocked on a resource).
         let starting = {
             let Kind::Action(slot) = &self.nodes[id].kind else { unreachable!() };
@@ -459,9 +399,9 @@ impl TreeCore {
         }
         let was_running = self.nodes[id].status == Status::Running;
         if was_running {
-            self.halt_kind(id);
+            kind::halt(self, id);
         } else {
-            self.reset_kind(id);
+            kind::reset(self, id);
         }
         self.set_status(id, Status::Idle);
     }
@@ -480,45 +420,8 @@ impl TreeCore {
         self.halt(c);
     }
 
-    fn halt_kind(&mut self, id: usize) {
-        match &mut self.nodes[id].kind {
-            Kind::Action(_) => self.halt_action(id),
-            Kind::TryCatch(_) => controls::try_catch::halt(self, id),
-            Kind::Condition(..) | Kind::Constant(_) => {}
-            _ => {
-                self.reset_kind(id);
-                self.halt_children(id, 0);
-            }
-        }
-    }
-
-    /// Clears per-execution state of a control or decorator.
-    pub(crate) fn reset_kind(&mut self, id: usize) {
-        match &mut self.nodes[id].kind {
-            Kind::Sequence { current, .. } | Kind::Fallback { current } => *current = 0,
-            Kind::Parallel { done, successes, failures } => {
-                done.iter_mut().for_each(|d| *d = Status::Idle);
-                *successes = 0;
-                *failures = 0;
-            }
-            Kind::IfThenElse { branch } => *branch = None,
-            Kind::Recovery { retries, recovering } => {
-                *retries = 0;
-                *recovering = false;
-            }
-            Kind::TryCatch(s) => s.reset(),
-            Kind::Retry(s) => s.reset(),
-            Kind::Repeat { cycles } => *cycles = 0,
-            Kind::Timeout { timer } => *timer = None,
-            Kind::Delay { timer, elapsed } => {
-                *timer = None;
-                *elapsed = false;
-            }
-            _ => {}
-        }
-    }
-
-    fn halt_action(&mut self, id: usize) {
+    /// Halts a registered action: drops its future and starts its cleanup.
+    pub(crate) fn halt_action(&mut self, id: usize) {
         let n = &mut self.nodes[id];
         let Kind::Action(slot) = &mut n.kind else { unreachable!() };
         let phase = std::mem::replace(&mut slot.phase, ActionPhase::Idle);
@@ -578,7 +481,7 @@ impl TreeCore {
         let mut i = 0;
         while i < self.detached.len() {
             let id = self.detached[i];
-            if controls::try_catch::tick_cleanup(self, id)? {
+            if try_catch::tick_cleanup(self, id)? {
                 self.detached.retain(|&d| d != id);
             } else {
                 i += 1;

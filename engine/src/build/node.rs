@@ -9,7 +9,8 @@ use crate::observe::NodeStats;
 use crate::ports::{BoundPort, Ports};
 use crate::registry::{Category, Factory, NodeConfig, suggest};
 use crate::status::Status;
-use crate::tree_core::{Kind, Node as RtNode, NodeInfo};
+use crate::kind::Kind;
+use crate::tree_core::{Node as RtNode, NodeInfo};
 use crate::value::{PortType, Value};
 use crate::yaml::{Node, NodeKind, Span};
 
@@ -190,9 +191,8 @@ impl Builder<'_> {
             }
         }
         let kind = match spec.factory.clone() {
-            Factory::Builtin => builtin_kind(ty, children.len()),
-            Factory::Condition(_) if ty == "always_success" => Kind::Constant(Status::Success),
-            Factory::Condition(_) if ty == "always_failure" => Kind::Constant(Status::Failure),
+            Factory::Builtin(make) => make(children.len()),
+            Factory::Unset => unreachable!("the registry holds only specs with a factory"),
             Factory::Condition(f) => match f(&NodeConfig { path: &path, name: name.as_deref() }) {
                 Ok(c) => Kind::Condition(c, None),
                 Err(e) => {
@@ -240,30 +240,5 @@ impl Builder<'_> {
             executions: 0,
         });
         self.core.nodes.len() - 1
-    }
-}
-
-fn builtin_kind(ty: &str, n_children: usize) -> Kind {
-    match ty {
-        "sequence" => Kind::Sequence { memory: false, current: 0 },
-        "sequence_with_memory" => Kind::Sequence { memory: true, current: 0 },
-        "reactive_sequence" => Kind::ReactiveSequence,
-        "fallback" => Kind::Fallback { current: 0 },
-        "reactive_fallback" => Kind::ReactiveFallback,
-        "parallel" => Kind::Parallel { done: vec![Status::Idle; n_children], successes: 0, failures: 0 },
-        "if_then_else" => Kind::IfThenElse { branch: None },
-        "while_do_else" => Kind::WhileDoElse,
-        "recovery" => Kind::Recovery { retries: 0, recovering: false },
-        "try_catch" => Kind::TryCatch(Default::default()),
-        "inverter" => Kind::Inverter,
-        "force_success" => Kind::ForceSuccess,
-        "force_failure" => Kind::ForceFailure,
-        "retry" => Kind::Retry(Default::default()),
-        "repeat" => Kind::Repeat { cycles: 0 },
-        "timeout" => Kind::Timeout { timer: None },
-        "delay" => Kind::Delay { timer: None, elapsed: false },
-        "run_once" => Kind::RunOnce { result: None },
-        "keep_running_until_failure" => Kind::KeepRunningUntilFailure,
-        other => unreachable!("builtin `{other}` without a kind"),
     }
 }

@@ -7,7 +7,7 @@ use super::binding::{Entry, Scope, key_ref};
 use crate::diagnostic::FileId;
 use crate::loader::TreeDef;
 use crate::registry::suggest;
-use crate::tree_core::Kind;
+use crate::kind::Kind;
 use crate::yaml::{Node, NodeKind, Span};
 
 impl Builder<'_> {

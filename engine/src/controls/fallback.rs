@@ -1,36 +1,24 @@
-//! `fallback` (BehaviorTree.CPP v4 `Fallback`): try children in order until one succeeds.
+//! `fallback`: tries its children in order until one succeeds.
 //!
-//! A running child is resumed on the next tick; the node fails when every child failed.
+//! A running child is resumed on the next tick without re-ticking the ones before it; the node
+//! succeeds with the first child that succeeds and fails when every child failed. It is
+//! `sequence`'s loop and state with success and failure swapped. Same as BehaviorTree.CPP v4
+//! `Fallback`.
 
+use crate::controls::sequence::{self, State};
+use crate::graph;
+use crate::kind::Kind;
+use crate::registry::{Category, NodeSpec};
 use crate::status::Status;
-use crate::tree_core::{Kind, TickResult, TreeCore};
+use crate::tree_core::{TickResult, TreeCore};
 
-fn current(tree: &mut TreeCore, id: usize) -> &mut usize {
-    match tree.kind(id) {
-        Kind::Fallback { current } => current,
-        _ => unreachable!(),
-    }
+pub(crate) fn spec() -> NodeSpec {
+    NodeSpec::builtin("fallback", Category::Control { min: 1, max: None }, "Tick children in order until one succeeds.", |_| {
+        Kind::Fallback(State::default())
+    })
+    .graph(graph::FALLBACK)
 }
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
-    let n = tree.child_count(id);
-    let mut i = *current(tree, id);
-    while i < n {
-        let c = tree.child(id, i);
-        match tree.tick(c)? {
-            Status::Failure => i += 1,
-            Status::Running => {
-                *current(tree, id) = i;
-                return Ok(Status::Running);
-            }
-            _ => {
-                tree.halt_children(id, 0);
-                *current(tree, id) = 0;
-                return Ok(Status::Success);
-            }
-        }
-    }
-    tree.halt_children(id, 0);
-    *current(tree, id) = 0;
-    Ok(Status::Failure)
+    sequence::run(tree, id, Status::Failure, false)
 }

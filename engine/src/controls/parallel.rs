@@ -1,11 +1,56 @@
-//! `parallel` (BehaviorTree.CPP v4 `Parallel`): tick all children; succeed when
-//! `success_count` of them succeeded, fail when `failure_count` failed (or success became
-//! impossible). Negative counts are relative to the number of children: -1 = all.
-//! Defaults: success_count -1, failure_count 1. Finished children are not ticked again;
-//! when the node finishes, the children still running are halted.
+//! `parallel`: ticks all its children together and succeeds when enough of them succeeded.
+//!
+//! Each tick, every child that has not finished yet is ticked. The node succeeds when
+//! `success_count` children succeeded and fails when `failure_count` failed, or when success
+//! has become impossible. Negative counts are relative to the number of children: -1 = all.
+//! Finished children are not ticked again; when the node finishes, the children still running
+//! are halted. Same as BehaviorTree.CPP v4 `Parallel` (same ports and defaults).
 
+use crate::graph;
+use crate::kind::Kind;
+use crate::ports::{Direction, PortSpec};
+use crate::registry::{Category, NodeSpec};
 use crate::status::Status;
-use crate::tree_core::{Kind, TickResult, TreeCore};
+use crate::tree_core::{TickResult, TreeCore};
+use crate::value::PortType;
+
+pub(crate) fn spec() -> NodeSpec {
+    NodeSpec::builtin(
+        "parallel",
+        Category::Control { min: 1, max: None },
+        "Tick all children; succeed when success_count succeeded, fail when failure_count failed (negative: relative to the number of children, -1 = all).",
+        |children| Kind::Parallel(State::new(children)),
+    )
+    .port(PortSpec::typed("success_count", Direction::In, PortType::Int).default("-1").doc("successes needed (-1 = all children)"))
+    .port(PortSpec::typed("failure_count", Direction::In, PortType::Int).default("1").doc("failures that fail the node"))
+    .graph(graph::CONTROL)
+}
+
+/// How each child finished in this execution, and the counts.
+pub(crate) struct State {
+    done: Vec<Status>,
+    successes: usize,
+    failures: usize,
+}
+
+impl State {
+    fn new(children: usize) -> Self {
+        State { done: vec![Status::Idle; children], successes: 0, failures: 0 }
+    }
+
+    pub(crate) fn reset(&mut self) {
+        self.done.iter_mut().for_each(|d| *d = Status::Idle);
+        self.successes = 0;
+        self.failures = 0;
+    }
+}
+
+fn state(tree: &mut TreeCore, id: usize) -> &mut State {
+    match tree.kind(id) {
+        Kind::Parallel(s) => s,
+        _ => unreachable!(),
+    }
+}
 
 fn threshold(t: i64, n: usize) -> usize {
     if t < 0 { (n as i64 + t + 1).max(0) as usize } else { t as usize }
@@ -17,36 +62,28 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let need_s = threshold(ports.get::<i64>("success_count").map_err(|e| Box::new(e.into()))?, n);
     let need_f = threshold(ports.get::<i64>("failure_count").map_err(|e| Box::new(e.into()))?, n);
     for i in 0..n {
-        let done = match tree.kind(id) {
-            Kind::Parallel { done, .. } => done[i],
-            _ => unreachable!(),
-        };
-        if done.is_done() {
+        if state(tree, id).done[i].is_done() {
             continue;
         }
         let c = tree.child(id, i);
         let st = tree.tick(c)?;
-        if let Kind::Parallel { done, successes, failures } = tree.kind(id) {
-            match st {
-                Status::Success => *successes += 1,
-                Status::Failure => *failures += 1,
-                _ => {}
-            }
-            done[i] = st;
+        let s = state(tree, id);
+        match st {
+            Status::Success => s.successes += 1,
+            Status::Failure => s.failures += 1,
+            _ => {}
         }
+        s.done[i] = st;
     }
-    let (s, f) = match tree.kind(id) {
-        Kind::Parallel { successes, failures, .. } => (*successes, *failures),
-        _ => unreachable!(),
-    };
-    let result = if s >= need_s {
+    let s = state(tree, id);
+    let result = if s.successes >= need_s {
         Status::Success
-    } else if f >= need_f.max(1) || n - f < need_s {
+    } else if s.failures >= need_f.max(1) || n - s.failures < need_s {
         Status::Failure
     } else {
         return Ok(Status::Running);
     };
     tree.halt_children(id, 0);
-    tree.reset_kind(id);
+    state(tree, id).reset();
     Ok(result)
 }

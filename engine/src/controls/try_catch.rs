@@ -1,4 +1,5 @@
-//! `try_catch`: children run as a sequence (the try block); the last child is the catch.
+//! `try_catch`: runs its children but the last as a sequence, and when one fails (or the node
+//! is halted meanwhile) runs the last child, the catch, to clean up.
 //!
 //! If a try child fails, the catch child runs to completion and the node fails. If the node
 //! is halted while the try block runs (and `catch_on_halt`, the default, is true), the try
@@ -7,15 +8,37 @@
 //! A tick that arrives while that cleanup is still running waits for it (reports `Running`)
 //! before starting the try block again. Like BehaviorTree.CPP 4's `TryCatch`, the catch
 //! child's own status is not the node's: the node fails after catching.
+//!
+//! Difference from BehaviorTree.CPP 4 `TryCatch`: `catch_on_halt` defaults to true here (false
+//! there), because a halted task on a robot must still leave it safe (instruments released,
+//! arms retracted) unless the tree says otherwise.
 
 use std::time::Duration;
 
 use crate::error::EngineError;
+use crate::graph;
+use crate::kind::Kind;
+use crate::ports::{Direction, PortSpec};
+use crate::registry::{Category, NodeSpec};
 use crate::status::Status;
-use crate::tree_core::{Kind, TickResult, Timer, TreeCore};
+use crate::tree_core::{TickResult, Timer, TreeCore};
+use crate::value::PortType;
 
+pub(crate) fn spec() -> NodeSpec {
+    NodeSpec::builtin(
+        "try_catch",
+        Category::Control { min: 2, max: None },
+        "Run the children but the last as a sequence; if one fails (or the node is halted while running them) run the last child (catch) for cleanup, then fail.",
+        |_| Kind::TryCatch(State::default()),
+    )
+    .port(PortSpec::typed("catch_on_halt", Direction::In, PortType::Bool).default("true").doc("also run the catch child when halted"))
+    .port(PortSpec::typed("halt_timeout", Direction::In, PortType::Duration).default("5s").doc("deadline for the catch child after a halt"))
+    .graph(graph::CONTROL)
+}
+
+/// The try child to tick next, whether the catch runs, and the detached cleanup after a halt.
 #[derive(Default)]
-pub(crate) struct TryCatchState {
+pub(crate) struct State {
     current: usize,
     catching: bool,
     /// Catch running after a halt.
@@ -24,14 +47,14 @@ pub(crate) struct TryCatchState {
     epoch: u64,
 }
 
-impl TryCatchState {
+impl State {
     pub(crate) fn reset(&mut self) {
         self.current = 0;
         self.catching = false;
     }
 }
 
-fn st(tree: &mut TreeCore, id: usize) -> &mut TryCatchState {
+fn st(tree: &mut TreeCore, id: usize) -> &mut State {
     match tree.kind(id) {
         Kind::TryCatch(s) => s,
         _ => unreachable!(),

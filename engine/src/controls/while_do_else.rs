@@ -1,11 +1,25 @@
-//! `while_do_else` (BehaviorTree.CPP v4 `WhileDoElse`): 2 or 3 children, reactive.
+//! `while_do_else`: checks its first child (the condition) on every tick and runs the second
+//! while it holds, the third while it does not.
 //!
-//! The condition is ticked every tick. While it succeeds the second child runs; when it
-//! fails the third child runs (or the node fails). A change of the condition halts the branch
-//! that was running.
+//! 2 or 3 children. A change of the condition halts the branch that was running; with no
+//! third child a failed condition fails the node. The node reports the branch's status. Same
+//! as BehaviorTree.CPP v4 `WhileDoElse`.
 
+use crate::graph;
+use crate::kind::Kind;
+use crate::registry::{Category, NodeSpec};
 use crate::status::Status;
 use crate::tree_core::{TickResult, TreeCore};
+
+pub(crate) fn spec() -> NodeSpec {
+    NodeSpec::builtin(
+        "while_do_else",
+        Category::Control { min: 2, max: Some(3) },
+        "Reactive: re-check the condition every tick; run the do-branch while it holds, else the else-branch.",
+        |_| Kind::WhileDoElse,
+    )
+    .graph(graph::CONTROL)
+}
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let n = tree.child_count(id);

@@ -1,12 +1,39 @@
-//! `repeat` (BehaviorTree.CPP v4 `Repeat`): run the child `num_cycles` times (-1 = forever)
-//! while it succeeds; a failure fails the node.
+//! `repeat`: runs its child `num_cycles` times (-1 = forever) while it succeeds.
 //!
-//! Difference: after each finished cycle the node yields (reports `Running` and asks for an
-//! immediate re-tick) instead of looping within one tick, so a repeat of instant children can
-//! always be halted and traced cycle by cycle.
+//! The node succeeds after the last cycle and fails when a cycle fails; `num_cycles: 0`
+//! succeeds at once.
+//!
+//! Difference from BehaviorTree.CPP v4 `Repeat`: after each finished cycle the node yields
+//! (reports `Running` and asks for an immediate re-tick) instead of looping within one tick,
+//! so a repeat of instant children can always be halted and traced cycle by cycle.
 
+use crate::graph;
+use crate::kind::Kind;
+use crate::registry::{Category, NodeSpec};
+use crate::ports::{Direction, PortSpec};
 use crate::status::Status;
-use crate::tree_core::{Kind, TickResult, TreeCore};
+use crate::tree_core::{TickResult, TreeCore};
+use crate::value::PortType;
+
+pub(crate) fn spec() -> NodeSpec {
+    NodeSpec::builtin("repeat", Category::Decorator, "Run the child num_cycles times while it succeeds (-1 = forever).", |_| {
+        Kind::Repeat(State::default())
+    })
+    .port(PortSpec::typed("num_cycles", Direction::In, PortType::Int).doc("cycles (-1 = forever)"))
+    .graph(graph::DECORATOR)
+}
+
+/// Cycles finished in this execution.
+#[derive(Default)]
+pub(crate) struct State {
+    cycles: u32,
+}
+
+impl State {
+    pub(crate) fn reset(&mut self) {
+        self.cycles = 0;
+    }
+}
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let max: i64 = tree.nodes[id].ports.get("num_cycles").map_err(|e| Box::new(e.into()))?;
@@ -18,10 +45,10 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
         Status::Running => Ok(Status::Running),
         Status::Success => {
             tree.halt(c);
-            let Kind::Repeat { cycles } = tree.kind(id) else { unreachable!() };
-            *cycles += 1;
-            if max >= 0 && *cycles as i64 >= max {
-                *cycles = 0;
+            let Kind::Repeat(s) = tree.kind(id) else { unreachable!() };
+            s.cycles += 1;
+            if max >= 0 && s.cycles as i64 >= max {
+                s.reset();
                 return Ok(Status::Success);
             }
             tree.retick = true;
@@ -29,7 +56,8 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
         }
         _ => {
             tree.halt(c);
-            tree.reset_kind(id);
+            let Kind::Repeat(s) = tree.kind(id) else { unreachable!() };
+            s.reset();
             Ok(Status::Failure)
         }
     }

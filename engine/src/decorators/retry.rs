@@ -1,7 +1,8 @@
-//! `retry` (BehaviorTree.CPP v4 `RetryUntilSuccessful`, extended): run the child until it
-//! succeeds, at most `max_attempts` times (-1 = forever).
+//! `retry`: runs its child again after each failure until it succeeds, at most
+//! `max_attempts` times (-1 = forever).
 //!
-//! Extensions: an optional `delay` between attempts multiplied by `backoff` after each failure
+//! This is BehaviorTree.CPP v4 `RetryUntilSuccessful` (whose `num_attempts` is `max_attempts`
+//! here), extended: an optional `delay` between attempts multiplied by `backoff` after each failure
 //! (capped by `max_delay`), and the current attempt number (1-based) written to the `attempt`
 //! output before each attempt, so the child can read it. Without a delay, a child that fails at
 //! once is retried within the same tick (as BehaviorTree.CPP does), except with
@@ -10,11 +11,32 @@
 
 use std::time::Duration;
 
+use crate::graph;
+use crate::kind::Kind;
+use crate::registry::{Category, NodeSpec};
+use crate::ports::{Direction, PortSpec};
 use crate::status::Status;
-use crate::tree_core::{Kind, TickResult, Timer, TreeCore};
+use crate::tree_core::{TickResult, Timer, TreeCore};
+use crate::value::PortType;
 
+pub(crate) fn spec() -> NodeSpec {
+    NodeSpec::builtin(
+        "retry",
+        Category::Decorator,
+        "Run the child until it succeeds, at most max_attempts times, with an optional delay and back-off between attempts.",
+        |_| Kind::Retry(State::default()),
+    )
+    .port(PortSpec::typed("max_attempts", Direction::In, PortType::Int).doc("attempts before failing (-1 = forever)"))
+    .port(PortSpec::typed("delay", Direction::In, PortType::Duration).default("0s").doc("wait before the second attempt"))
+    .port(PortSpec::typed("backoff", Direction::In, PortType::Float).default("1.0").doc("delay multiplier after each failed attempt"))
+    .port(PortSpec::typed("max_delay", Direction::In, PortType::Duration).optional().doc("upper bound of the delay"))
+    .port(PortSpec::typed("attempt", Direction::Out, PortType::Int).doc("current attempt number (1-based), written before each attempt"))
+    .graph(graph::DECORATOR)
+}
+
+/// The attempts of this execution and the wait before the next one.
 #[derive(Default)]
-pub(crate) struct RetryState {
+pub(crate) struct State {
     /// Failed attempts so far.
     failed: u32,
     /// The attempt number written for the attempt in progress (0 = none yet).
@@ -23,13 +45,13 @@ pub(crate) struct RetryState {
     timer: Timer,
 }
 
-impl RetryState {
+impl State {
     pub(crate) fn reset(&mut self) {
-        *self = RetryState::default();
+        *self = State::default();
     }
 }
 
-fn st(tree: &mut TreeCore, id: usize) -> &mut RetryState {
+fn st(tree: &mut TreeCore, id: usize) -> &mut State {
     match tree.kind(id) {
         Kind::Retry(s) => s,
         _ => unreachable!(),

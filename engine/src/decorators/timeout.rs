@@ -1,16 +1,48 @@
-//! `timeout` (BehaviorTree.CPP v4 `Timeout`): halt the child and fail if it has not finished
-//! within `duration` of its start.
+//! `timeout`: halts its child and fails if the child has not finished within `duration`.
+//!
+//! The clock starts when the node starts; a child that finishes in time gives the node its
+//! status. Same as BehaviorTree.CPP v4 `Timeout`, whose `msec` is `duration` here (any
+//! duration literal: `500ms`, `2s`).
 
 use std::time::Duration;
 
+use crate::graph;
+use crate::kind::Kind;
+use crate::ports::{Direction, PortSpec};
+use crate::registry::{Category, NodeSpec};
 use crate::status::Status;
-use crate::tree_core::{Kind, TickResult, TreeCore};
+use crate::tree_core::{TickResult, Timer, TreeCore};
+use crate::value::PortType;
+
+pub(crate) fn spec() -> NodeSpec {
+    NodeSpec::builtin("timeout", Category::Decorator, "Halt the child and fail if it has not finished within duration.", |_| {
+        Kind::Timeout(State::default())
+    })
+    .port(PortSpec::typed("duration", Direction::In, PortType::Duration).doc("time allowed"))
+    .graph(graph::DECORATOR)
+}
+
+/// The deadline of this execution, once started.
+#[derive(Default)]
+pub(crate) struct State {
+    timer: Timer,
+}
+
+impl State {
+    pub(crate) fn reset(&mut self) {
+        self.timer = None;
+    }
+}
+
+fn state(tree: &mut TreeCore, id: usize) -> &mut State {
+    match tree.kind(id) {
+        Kind::Timeout(s) => s,
+        _ => unreachable!(),
+    }
+}
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
-    let mut timer = match tree.kind(id) {
-        Kind::Timeout { timer } => timer.take(),
-        _ => unreachable!(),
-    };
+    let mut timer = state(tree, id).timer.take();
     if timer.is_none() {
         let d: Duration = tree.nodes[id].ports.get("duration").map_err(|e| Box::new(e.into()))?;
         timer = Some(Box::pin(tokio::time::sleep(d)));
@@ -25,9 +57,7 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let c = tree.child(id, 0);
     let st = tree.tick(c)?;
     if st == Status::Running {
-        if let Kind::Timeout { timer } = tree.kind(id) {
-            *timer = Some(t);
-        }
+        state(tree, id).timer = Some(t);
     } else {
         tree.halt(c);
     }

@@ -1,17 +1,10 @@
-//! Built-in leaves: always_success, always_failure, wait, set, check, log.
+//! Built-in leaves: one file per node. `always_success` and `always_failure` are constants of
+//! the engine; `wait`, `set`, `check` and `log` are an action and conditions written like any
+//! registered skill (a spec with ports and a factory).
 
-mod check;
-mod log;
-mod set;
-mod wait;
-
-use crate::registry::{NodeSpec, Registry};
-
-pub(crate) fn register(r: &mut Registry) {
-    r.add_condition(NodeSpec::condition("always_success", "Succeed at once."), |_| Ok(Box::new(|_: &crate::Ports| Ok(true))));
-    r.add_condition(NodeSpec::condition("always_failure", "Fail at once."), |_| Ok(Box::new(|_: &crate::Ports| Ok(false))));
-    wait::register(r);
-    set::register(r);
-    check::register(r);
-    log::register(r);
-}
+pub(crate) mod always_failure;
+pub(crate) mod always_success;
+pub(crate) mod check;
+pub(crate) mod log;
+pub(crate) mod set;
+pub(crate) mod wait;

@@ -1,21 +1,24 @@
-//! `wait`: an action that succeeds after `duration` (tokio timer; halting cancels it).
+//! `wait`: succeeds after `duration`.
+//!
+//! An action on a tokio timer: it reports `Running` meanwhile, and a halt cancels the wait.
+//! BehaviorTree.CPP v4 calls it `Sleep` (port `msec`).
 
 use std::time::Duration;
 
 use crate::action::FnAction;
 use crate::ports::{Direction, PortSpec};
-use crate::registry::{NodeSpec, Registry};
+use crate::registry::NodeSpec;
 use crate::status::Status;
 use crate::value::PortType;
 
-pub(crate) fn register(r: &mut Registry) {
-    let spec = NodeSpec::action("wait", "Succeed after `duration`.")
-        .port(PortSpec::typed("duration", Direction::In, PortType::Duration).doc("time to wait"));
-    r.add_action(spec, |_| {
-        Ok(Box::new(FnAction::new(|ports: crate::Ports| async move {
-            let d: Duration = ports.get("duration")?;
-            tokio::time::sleep(d).await;
-            Ok(Status::Success)
-        })))
-    });
+pub(crate) fn spec() -> NodeSpec {
+    NodeSpec::action("wait", "Succeed after `duration`.")
+        .port(PortSpec::typed("duration", Direction::In, PortType::Duration).doc("time to wait"))
+        .with_action(|_| {
+            Ok(Box::new(FnAction::new(|ports: crate::Ports| async move {
+                let d: Duration = ports.get("duration")?;
+                tokio::time::sleep(d).await;
+                Ok(Status::Success)
+            })))
+        })
 }

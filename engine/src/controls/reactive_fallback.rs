@@ -5,8 +5,9 @@
 //! children) and failure of the last child fails it. When a child is running, every other child
 //! is halted. It is `reactive_sequence`'s loop with success and failure swapped. Same as
 //! BehaviorTree.CPP v4 `ReactiveFallback`, except that an action about to start while a sibling
-//! it preempts still holds one of its resources waits for that sibling's halt to finish
-//! (BehaviorTree.CPP issue #1031 cannot happen), see [`crate::resources`].
+//! it preempts still holds one of its resources waits for that sibling's halt to finish, so
+//! the new branch's command never starts before the old one has stopped (the failure of
+//! BehaviorTree.CPP issue #1031), see [`crate::resources`].
 
 use crate::controls::reactive_sequence;
 use crate::graph;

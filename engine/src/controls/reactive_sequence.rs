@@ -5,8 +5,9 @@
 //! children) and success of the last child succeeds it. When a child is running, every other
 //! child is halted, so a condition that starts failing stops the action after it. Same as
 //! BehaviorTree.CPP v4 `ReactiveSequence`, except that an action about to start while a sibling
-//! it replaces still holds one of its resources waits for that sibling's halt to finish
-//! (BehaviorTree.CPP issue #1031 cannot happen), see [`crate::resources`].
+//! it replaces still holds one of its resources waits for that sibling's halt to finish, so
+//! the new branch's command never starts before the old one has stopped (the failure of
+//! BehaviorTree.CPP issue #1031), see [`crate::resources`].
 
 use crate::graph;
 use crate::kind::Kind;

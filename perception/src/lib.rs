@@ -8,7 +8,6 @@
 
 pub mod calibration;
 pub mod error;
-pub mod fold_tips;
 pub mod ordering;
 pub mod overlay;
 pub mod pair;

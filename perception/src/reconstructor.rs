@@ -252,7 +252,7 @@ impl Reconstructor {
         // thread width = mask area / skeleton length
         let half_width = 0.5 * seg_l.count()? as f64 / skel.len().max(1) as f64;
         ordering::extend_ends(&mut path, &seg_l.mask, cfg.ordering.end_extension, cfg.ordering.direction_length, half_width)?;
-        super::fold_tips::extend_folds(&mut path, &seg_l.mask, cfg.ordering.direction_length, cfg.ordering.fold_extension, half_width)?;
+        ordering::extend_folds(&mut path, &seg_l.mask, cfg.ordering.direction_length, cfg.ordering.fold_extension, half_width)?;
         times.ordering_ms = ms(t);
         let t = Instant::now();
         let profiles = (stereo_match::ColumnProfiles::of(seg_l)?, stereo_match::ColumnProfiles::of(seg_r)?);

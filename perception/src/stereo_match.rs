@@ -477,4 +477,42 @@ mod tests {
         assert!((runs[0].centroid - 2.5).abs() < 1e-12);
         assert!((runs[1].centroid - 7.0).abs() < 1e-12);
     }
+
+    fn polyline_distance(p: (f64, f64), line: &[(f64, f64)]) -> f64 {
+        line.windows(2)
+            .map(|s| {
+                let (a, b) = (s[0], s[1]);
+                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+                (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The keypoints of the routed fold lie on the thread's centre line: where the strands
+    /// touch, a column run spans both and its centroid (between them) is not used.
+    #[test]
+    fn keypoints_at_a_fold_stay_on_the_centre_line() {
+        use crate::ordering::test_masks::mask_of;
+        use crate::ordering::{extend_folds, order_skeleton, skeletonize, NeedleEnd, OrderingConfig};
+        use opencv::core;
+        let curve = [(120.0, 62.0), (40.0, 60.0), (100.0, 0.0)];
+        let m = mask_of(&curve, 160, 80, 4);
+        let mut weight = Mat::default();
+        m.convert_to(&mut weight, core::CV_32F, 1.0, 0.0).unwrap();
+        let seg = Segmentation { mask: m.clone(), weight };
+        let profiles = ColumnProfiles::of(&seg).unwrap();
+        let worst = |path: &OrderedPath| {
+            let kps = match_along_path(&seg, &seg, (&profiles, &profiles), path, &StereoMatchConfig::default()).unwrap();
+            // near the fold (the thread's ends are the end extension's business)
+            kps.iter().filter(|k| (k.u - curve[1].0).hypot(k.v - curve[1].1) < 15.0).map(|k| polyline_distance((k.u, k.v), &curve)).fold(0.0, f64::max)
+        };
+        let (skel, _) = skeletonize(&m).unwrap();
+        let mut path = order_skeleton(&skel, m.cols(), m.rows(), NeedleEnd::NearPixel(curve[0].0, curve[0].1), &OrderingConfig::default(), None).unwrap();
+        let cut = worst(&path);
+        extend_folds(&mut path, &m, 10, 20, 2.0).unwrap();
+        let routed = worst(&path);
+        assert!(routed <= 0.75, "a keypoint {routed:.2} px off the centre line (the corner cut: {cut:.2} px)");
+        assert!(cut >= routed + 0.5, "the corner cut's keypoints are {cut:.2} px off, routed {routed:.2}: no test");
+    }
 }

@@ -1,19 +1,19 @@
-//! The tips of sharp folds, which thinning cuts off (METHOD §1.1, ordering).
+//! The tips of sharp folds, which thinning cuts off (docs/method.md §1, step 3).
 //!
 //! Where the thread folds back at an acute angle, its two strands touch over the last pixels
 //! before the fold and the mask there is one blob. Zhang–Suen thinning erodes a blob's corners
 //! first, so the skeleton turns inside the blob, several pixels short of the fold: the path
 //! cuts the corner. The thread between the cut and the fold is then missing from the estimate
 //! (its length, and the depth change around the fold is squeezed into the cut).
-//! [`super::ordering`]'s hairpin rule handles the tighter fold whose blob thins into a Y with a
-//! stem; this is the wider one with no stem.
+//! The skeleton graph's hairpin rule (`skeleton.rs`) handles the tighter fold whose blob
+//! thins into a Y with a stem; this is the wider one with no stem.
 //!
 //! At every point where the path turns back by more than [`FOLD_MIN_TURN_DEG`] over
 //! ±`direction_length` pixels, the mask is searched for its farthest pixel along the fold's
-//! outward bisector ([`super::ordering::silhouette_tip`], the search the path ends use). When
-//! the silhouette reaches more than half the thread's width and a pixel past the path there,
-//! the path's turn is replaced by two straight lines through the fold's tip (half a width
-//! inside the silhouette, where the centre line of a folded thread turns). They leave and
+//! outward bisector ([`silhouette_tip`], the search the path ends use). When the silhouette
+//! reaches more than half the thread's width and a pixel past the path there, the path's turn
+//! is replaced by two straight lines through the fold's tip (half a width inside the
+//! silhouette, where the centre line of a folded thread turns). They leave and
 //! rejoin the path where the strands part: the tip's distance plus a width either side of the
 //! turn (at most `direction_length`). A rounded turn of a thread wider than the fold, or a
 //! loop, leaves no silhouette beyond the path and is kept. The routed pixels are recorded in
@@ -22,8 +22,10 @@
 
 use opencv::core::Mat;
 
-use super::ordering::{line_pixels, silhouette_tip, unit, OrderedPath};
-use super::PerceptionError;
+use super::ends::{line_pixels, silhouette_tip};
+use super::path::OrderedPath;
+use super::skeleton::unit;
+use crate::error::PerceptionError;
 
 /// Smallest turn of the path (degrees, between the directions in and out over
 /// `direction_length` pixels) that is looked at as a fold.
@@ -132,18 +134,11 @@ pub fn extend_folds(path: &mut OrderedPath, mask: &Mat, k: usize, max_len: usize
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ordering::{order_skeleton, skeletonize, NeedleEnd, OrderingConfig};
-    use opencv::core::{self, Point, Scalar};
+    use crate::ordering::path::{NeedleEnd, OrderingConfig};
+    use crate::ordering::skeleton::skeletonize;
+    use crate::ordering::test_masks::mask_of;
+    use crate::ordering::walk::order_skeleton;
     use opencv::prelude::*;
-
-    fn mask_of(pts: &[(f64, f64)], w: i32, h: i32, thickness: i32) -> Mat {
-        let mut m = Mat::new_rows_cols_with_default(h, w, core::CV_8U, Scalar::all(0.0)).unwrap();
-        for s in pts.windows(2) {
-            let p = |q: (f64, f64)| Point::new(q.0.round() as i32, q.1.round() as i32);
-            opencv::imgproc::line(&mut m, p(s[0]), p(s[1]), Scalar::all(255.0), thickness, opencv::imgproc::LINE_8, 0).unwrap();
-        }
-        m
-    }
 
     fn walked(m: &Mat, from: (f64, f64)) -> OrderedPath {
         let (skel, _) = skeletonize(m).unwrap();
@@ -177,41 +172,6 @@ mod tests {
         assert!(at_tip.last().unwrap() - at_tip[0] <= 3, "{at_tip:?}");
     }
 
-    fn polyline_distance(p: (f64, f64), line: &[(f64, f64)]) -> f64 {
-        line.windows(2)
-            .map(|s| {
-                let (a, b) = (s[0], s[1]);
-                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-                let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
-                (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
-            })
-            .fold(f64::INFINITY, f64::min)
-    }
-
-    /// The keypoints of the routed fold lie on the thread's centre line: where the strands
-    /// touch, a column run spans both and its centroid (between them) is not used.
-    #[test]
-    fn keypoints_at_a_fold_stay_on_the_centre_line() {
-        use crate::segmentation::Segmentation;
-        use crate::stereo_match::{match_along_path, ColumnProfiles, StereoMatchConfig};
-        let curve = [(120.0, 62.0), (40.0, 60.0), (100.0, 0.0)];
-        let m = mask_of(&curve, 160, 80, 4);
-        let mut weight = Mat::default();
-        m.convert_to(&mut weight, core::CV_32F, 1.0, 0.0).unwrap();
-        let seg = Segmentation { mask: m.clone(), weight };
-        let profiles = ColumnProfiles::of(&seg).unwrap();
-        let worst = |path: &OrderedPath| {
-            let kps = match_along_path(&seg, &seg, (&profiles, &profiles), path, &StereoMatchConfig::default()).unwrap();
-            // near the fold (the thread's ends are the end extension's business)
-            kps.iter().filter(|k| (k.u - curve[1].0).hypot(k.v - curve[1].1) < 15.0).map(|k| polyline_distance((k.u, k.v), &curve)).fold(0.0, f64::max)
-        };
-        let mut path = walked(&m, curve[0]);
-        let cut = worst(&path);
-        extend_folds(&mut path, &m, 10, 20, 2.0).unwrap();
-        let routed = worst(&path);
-        assert!(routed <= 0.75, "a keypoint {routed:.2} px off the centre line (the corner cut: {cut:.2} px)");
-        assert!(cut >= routed + 0.5, "the corner cut's keypoints are {cut:.2} px off, routed {routed:.2}: no test");
-    }
 
     /// A U-turn wider than the thread: the skeleton follows its centre line, and the path is
     /// left as it is; so is a path without turns.

@@ -1,7 +1,7 @@
 //! Perception: thread and tissue reconstruction from a stereo pair (METHOD §1–2).
 //!
 //! Pipeline (thread): [`segmentation`] → [`ordering`] (skeleton graph, needle end first) →
-//! [`stereo_match`] (sub-pixel row correspondences) → [`reliability`] (regions) →
+//! [`stereo`] (sub-pixel row correspondences) → [`reliability`] (regions) →
 //! [`spline_fit`] (iterated QP) → [`ThreadEstimate`] with N samples, reliabilities and depth
 //! bounds. Tissue: [`tissue`] (SGBM cloud without the thread, normals, mean normal).
 //! The entry point for the behaviour-tree node is [`Reconstructor`].
@@ -11,13 +11,10 @@ pub mod error;
 pub mod ordering;
 pub mod overlay;
 pub mod pair;
-mod profile_disparity;
 pub mod reliability;
 pub mod segmentation;
 pub mod spline_fit;
-pub mod stereo_match;
-pub mod tip_disparity;
-pub mod vertical_offset;
+pub mod stereo;
 
 pub use calibration::{Calibration, RectifiedCamera};
 pub use error::{CalibrationError, PerceptionError};

@@ -19,7 +19,7 @@ use super::pair::StereoPair;
 use super::reliability::{self, Region, ReliabilityConfig};
 use super::segmentation::{Segmentation, SegmentationConfig, Segmenter, ThresholdSegmenter};
 use super::spline_fit::{self, SplineFitConfig};
-use super::stereo_match::{self, StereoMatchConfig};
+use super::stereo::{self, StereoMatchConfig};
 use super::tissue::{self, TissueConfig, TissueEstimate};
 
 /// All parameters of the reconstruction (serde: every field optional, defaults documented
@@ -111,7 +111,7 @@ pub struct ThreadEstimate {
     /// Right rectified thread mask (CV_8U), for pictures of the estimate.
     pub right_mask: Mat,
     /// How far the right image's thread sits above the left one's rows on its flat stretches
-    /// (px, positive: higher), a check of the rectification ([`super::vertical_offset`]);
+    /// (px, positive: higher), a check of the rectification ([`stereo::vertical_offset`]);
     /// `None` when too little of the thread runs along the rows.
     pub vertical_offset_px: Option<f64>,
     /// The vertical offset the right image was shifted by before matching
@@ -255,12 +255,13 @@ impl Reconstructor {
         ordering::extend_folds(&mut path, &seg_l.mask, cfg.ordering.direction_length, cfg.ordering.fold_extension, half_width)?;
         times.ordering_ms = ms(t);
         let t = Instant::now();
-        let profiles = (stereo_match::ColumnProfiles::of(seg_l)?, stereo_match::ColumnProfiles::of(seg_r)?);
-        let kps = stereo_match::match_along_path(seg_l, seg_r, (&profiles.0, &profiles.1), &path, &cfg.stereo)?;
+        let profiles = (stereo::ColumnProfiles::of(seg_l)?, stereo::ColumnProfiles::of(seg_r)?);
+        let kps = stereo::match_along_path(seg_l, seg_r, (&profiles.0, &profiles.1), &path, &cfg.stereo)?;
         times.matching_ms = ms(t);
         let t = Instant::now();
         let regions = reliability::regions(&kps, &cam, &cfg.reliability)?;
-        let vertical_offset_px = super::vertical_offset::vertical_offset(&kps, &regions, &profiles.0, &profiles.1, &cam);
+        let depths: Vec<f64> = regions.iter().map(|r| r.z).collect();
+        let vertical_offset_px = stereo::vertical_offset(&kps, &depths, &profiles.0, &profiles.1, &cam);
         if let Some(dv) = vertical_offset_px.filter(|d| d.abs() > 0.5) {
             tracing::warn!(offset_px = dv, "rectification: where the thread runs along the rows it is {:.2} px {} in the right image than in the left; row matching is biased by about that × cot(angle to the rows)", dv.abs(), if dv > 0.0 { "higher" } else { "lower" });
         }

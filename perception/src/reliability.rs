@@ -18,7 +18,7 @@
 
 use super::calibration::RectifiedCamera;
 use super::error::PerceptionError;
-use super::stereo_match::Keypoint2;
+use super::stereo::Keypoint2;
 
 /// Parameters of the regions.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -1,5 +1,5 @@
-//! Disparity at the thread's ends from the positions of its tips (METHOD §1.2, the ends of
-//! shallow strands).
+//! Disparity at the thread's ends from the positions of its tips (docs/method.md §1, step 2,
+//! the ends of shallow strands).
 //!
 //! Where a strand runs along the image rows up to its end, neither the rows (epipolar
 //! ambiguity) nor the height profile (flat) say anything about its depth, and the depth near
@@ -18,8 +18,8 @@
 use opencv::core::Mat;
 use opencv::prelude::*;
 
-use super::error::{CvContext, PerceptionError};
-use super::segmentation::Segmentation;
+use crate::error::{CvContext, PerceptionError};
+use crate::segmentation::Segmentation;
 
 /// Rows above and below the end row summed into a cross-section.
 const HALF_HEIGHT_PX: i32 = 3;

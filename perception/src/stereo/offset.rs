@@ -1,12 +1,13 @@
 //! The rectification residual seen on the thread: how far the right image's thread sits above
-//! or below the left one's rows (a check of METHOD §1.2's premise that matching points share a
-//! row).
+//! or below the left one's rows (a check of the premise of docs/method.md §1, step 2, that
+//! matching points share a row).
 //!
 //! Row matching assumes that a point of the thread is on the same row in both rectified
 //! images. A calibration that is slightly off breaks that: a vertical offset δ shifts what row
 //! v of the right image shows, and a strand at angle θ to the rows then gets a disparity error
 //! of about δ·cot θ (a 1-px offset multiplies the simulator's curve error by ten, test
-//! `a_vertical_offset_between_the_views_is_seen`).
+//! `a_vertical_offset_between_the_views_is_measured_and_corrected` of
+//! `skills/tests/reconstruct_sim.rs`).
 //!
 //! In a rectified pair a 3D point has the same row v = f·Y/Z + c_y in both views, so the
 //! thread's highest and lowest points in the image (its tops and bottoms, where it runs along
@@ -25,9 +26,8 @@
 //! matches smooth, d_row = d − δ·du/dv (where the lean du/dv changes smoothly along a curve,
 //! δ·du/dv is itself smooth and passes for disparity).
 
-use super::calibration::RectifiedCamera;
-use super::reliability::Region;
-use super::stereo_match::{ColumnProfiles, Keypoint2};
+use super::keypoints::{ColumnProfiles, Keypoint2};
+use crate::calibration::RectifiedCamera;
 
 /// Path half-window (pixels) in which a keypoint must be the highest or lowest to be a top or
 /// a bottom of the thread in the image.
@@ -44,9 +44,10 @@ const FIT_COLUMNS: i32 = 3;
 const MIN_EXTREMA: usize = 1;
 
 /// δ = v_left − v_right (pixels; positive: the right image's thread is higher), or `None`
-/// when the thread has too few tops and bottoms (`kps` and `regions` in the same order; the
-/// regions' depth says roughly where a top is in the right view).
-pub fn vertical_offset(kps: &[Keypoint2], regions: &[Region], left: &ColumnProfiles, right: &ColumnProfiles, cam: &RectifiedCamera) -> Option<f64> {
+/// when the thread has too few tops and bottoms. `depths` are the keypoints' depths, in the
+/// same order (the reliability regions' `z`, measured or interpolated): they say roughly where
+/// a top is in the right view.
+pub fn vertical_offset(kps: &[Keypoint2], depths: &[f64], left: &ColumnProfiles, right: &ColumnProfiles, cam: &RectifiedCamera) -> Option<f64> {
     let n = kps.len();
     let mut deltas = Vec::new();
     let mut last_at = f64::NEG_INFINITY;
@@ -71,7 +72,7 @@ pub fn vertical_offset(kps: &[Keypoint2], regions: &[Region], left: &ColumnProfi
         if !(lowest || highest) || drop(&before) < MIN_RISE_PX || drop(&after) < MIN_RISE_PX {
             continue;
         }
-        let Some(z) = regions.get(i).map(|r| r.z).filter(|z| z.is_finite() && *z > 0.0) else { continue };
+        let Some(z) = depths.get(i).copied().filter(|z| z.is_finite() && *z > 0.0) else { continue };
         let d = cam.disparity_from_depth(z);
         let (Some(vl), Some(vr)) = (extreme(left, k.u, k.v, lowest), extreme(right, k.u - d, k.v, lowest)) else { continue };
         deltas.push(vl - vr);
@@ -134,40 +135,40 @@ mod tests {
 
     /// A wavy thread at depth 10 (v = 100 + 8 sin(u/15), u 40–300, two tops and two bottoms
     /// inside), its right view `delta` px higher; keypoints every pixel.
-    fn wave(delta: f64) -> (Vec<Keypoint2>, Vec<Region>, ColumnProfiles, ColumnProfiles) {
+    fn wave(delta: f64) -> (Vec<Keypoint2>, Vec<f64>, ColumnProfiles, ColumnProfiles) {
         let c = cam();
         let d = c.disparity_from_depth(10.0);
         let v = |u: f64| 100.0 + 8.0 * (u / 15.0).sin();
         let kps: Vec<Keypoint2> = (40..=300).map(|u| Keypoint2 { u: u as f64, v: v(u as f64), disparity: None, disparity_sigma: f64::INFINITY, path_pos: u as f64, row_sine: 0.3 }).collect();
-        let regions: Vec<Region> = kps.iter().map(|k| Region { u: k.u, v: k.v, eps_px: 1.5, z: 10.0, z_lower: 9.0, z_upper: 11.0, measured: true, sigma_z: 0.01, path_pos: k.path_pos }).collect();
+        let depths = vec![10.0; kps.len()];
         let left = (0..640).map(|x| if (40..=300).contains(&x) { vec![v(x as f64)] } else { Vec::new() }).collect();
         let right = (0..640).map(|x| { let u = x as f64 + d; if (40.0..=300.0).contains(&u) { vec![v(u) - delta] } else { Vec::new() } }).collect();
-        (kps, regions, ColumnProfiles::from_columns(left), ColumnProfiles::from_columns(right))
+        (kps, depths, ColumnProfiles::from_columns(left), ColumnProfiles::from_columns(right))
     }
 
     #[test]
     fn the_offset_is_read_off_the_tops_and_bottoms() {
         for delta in [0.0, 0.4, -1.0] {
-            let (kps, regions, left, right) = wave(delta);
-            let got = vertical_offset(&kps, &regions, &left, &right, &cam()).expect("an estimate");
+            let (kps, depths, left, right) = wave(delta);
+            let got = vertical_offset(&kps, &depths, &left, &right, &cam()).expect("an estimate");
             assert!((got - delta).abs() < 0.02, "δ {delta}: got {got}");
         }
     }
 
     #[test]
     fn a_wrong_depth_does_not_matter_at_a_top() {
-        // the regions say depth 12 instead of 10: the right view's tops are then looked for
-        // some pixels off, but found, and their height is what it is
-        let (kps, mut regions, left, right) = wave(0.7);
-        regions.iter_mut().for_each(|r| r.z = 12.0);
-        let got = vertical_offset(&kps, &regions, &left, &right, &cam()).expect("an estimate");
+        // the depths say 12 instead of 10: the right view's tops are then looked for some
+        // pixels off, but found, and their height is what it is
+        let (kps, mut depths, left, right) = wave(0.7);
+        depths.iter_mut().for_each(|z| *z = 12.0);
+        let got = vertical_offset(&kps, &depths, &left, &right, &cam()).expect("an estimate");
         assert!((got - 0.7).abs() < 0.02, "got {got}");
     }
 
     #[test]
     fn a_straight_thread_gives_no_estimate() {
-        let (mut kps, regions, left, right) = wave(0.5);
+        let (mut kps, depths, left, right) = wave(0.5);
         kps.iter_mut().enumerate().for_each(|(i, k)| k.v = 100.0 + 0.3 * i as f64);
-        assert_eq!(vertical_offset(&kps, &regions, &left, &right, &cam()), None);
+        assert_eq!(vertical_offset(&kps, &depths, &left, &right, &cam()), None);
     }
 }

@@ -1,5 +1,5 @@
 //! Disparity of the thread where rows carry no depth, by one regularised least-squares fit
-//! along the whole path (METHOD §1.2, the shallow parts).
+//! along the whole path (docs/method.md §1, step 2, the shallow parts).
 //!
 //! Where the thread runs within a few tens of degrees of the image rows, a row cuts it in a
 //! long run and the run centroids give no usable disparity (epipolar ambiguity). What the
@@ -25,7 +25,8 @@
 //! window's profile points must fit (mean squared residual ≤ (3 σ_centroid)² + 0.05 px²).
 //! Elsewhere the keypoint stays unmeasured and the reliability regions bound its depth.
 
-use super::stereo_match::{ColumnProfiles, Keypoint2, StereoMatchConfig};
+use super::config::StereoMatchConfig;
+use super::keypoints::{ColumnProfiles, Keypoint2};
 
 /// Gauss–Newton iterations of the fit.
 const ITERATIONS: usize = 10;

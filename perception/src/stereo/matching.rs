@@ -1,105 +1,24 @@
-//! Sub-pixel stereo correspondence of thread pixels along rectified rows (METHOD §1.2).
+//! The row matcher (docs/method.md §1, step 2): keypoints with disparities along the ordered
+//! left path.
 //!
-//! Walking the ordered left skeleton, every image row the thread crosses gives one keypoint:
-//! the intensity-weighted centroid of the thread run on that row in the left image, and the
-//! centroids of the runs on the same row of the right image as candidate matches (disparity
-//! d = x_L − x_R within the allowed range, similar run width). The candidate sequence is
-//! chosen by dynamic programming along the thread so that disparity varies smoothly (a thread
-//! is continuous in depth), which resolves rows where the right image shows several strands.
-//! Where the thread runs nearly along the rows, rows carry no depth (epipolar ambiguity): those
-//! keypoints keep their 2D position (column centroid), and their disparity comes from the
-//! thread's height profile instead: the right image's column centroids v_R(x) must satisfy
-//! v_R(u_k − d_k) = v_k, fitted for all of them at once with the row matches and a smoothness
-//! prior along the path (`profile_disparity`); keypoints where the profile is flat, so the
-//! disparity is unobservable, stay without depth (the reliability regions bound it later). At
-//! the path's ends, where a shallow strand ends, the tips' positions give the disparity
-//! (`tip_disparity`), and end keypoints the right view does not see are dropped. Depth:
-//! z = f·b / d (calibration module).
+//! Every image row the thread crosses gives one keypoint: the intensity-weighted centroid of
+//! the thread run on that row in the left image, with the centroids of the runs on the same
+//! row of the right image as candidate matches. The candidate sequence is chosen by dynamic
+//! programming along the thread, so that disparity varies smoothly. Where the thread runs
+//! along the rows the keypoint is the column centroid, without a row match; the height-profile
+//! fit (`profiles.rs`) and, at shallow ends, the tips (`tips.rs`) give those keypoints their
+//! disparity. Last, end keypoints whose right-image point is off the right mask are dropped.
 
 use opencv::core::Mat;
 use opencv::prelude::*;
 
-use super::error::{CvContext, PerceptionError};
-use super::ordering::OrderedPath;
-use super::segmentation::Segmentation;
-
-/// Parameters of the matcher (pixels).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct StereoMatchConfig {
-    /// Smallest and largest disparity searched (pixels).
-    pub min_disparity: f64,
-    pub max_disparity: f64,
-    /// Rows are used for depth only where the thread makes at least this angle (degrees)
-    /// with the image rows.
-    pub min_row_angle_deg: f64,
-    /// Standard deviation of a run centroid (pixels), for the disparity noise model.
-    pub centroid_sigma: f64,
-    /// Allowed disparity change per pixel of thread (pixels), the smoothness prior of the DP.
-    pub disparity_step_sigma: f64,
-    /// Cost of leaving a keypoint unmatched in the DP (in units of squared sigmas).
-    pub skip_cost: f64,
-    /// Keypoints closer than this (pixels along the path) to a crossing get no disparity.
-    pub crossing_exclusion: f64,
-    /// Steps used for the tangent of the path.
-    pub tangent_half_window: usize,
-    /// Half-window (pixels along the thread) over which the height profile must determine a
-    /// shallow keypoint's disparity (`profile_disparity`).
-    pub shallow_window_px: f64,
-    /// Largest accepted disparity σ (pixels) from the height profile.
-    pub shallow_max_sigma: f64,
-    /// A row run whose centroid is farther than this from the path pixel gives no row keypoint.
-    pub max_run_offset_px: f64,
-    /// Runs with another run closer than this gap (pixels of background) give no disparity.
-    pub min_run_gap: i32,
-    /// σ (pixels) of the disparity from the tips at shallow ends (`tip_disparity`); ≤ 0: the
-    /// tips are not matched.
-    pub tip_sigma: f64,
-    /// Path end keypoints whose right-image point is off the right mask are dropped, up to this
-    /// many pixels of path from each end (`trim_ends_to_right_view`); ≤ 0: none.
-    pub end_trim_px: f64,
-    /// When the views are measured to be more than this far apart vertically (px; see
-    /// `vertical_offset`), the right image is shifted onto the left's rows and the thread
-    /// matched again (≤ 0: never, the default; the offset is then only reported).
-    pub correct_vertical_offset_px: f64,
-}
-
-impl Default for StereoMatchConfig {
-    fn default() -> Self {
-        Self {
-            min_disparity: 0.5,
-            max_disparity: 200.0,
-            min_row_angle_deg: 20.0,
-            centroid_sigma: 0.1,
-            disparity_step_sigma: 0.3,
-            skip_cost: 4.0,
-            crossing_exclusion: 6.0,
-            tangent_half_window: 4,
-            shallow_window_px: 12.0,
-            shallow_max_sigma: 0.5,
-            max_run_offset_px: 2.0,
-            min_run_gap: 3,
-            tip_sigma: 0.3,
-            end_trim_px: 10.0,
-            correct_vertical_offset_px: 0.0,
-        }
-    }
-}
-
-/// A 2D keypoint on the left image thread centre line, with its disparity when measured.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Keypoint2 {
-    pub u: f64,
-    pub v: f64,
-    /// x_L − x_R (pixels), None where not measurable.
-    pub disparity: Option<f64>,
-    /// Standard deviation of the disparity (pixels).
-    pub disparity_sigma: f64,
-    /// Position along the ordered path (pixels).
-    pub path_pos: f64,
-    /// |sin| of the angle between the thread and the image rows.
-    pub row_sine: f64,
-}
+use super::config::StereoMatchConfig;
+use super::keypoints::{ColumnProfiles, Keypoint2};
+use super::profiles::fit_profile_disparities;
+use super::tips::tip_disparity;
+use crate::error::{CvContext, PerceptionError};
+use crate::ordering::OrderedPath;
+use crate::segmentation::Segmentation;
 
 #[derive(Debug, Clone, Copy)]
 struct Run {
@@ -324,7 +243,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
     if cfg.tip_sigma > 0.0 {
         match_tips(&mut kps, px, left, right, cfg, min_sine)?;
     }
-    super::profile_disparity::fit_profile_disparities(&mut kps, profiles.1, profiles.0, cfg);
+    fit_profile_disparities(&mut kps, profiles.1, profiles.0, cfg);
     trim_ends_to_right_view(kps, &right.mask, cfg.end_trim_px)
 }
 
@@ -366,7 +285,7 @@ fn trim_ends_to_right_view(mut kps: Vec<Keypoint2>, right: &Mat, max_px: f64) ->
 }
 
 /// The two ends of the path, where the thread is shallow there: disparity from the tips
-/// (`tip_disparity`), as a measurement of σ `tip_sigma`.
+/// ([`tip_disparity`]), as a measurement of σ `tip_sigma`.
 fn match_tips(kps: &mut [Keypoint2], px: &[(i32, i32)], left: &Segmentation, right: &Segmentation, cfg: &StereoMatchConfig, min_sine: f64) -> Result<(), PerceptionError> {
     let (n, m) = (px.len(), kps.len());
     if n < 2 || m == 0 {
@@ -384,66 +303,12 @@ fn match_tips(kps: &mut [Keypoint2], px: &[(i32, i32)], left: &Segmentation, rig
         let guess = if at_start { kps.iter().find_map(|k| k.disparity) } else { kps.iter().rev().find_map(|k| k.disparity) };
         let Some(guess) = guess else { continue };
         let y = kps[ki].v.round() as i32;
-        if let Some(d) = super::tip_disparity::tip_disparity(left, right, end.0, y, tx.signum() as i32, guess, 3.0)? {
+        if let Some(d) = tip_disparity(left, right, end.0, y, tx.signum() as i32, guess, 3.0)? {
             kps[ki].disparity = Some(d);
             kps[ki].disparity_sigma = cfg.tip_sigma;
         }
     }
     Ok(())
-}
-
-/// Weighted centroids of the vertical thread runs of every column of an image.
-pub struct ColumnProfiles {
-    cols: Vec<Vec<f64>>,
-}
-
-impl ColumnProfiles {
-    /// Profiles from given centroids per column (tests).
-    #[cfg(test)]
-    pub(super) fn from_columns(cols: Vec<Vec<f64>>) -> Self {
-        Self { cols }
-    }
-
-    /// The profiles of a segmented image.
-    pub fn of(seg: &Segmentation) -> Result<Self, PerceptionError> {
-        let img = Img { mask: &seg.mask, weight: &seg.weight };
-        let (h, w) = (img.mask.rows(), img.mask.cols() as usize);
-        let mut on = vec![false; w];
-        let mut acc = vec![(0.0f64, 0.0f64); w]; // (Σw, Σw·y) of the open run
-        let mut cols: Vec<Vec<f64>> = vec![Vec::new(); w];
-        let mut prev_w: Vec<f32> = vec![0.0; w];
-        for y in 0..=h {
-            let (mrow, wrow): (Vec<u8>, Vec<f32>) = if y < h { (img.mask.at_row::<u8>(y).stage("match")?.to_vec(), img.weight.at_row::<f32>(y).stage("match")?.to_vec()) } else { (vec![0; w], vec![0.0; w]) };
-            for x in 0..w {
-                let m = mrow[x] != 0;
-                if m && !on[x] {
-                    // run starts: include the anti-aliased pixel above
-                    on[x] = true;
-                    acc[x] = (prev_w[x] as f64, prev_w[x] as f64 * (y as f64 - 1.0));
-                }
-                if on[x] {
-                    let wt = wrow[x] as f64;
-                    acc[x].0 += wt;
-                    acc[x].1 += wt * y as f64;
-                    if !m {
-                        // this pixel (the one below the run) was included; close the run
-                        on[x] = false;
-                        if acc[x].0 > 0.0 {
-                            cols[x].push(acc[x].1 / acc[x].0);
-                        }
-                    }
-                }
-            }
-            prev_w = wrow;
-        }
-        Ok(Self { cols })
-    }
-
-    /// The centroid of column x nearest to `v`, within `search`.
-    pub(super) fn near(&self, x: i32, v: f64, search: f64) -> Option<f64> {
-        let c = self.cols.get(usize::try_from(x).ok()?)?;
-        c.iter().copied().filter(|&y| (y - v).abs() <= search).min_by(|a, b| (a - v).abs().total_cmp(&(b - v).abs()))
-    }
 }
 
 #[cfg(test)]
@@ -516,3 +381,4 @@ mod tests {
         assert!(cut >= routed + 0.5, "the corner cut's keypoints are {cut:.2} px off, routed {routed:.2}: no test");
     }
 }
+

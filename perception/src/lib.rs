@@ -21,7 +21,10 @@ pub use error::{CalibrationError, PerceptionError};
 pub use ordering::NeedleEnd;
 pub use pair::StereoPair;
 pub mod reconstructor;
+pub mod samples;
+pub mod thread_estimate;
 pub mod tissue;
 
-pub use reconstructor::{ReconstructConfig, Reconstructor, StageTimes, ThreadEstimate, ThreadHints, ThreadSample};
+pub use reconstructor::{ReconstructConfig, Reconstructor, ThreadHints};
+pub use thread_estimate::{StageTimes, ThreadEstimate, ThreadSample};
 pub use tissue::{TissueConfig, TissueEstimate};

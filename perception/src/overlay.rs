@@ -28,7 +28,8 @@ use opencv::prelude::*;
 use super::calibration::{Calibration, RectifiedCamera};
 use super::pair::StereoPair;
 use super::error::{CvContext, PerceptionError};
-use super::reconstructor::{Reconstructor, ThreadEstimate};
+use super::reconstructor::Reconstructor;
+use super::thread_estimate::ThreadEstimate;
 
 /// Fixed-point bits of the sub-pixel coordinates handed to OpenCV's drawing.
 const SHIFT: i32 = 4;

@@ -1,25 +1,26 @@
 //! The reconstruction entry point a behaviour-tree node calls: [`Reconstructor`] runs the
-//! thread pipeline of METHOD §1 (segmentation → ordering → stereo → regions → iterated QP →
-//! N samples with reliability r_i and depth bounds k̲, k̄, §1.6) and the tissue pipeline of §2,
-//! and returns [`ThreadEstimate`] / [`TissueEstimate`] with per-stage times.
+//! thread pipeline of docs/method.md §1 (segmentation → ordering → stereo → regions →
+//! iterated QP → N samples with reliability r_i and depth bounds k̲, k̄, step 6) and the tissue
+//! pipeline of §2, and returns [`ThreadEstimate`] / [`TissueEstimate`] with per-stage times.
+//! Also its configuration ([`ReconstructConfig`], one section per stage) and the optional
+//! inputs of the thread ([`ThreadHints`]).
 
 use std::sync::Mutex;
 use std::time::Instant;
 
-use nalgebra::Vector3;
 use opencv::core::Mat;
 use opencv::prelude::*;
-
-use reel_geometry::spline::BSpline;
 
 use super::calibration::{Calibration, RectifiedCamera, Rectifier};
 use super::error::{CvContext, PerceptionError};
 use super::ordering::{self, NeedleEnd, OrderingConfig};
 use super::pair::StereoPair;
-use super::reliability::{self, Region, ReliabilityConfig};
+use super::reliability::{self, ReliabilityConfig};
+use super::samples;
 use super::segmentation::{Segmentation, SegmentationConfig, Segmenter, ThresholdSegmenter};
 use super::spline_fit::{self, SplineFitConfig};
 use super::stereo::{self, StereoMatchConfig};
+use super::thread_estimate::{StageTimes, ThreadEstimate};
 use super::tissue::{self, TissueConfig, TissueEstimate};
 
 /// All parameters of the reconstruction (serde: every field optional, defaults documented
@@ -53,72 +54,6 @@ pub struct ThreadHints {
     /// 2D pixel waypoints (left rectified image) from the needle to the tail; replaces the
     /// automatic ordering (see `ordering::read_waypoints`).
     pub waypoints: Option<Vec<(f64, f64)>>,
-}
-
-/// One of the N samples of the thread (left rectified camera frame, calibration units).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct ThreadSample {
-    pub position: Vector3<f64>,
-    /// Spline parameter (= arc-length fraction, constant speed).
-    pub s: f64,
-    /// Arc length from the needle end.
-    pub arc_length: f64,
-    /// Reliability r_i ∈ (0, 1].
-    pub reliability: f64,
-    /// Depth bounds k̲ ≤ z ≤ k̄: the fitted depth ± half the mean width of the nearby regions.
-    pub depth_lower: f64,
-    pub depth_upper: f64,
-}
-
-/// Wall-clock time of each stage, milliseconds.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
-pub struct StageTimes {
-    pub rectify_ms: f64,
-    pub segmentation_ms: f64,
-    pub ordering_ms: f64,
-    pub matching_ms: f64,
-    pub regions_ms: f64,
-    pub fit_ms: f64,
-    pub sampling_ms: f64,
-}
-
-impl StageTimes {
-    /// Segmentation → spline with reliability (the thread budget).
-    pub fn thread_total_ms(&self) -> f64 {
-        self.rectify_ms + self.segmentation_ms + self.ordering_ms + self.matching_ms + self.regions_ms + self.fit_ms + self.sampling_ms
-    }
-}
-
-/// What the thread reconstruction returns: what grasp selection (METHOD §3) needs.
-#[derive(Debug)]
-pub struct ThreadEstimate {
-    /// B(s), s ∈ [0, 1], s = 0 at the needle end.
-    pub spline: BSpline,
-    /// N samples equally spaced in arc length, needle end first.
-    pub samples: Vec<ThreadSample>,
-    /// Arc length of B.
-    pub length: f64,
-    /// The keypoints with their reliability regions, in order.
-    pub regions: Vec<Region>,
-    /// Keypoint parameters on B.
-    pub region_params: Vec<f64>,
-    /// The rectified camera all positions refer to.
-    pub camera: RectifiedCamera,
-    /// Calibration unit → metres, when known.
-    pub unit_to_m: Option<f64>,
-    /// Left rectified thread mask (CV_8U), used to drop thread pixels from the tissue cloud.
-    pub left_mask: Mat,
-    /// Right rectified thread mask (CV_8U), for pictures of the estimate.
-    pub right_mask: Mat,
-    /// How far the right image's thread sits above the left one's rows on its flat stretches
-    /// (px, positive: higher), a check of the rectification ([`stereo::vertical_offset`]);
-    /// `None` when too little of the thread runs along the rows.
-    pub vertical_offset_px: Option<f64>,
-    /// The vertical offset the right image was shifted by before matching
-    /// (`stereo.correct_vertical_offset_px`), if it was.
-    pub vertical_offset_corrected_px: Option<f64>,
-    pub fit_status: String,
-    pub times: StageTimes,
 }
 
 /// The last calibration and its rectification.
@@ -197,7 +132,7 @@ impl Reconstructor {
         Ok(Rectified { left, right, camera })
     }
 
-    /// Thread reconstruction (METHOD §1).
+    /// Thread reconstruction (docs/method.md §1).
     pub fn reconstruct_thread(&self, pair: &StereoPair, calib: &Calibration, hints: &ThreadHints) -> Result<ThreadEstimate, PerceptionError> {
         let mut times = StageTimes::default();
         let t = Instant::now();
@@ -272,33 +207,7 @@ impl Reconstructor {
         let t = Instant::now();
         let n = if cfg.samples == 0 { 100 } else { cfg.samples.max(2) };
         let length = fit.spline.length();
-        let pts = fit.spline.sample_constant_speed(n);
-        let half = 0.5 / (n - 1) as f64;
-        let mut samples = Vec::with_capacity(n);
-        for (k, (s, p)) in pts.iter().enumerate() {
-            let frac = k as f64 / (n - 1) as f64;
-            // regions whose parameter falls within this sample's interval (nearest if none)
-            let lo = fit.region_params_partition(frac - half);
-            let hi = fit.region_params_partition(frac + half);
-            // (regions, arc length from the sample to the nearest of them when none is inside)
-            let (idx, away): (Vec<usize>, f64) = if hi > lo {
-                ((lo..hi).collect(), 0.0)
-            } else {
-                let j = lo.min(regions.len() - 1);
-                let j2 = j.saturating_sub(1);
-                let (d, d2) = ((fit.params[j] - frac).abs(), (fit.params[j2] - frac).abs());
-                if d <= d2 { (vec![j], d * length) } else { (vec![j2], d2 * length) }
-            };
-            // the size of the nearby regions: their mean depth-bound width, carried around the
-            // fitted depth (a union of the regions would measure the scatter of the noisy
-            // keypoint depths, which the residual term of ε_z already holds); a sample with no
-            // keypoint near it (a stretch bridged under an occluder, where nothing was seen)
-            // gets the bound's growth with its distance from the nearest one, as an
-            // unmeasured keypoint would (METHOD §1.4, |dz/ds| ≤ `max_depth_slope`)
-            let width = idx.iter().map(|&i| regions[i].z_upper - regions[i].z_lower).sum::<f64>() / idx.len() as f64 + 2.0 * cfg.reliability.max_depth_slope * (away - half * length).max(0.0);
-            let r = reliability::reliability(width, p.z, &cam, &cfg.reliability);
-            samples.push(ThreadSample { position: *p, s: *s, arc_length: frac * length, reliability: r, depth_lower: p.z - 0.5 * width, depth_upper: p.z + 0.5 * width });
-        }
+        let samples = samples::sample_thread(&fit, length, &regions, &cam, n, &cfg.reliability);
         times.sampling_ms = ms(t);
         Ok(ThreadEstimate {
             spline: fit.spline,
@@ -317,7 +226,7 @@ impl Reconstructor {
         })
     }
 
-    /// Tissue reconstruction (METHOD §2). With a thread estimate, its mask pixels and the
+    /// Tissue reconstruction (docs/method.md §2). With a thread estimate, its mask pixels and the
     /// points within `tissue.thread_radius` of it are removed.
     pub fn reconstruct_tissue(&self, pair: &StereoPair, calib: &Calibration, thread: Option<&ThreadEstimate>) -> Result<TissueEstimate, PerceptionError> {
         let t = Instant::now();
@@ -326,13 +235,6 @@ impl Reconstructor {
         let mut est = tissue::reconstruct(&rect.left, &rect.right, &rect.camera, calib.unit_to_m.unwrap_or(1.0), thread, &self.config.tissue)?;
         est.times.rectify_ms = rect_ms;
         Ok(est)
-    }
-}
-
-impl spline_fit::SplineFit {
-    /// First region index whose parameter is ≥ s.
-    fn region_params_partition(&self, s: f64) -> usize {
-        self.params.partition_point(|&p| p < s)
     }
 }
 
@@ -357,6 +259,7 @@ fn ms(t: Instant) -> f64 {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use nalgebra::Vector3;
     use opencv::core::{self, Point, Scalar};
 
     #[test]

@@ -17,7 +17,7 @@ use reel_geometry::TissueSurface;
 
 use super::calibration::RectifiedCamera;
 use super::error::{CvContext, PerceptionError};
-use super::reconstructor::ThreadEstimate;
+use super::thread_estimate::ThreadEstimate;
 
 /// Parameters of the tissue reconstruction.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -25,7 +25,7 @@ use reel_perception::calibration::Calibration;
 use reel_perception::error::{CvContext, PerceptionError};
 use crate::eval::npy::{NpyError, read_npy};
 use reel_perception::pair::StereoPair;
-use reel_perception::reconstructor::{ReconstructConfig, Reconstructor, StageTimes, ThreadHints};
+use reel_perception::{ReconstructConfig, Reconstructor, StageTimes, ThreadEstimate, ThreadHints};
 
 /// Errors of the dataset evaluation itself (not of one image).
 #[derive(Debug, thiserror::Error)]
@@ -87,7 +87,7 @@ pub struct ImageResult {
     /// whether the curve lies on the thread, not whether it misses some of it).
     pub thread_coverage: Option<f64>,
     /// How far the right image's thread sits above the left one's rows where it runs along
-    /// them (px; [`reel_perception::vertical_offset`]): a check of the rectification.
+    /// them (px; [`reel_perception::stereo::vertical_offset`]): a check of the rectification.
     pub vertical_offset_px: Option<f64>,
     pub reproj_left_mean: Option<f64>,
     pub reproj_left_max: Option<f64>,
@@ -285,7 +285,7 @@ pub const COVERAGE_WARN: f64 = 0.9;
 pub const VERTICAL_OFFSET_WARN_PX: f64 = 0.5;
 
 /// Share of the skeleton of `mask` within [`COVERAGE_PX`] of the curve's left projection.
-pub fn thread_coverage(est: &reel_perception::reconstructor::ThreadEstimate) -> Result<f64, PerceptionError> {
+pub fn thread_coverage(est: &ThreadEstimate) -> Result<f64, PerceptionError> {
     let (skel, _) = reel_perception::ordering::skeletonize(&est.left_mask)?;
     if skel.is_empty() {
         return Ok(0.0);
@@ -429,7 +429,7 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
     res
 }
 
-fn fill_reliability(res: &mut ImageResult, est: &reel_perception::reconstructor::ThreadEstimate) {
+fn fill_reliability(res: &mut ImageResult, est: &ThreadEstimate) {
     let r: Vec<f64> = est.samples.iter().map(|s| s.reliability).collect();
     res.min_reliability = r.iter().copied().reduce(f64::min);
     res.mean_reliability = Some(r.iter().sum::<f64>() / r.len().max(1) as f64);

@@ -1,0 +1,78 @@
+//! What the thread reconstruction (docs/method.md §1) returns: the estimate, its N samples
+//! (step 6) and the time each stage took. Its own file so that the pipeline
+//! (`reconstructor.rs`) and the stages that take a thread estimate (`tissue.rs`, `overlay.rs`)
+//! share it without importing each other.
+
+use nalgebra::Vector3;
+use opencv::core::Mat;
+
+use reel_geometry::spline::BSpline;
+
+use crate::calibration::RectifiedCamera;
+use crate::reliability::Region;
+
+/// One of the N samples of the thread (left rectified camera frame, calibration units).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ThreadSample {
+    pub position: Vector3<f64>,
+    /// Spline parameter (= arc-length fraction, constant speed).
+    pub s: f64,
+    /// Arc length from the needle end.
+    pub arc_length: f64,
+    /// Reliability r_i ∈ (0, 1].
+    pub reliability: f64,
+    /// Depth bounds k̲ ≤ z ≤ k̄: the fitted depth ± half the mean width of the nearby regions.
+    pub depth_lower: f64,
+    pub depth_upper: f64,
+}
+
+/// Wall-clock time of each stage, milliseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct StageTimes {
+    pub rectify_ms: f64,
+    pub segmentation_ms: f64,
+    pub ordering_ms: f64,
+    pub matching_ms: f64,
+    pub regions_ms: f64,
+    pub fit_ms: f64,
+    pub sampling_ms: f64,
+}
+
+impl StageTimes {
+    /// Segmentation → spline with reliability (the thread budget).
+    pub fn thread_total_ms(&self) -> f64 {
+        self.rectify_ms + self.segmentation_ms + self.ordering_ms + self.matching_ms + self.regions_ms + self.fit_ms + self.sampling_ms
+    }
+}
+
+/// What the thread reconstruction returns: what grasp selection (docs/method.md §3) needs.
+#[derive(Debug)]
+pub struct ThreadEstimate {
+    /// B(s), s ∈ [0, 1], s = 0 at the needle end.
+    pub spline: BSpline,
+    /// N samples equally spaced in arc length, needle end first.
+    pub samples: Vec<ThreadSample>,
+    /// Arc length of B.
+    pub length: f64,
+    /// The keypoints with their reliability regions, in order.
+    pub regions: Vec<Region>,
+    /// Keypoint parameters on B.
+    pub region_params: Vec<f64>,
+    /// The rectified camera all positions refer to.
+    pub camera: RectifiedCamera,
+    /// Calibration unit → metres, when known.
+    pub unit_to_m: Option<f64>,
+    /// Left rectified thread mask (CV_8U), used to drop thread pixels from the tissue cloud.
+    pub left_mask: Mat,
+    /// Right rectified thread mask (CV_8U), for pictures of the estimate.
+    pub right_mask: Mat,
+    /// How far the right image's thread sits above the left one's rows where it runs along
+    /// them, at its tops and bottoms (px, positive: higher), a check of the rectification
+    /// ([`crate::stereo::vertical_offset`]); `None` when the thread has no top or bottom.
+    pub vertical_offset_px: Option<f64>,
+    /// The vertical offset the right image was shifted by before matching
+    /// (`stereo.correct_vertical_offset_px`), if it was.
+    pub vertical_offset_corrected_px: Option<f64>,
+    pub fit_status: String,
+    pub times: StageTimes,
+}

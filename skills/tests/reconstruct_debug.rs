@@ -132,7 +132,7 @@ fn diagnose_one_image() {
     let (s1, p1, d1) = worst(&gt, &fitd);
     let (s2, p2, d2) = worst(&est.spline, &gtd);
     println!("worst gt->fit at s {s1:.3} px {:?} z {:.2} d {d1:.3}; fit->gt at s {s2:.3} px {:?} z {:.2} d {d2:.3}", cam.project_left(&p1), p1.z, cam.project_left(&p2), p2.z);
-    let (mean, max) = reel_skills::eval::dataset::curve_error(&est.spline, &gt);
+    let (mean, max) = reel_skills::eval::curve_error::spline_curve_error(&est.spline, &gt);
     println!("curve error mean {mean:.4} max {max:.4}; times {:?}", est.times);
 }
 

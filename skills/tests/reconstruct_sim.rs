@@ -85,7 +85,8 @@ fn diagnose_noisy_easy() {
 fn a_vertical_offset_between_the_views_is_measured_and_corrected() {
     use opencv::core::{BORDER_REPLICATE, Mat, Scalar};
     use opencv::prelude::*;
-    use reel_skills::eval::sim_eval::{polyline_curve_error, visible_centreline};
+    use reel_skills::eval::curve_error::polyline_curve_error;
+    use reel_skills::eval::sim_eval::visible_centreline;
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
     let mut bad = Vec::new();
     for (scene, has_tops) in [("easy-7", false), ("medium-7", true), ("hard-7", true)] {

@@ -1,15 +1,16 @@
-//! Evaluation on the thread-reconstruction dataset layout (Joglekar et al., ICRA 2023; see
-//! shared/datasets/thread-reconstruction/README.md): discovery of every image, ground truth,
-//! the published metrics, and the comparison with the published per-image figures (read from
-//! the dataset's README tables when present).
+//! Evaluation on the thread-reconstruction dataset (Joglekar et al., ICRA 2023; its layout and
+//! metrics: docs/perception.md, Evaluation): discovery of every image, ground truth, the
+//! published metrics, and the comparison with the published per-image figures (read from the
+//! tables of the dataset's own `README.md` when present).
 //!
-//! Metrics, as the README defines them: length = arc length of the fitted curve; curve error =
-//! distance from points sampled along one curve to the closest point of the other, averaged
-//! both ways (mean) and the largest of both ways (max), with 10 samples per unit of
-//! ground-truth length; the ground truth is a clamped cubic B-spline with uniform interior
-//! knots over the .npy control points. Real pairs: reprojection error (pixels) of 200 points
-//! of the fitted curve to the nearest thread pixel (grey ≤ 250) in each image.
-//! Units: the dataset's (Blender units, mm for the real pairs), passed through unchanged.
+//! Metrics, as the published evaluation computes them: length = arc length of the fitted
+//! curve; curve error ([`spline_curve_error`]) = distance from points sampled along one curve
+//! to the closest point of the other, averaged both ways (mean) and the largest of both ways
+//! (max), with 10 samples per unit of ground-truth length; the ground truth is a clamped cubic
+//! B-spline with uniform interior knots over the .npy control points. Real pairs:
+//! reprojection error (pixels) of 200 points of the fitted curve to the nearest thread pixel
+//! (grey ≤ 250) in each image. Units: the dataset's (Blender units, mm for the real pairs),
+//! passed through unchanged.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -19,10 +20,11 @@ use nalgebra::Vector3;
 use opencv::core::Mat;
 use opencv::prelude::*;
 
-use reel_geometry::spline::{BSpline, point_polyline_distance};
+use reel_geometry::spline::BSpline;
 
 use reel_perception::calibration::Calibration;
 use reel_perception::error::{CvContext, PerceptionError};
+use crate::eval::curve_error::spline_curve_error;
 use crate::eval::npy::{NpyError, read_npy};
 use reel_perception::pair::StereoPair;
 use reel_perception::{ReconstructConfig, Reconstructor, StageTimes, ThreadEstimate, ThreadHints};
@@ -51,7 +53,7 @@ impl DatasetItem {
     }
 }
 
-/// Published figures of one image (from the dataset README).
+/// Published figures of one image (from the tables of the dataset's `README.md`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Published {
     pub failed: bool,
@@ -103,7 +105,7 @@ pub struct ImageResult {
     pub picture: Option<String>,
 }
 
-/// Summary over all images, with the acceptance targets of issue 4.
+/// Summary over all images, with the acceptance targets (see [`summarise`]).
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
 pub struct Summary {
     pub simulated_images: usize,
@@ -167,8 +169,8 @@ fn natural_key(p: &Path) -> Vec<(String, u64)> {
 }
 
 /// Every image of the layout. Simulated images use a calibration in their own folder when
-/// there is one, else (README) `blend_calibration_new.yaml` for `.png` groups and
-/// `blend_calibration.yaml` for `.jpg` groups.
+/// there is one, else (as the dataset lays them out) `blend_calibration_new.yaml` for `.png`
+/// groups and `blend_calibration.yaml` for `.jpg` groups.
 pub fn discover(dir: &Path) -> Result<Vec<DatasetItem>, DatasetError> {
     if !dir.is_dir() {
         return Err(DatasetError::Layout { path: dir.to_path_buf(), reason: "not a directory".into() });
@@ -220,7 +222,8 @@ fn num(s: &str) -> Option<f64> {
     s.trim().trim_start_matches('+').parse().ok()
 }
 
-/// Published per-image figures from the README's two tables, by image name.
+/// Published per-image figures from the two tables of the dataset's `README.md`, by image
+/// name.
 pub fn published_figures(readme: &Path) -> BTreeMap<String, Published> {
     let mut out = BTreeMap::new();
     let Ok(text) = std::fs::read_to_string(readme) else { return out };
@@ -256,22 +259,6 @@ pub fn published_figures(readme: &Path) -> BTreeMap<String, Published> {
         }
     }
     out
-}
-
-/// Mean and max curve error between two splines, as the published evaluation computes it
-/// (ucsdarclab/thread-reconstruction, branch `legacy`, `src/fit_eval.py`, `curve_error`):
-/// n = ⌊10 × ground-truth length⌋ points at uniform *parameter* steps over each curve's knot
-/// range (both ends included), each to the closest point of the other curve (searched over the
-/// whole other curve); mean = the average of the two directions' means, max = the larger max.
-pub fn curve_error(fit: &BSpline, truth: &BSpline) -> (f64, f64) {
-    let n = ((10.0 * truth.length()).floor() as usize).max(2);
-    let dense = |s: &BSpline| -> Vec<Vector3<f64>> { s.sample_constant_speed(4000).into_iter().map(|x| x.1).collect() };
-    let (df, dt) = (dense(fit), dense(truth));
-    let a: Vec<f64> = fit.sample_uniform_param(n).iter().map(|(_, p)| point_polyline_distance(p, &dt)).collect();
-    let b: Vec<f64> = truth.sample_uniform_param(n).iter().map(|(_, p)| point_polyline_distance(p, &df)).collect();
-    let mean = 0.5 * (a.iter().sum::<f64>() / a.len() as f64 + b.iter().sum::<f64>() / b.len() as f64);
-    let max = a.iter().chain(&b).copied().fold(0.0, f64::max);
-    (mean, max)
 }
 
 /// A ground truth farther than this from the imaged thread is reported (pixels).
@@ -371,7 +358,7 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 }
                 let est = est.map_err(|e| e.to_string())?;
                 res.times = est.times;
-                let (mean, max) = curve_error(&est.spline, &gt);
+                let (mean, max) = spline_curve_error(&est.spline, &gt);
                 res.length = Some(est.length);
                 res.true_length = Some(gt.length());
                 res.length_error = Some(est.length - gt.length());
@@ -532,16 +519,6 @@ pub fn evaluate_dataset(dir: &Path, config: &ReconstructConfig, pictures: Option
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn curve_error_of_offset_curves() {
-        let a = BSpline::clamped_cubic((0..5).map(|i| Vector3::new(i as f64, 0.0, 10.0)).collect()).unwrap();
-        let b = BSpline::clamped_cubic((0..5).map(|i| Vector3::new(i as f64, 0.1, 10.0)).collect()).unwrap();
-        let (mean, max) = curve_error(&a, &b);
-        assert!((mean - 0.1).abs() < 1e-6 && (max - 0.1).abs() < 1e-6, "{mean} {max}");
-        let (m0, x0) = curve_error(&a, &a);
-        assert!(m0 < 1e-9 && x0 < 1e-9);
-    }
 
     #[test]
     fn summary_targets() {

@@ -1,6 +1,6 @@
 //! A small, robust reader of NumPy `.npy` files (format versions 1–3; little/big-endian
 //! f8, f4, i8, i4; C or Fortran order), for the dataset's ground-truth control points.
-//! No equation of the paper: input plumbing for the evaluation (dataset README).
+//! No equation of the paper: input plumbing for the evaluation (docs/perception.md, Evaluation).
 
 use std::path::{Path, PathBuf};
 

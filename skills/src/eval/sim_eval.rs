@@ -4,21 +4,22 @@
 //! Each scene is built and settled once with its seed (the same seed gives the same thread);
 //! each case sets the camera's `noise_std` / `blur_px` on a copy of that world (the
 //! simulator's own image degradation, seeded per frame), renders one stereo pair and
-//! reconstructs the thread. The error is the dataset README's curve
-//! error between the reconstruction's samples and the *visible* part of the true centreline
+//! reconstructs the thread. The error is the curve error ([`polyline_curve_error`]) between
+//! the polyline of the reconstruction's samples and the *visible* part of the true centreline
 //! (segments that own a pixel in both images; a thread that leaves the view or hides under an
-//! instrument cannot be reconstructed there): the mean of the two directions' mean point-to-curve
-//! distances, and the larger of their maxima, in millimetres.
+//! instrument cannot be reconstructed there): the mean of the two directions' mean
+//! point-to-curve distances, and the larger of their maxima, in millimetres.
 
 use std::time::Instant;
 
 use nalgebra::Vector3;
 
 use reel_perception::{Reconstructor, ThreadHints};
-use reel_geometry::spline::point_polyline_distance;
 use reel_sim::SimRobot;
 use reel_sim::ground_truth::GroundTruth;
 use reel_sim::world::World;
+
+use crate::eval::curve_error::polyline_curve_error;
 
 /// One evaluated render. Field names are stable (scripts read the JSON).
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
@@ -46,14 +47,6 @@ pub fn visible_centreline(truth: &GroundTruth) -> Vec<Vector3<f64>> {
     let c = &truth.centerline_camera_m;
     let seen = |k: usize| truth.visible_left.get(k).copied().unwrap_or(false) && truth.visible_right.get(k).copied().unwrap_or(false);
     (0..c.len()).filter(|&i| (i > 0 && seen(i - 1)) || seen(i)).map(|i| Vector3::new(c[i][0], c[i][1], c[i][2])).collect()
-}
-
-/// Curve error between two polylines: (mean of both directions' means, max of both maxima).
-pub fn polyline_curve_error(fit: &[Vector3<f64>], truth: &[Vector3<f64>]) -> (f64, f64) {
-    let a: Vec<f64> = fit.iter().map(|p| point_polyline_distance(p, truth)).collect();
-    let b: Vec<f64> = truth.iter().map(|p| point_polyline_distance(p, fit)).collect();
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    (0.5 * (mean(&a) + mean(&b)), a.iter().chain(&b).copied().fold(0.0, f64::max))
 }
 
 /// Render a settled world ([`SimRobot::settled_world`] of the scene and `seed`) with the given
@@ -95,17 +88,4 @@ pub fn evaluate_case(rec: &Reconstructor, settled: &World, name: &str, seed: u64
         Err(e) => res.failure = Some(e),
     }
     res
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn curve_error_of_parallel_polylines_is_their_offset() {
-        let a: Vec<Vector3<f64>> = (0..=10).map(|i| Vector3::new(i as f64, 0.0, 1.0)).collect();
-        let b: Vec<Vector3<f64>> = (0..=10).map(|i| Vector3::new(i as f64, 0.003, 1.0)).collect();
-        let (mean, max) = polyline_curve_error(&a, &b);
-        assert!((mean - 0.003).abs() < 1e-12 && (max - 0.003).abs() < 1e-12, "{mean} {max}");
-    }
 }

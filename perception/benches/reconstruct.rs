@@ -1,4 +1,4 @@
-//! Criterion bench of the reconstruction (issue 4, item 8): thread reconstruction
+//! Criterion bench of the reconstruction (docs/perception.md, Bench): thread reconstruction
 //! (segmentation → spline with reliability) per 640×480 pair and tissue reconstruction, on
 //! one core (OpenCV limited to one thread). Uses the shared dataset when present
 //! ($REEL_DATASET or ../shared/datasets/thread-reconstruction), otherwise synthetic pairs.

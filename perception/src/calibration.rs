@@ -2,7 +2,7 @@
 //! the thread-reconstruction dataset) and ROS `camera_info` YAML (one file per camera), and
 //! rectification of pairs that are not rectified yet (OpenCV `stereoRectify` + `remap`).
 //!
-//! The rectified pinhole model is the one the spline fit linearises (METHOD §1.5):
+//! The rectified pinhole model is the one the spline fit linearises (docs/method.md §1, step 5):
 //! [u·z, v·z, z]ᵀ = K·B(s) with K = [[f, 0, cx], [0, f, cy], [0, 0, 1]], and depth from
 //! disparity z = f·b / (d − (cx_L − cx_R)). Units of T set the units of every 3D result.
 
@@ -194,7 +194,7 @@ impl Calibration {
 
     /// Read a pair of ROS `camera_info` YAML files (as written by camera_calibration /
     /// camera_info_manager). The baseline comes from the right projection matrix:
-    /// P_R[0][3] = −f·b. ROS stereo calibrations are in metres.
+    /// `P_R[0][3]` = −f·b. ROS stereo calibrations are in metres.
     pub fn from_ros_camera_info(left: impl AsRef<Path>, right: impl AsRef<Path>) -> Result<Self, CalibrationError> {
         let l = RosCameraInfo::read(left.as_ref())?;
         let r = RosCameraInfo::read(right.as_ref())?;

@@ -1,5 +1,5 @@
 //! Typed errors of the perception room: every error names the file, the field or the stage
-//! it comes from. No equation of the paper; this is the failure vocabulary of METHOD §1–2
+//! it comes from. No equation of the paper; this is the failure vocabulary of docs/method.md §1–2
 //! (e.g. "no thread found" is what a behaviour tree recovers from by re-imaging).
 
 use std::path::PathBuf;

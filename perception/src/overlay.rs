@@ -1,10 +1,10 @@
 //! Pictures of a reconstruction, for people to look at (no equation of the paper; it shows
-//! METHOD §1's outputs where they came from).
+//! the outputs of docs/method.md §1 where they came from).
 //!
 //! One picture is the rectified pair side by side, left | right:
 //! - the thread mask tinted blue in each view, so a segmentation miss is visible;
 //! - in the left view, dark dots on the keypoints whose depth was interpolated, not measured
-//!   (§1.4);
+//!   (step 4);
 //! - the fitted curve in both views, coloured by the reliability r_i of the nearest sample
 //!   (red 0 → green 1). In the left view it lies on the thread by construction; in the right
 //!   view it is the left curve *reprojected at its estimated depth*, so a depth error shows

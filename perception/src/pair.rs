@@ -1,6 +1,6 @@
 //! Stereo image pairs: from two files, from one side-by-side file (the simulated dataset),
 //! from in-memory RGB8 buffers (the simulated dVRK renderer) or from OpenCV matrices.
-//! Input of METHOD §1.1 and §2; images are stored as 8-bit BGR (OpenCV's order).
+//! Input of docs/method.md §1 (step 1) and §2; images are stored as 8-bit BGR (OpenCV's order).
 
 use std::path::Path;
 

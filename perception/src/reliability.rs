@@ -1,4 +1,5 @@
-//! Reliability regions of keypoints (METHOD §1.4) and the reliability of samples (§1.6).
+//! Reliability regions of keypoints (docs/method.md §1, step 4) and the reliability of a
+//! sample (step 6; the samples themselves: `samples.rs`).
 //!
 //! Each keypoint k_i gets a region: pixel bounds ±ε_px around its left-image position and
 //! depth bounds k̲_i = k_{i,z} − ε_z, k̄_i = k_{i,z} + ε_z with the paper's

@@ -1,4 +1,4 @@
-//! Thread segmentation behind a trait (METHOD §1.1: masks M_L, M_R).
+//! Thread segmentation behind a trait (docs/method.md §1, step 1: masks M_L, M_R).
 //!
 //! The default [`ThresholdSegmenter`] is classical: a contrast map (black-hat = morphological
 //! closing − image, for a dark thread on a light background; or a hue/saturation distance for

@@ -1,5 +1,5 @@
-//! Cubic B-spline fit of the thread by iterated QP (METHOD §1.5, the seed paper's spline
-//! optimisation; solved with clarabel instead of OSQP).
+//! Cubic B-spline fit of the thread by iterated QP (docs/method.md §1, step 5: the paper's
+//! spline optimisation; solved with clarabel instead of OSQP).
 //!
 //! Unknowns: the control points c_j ∈ ℝ³ of a clamped cubic B(s) = Σ N_j(s) c_j, s ∈ [0, 1].
 //! Objective: the minimum-variation energy λ·∫|B'''(s)|² ds (B''' is constant on each knot

@@ -1,4 +1,4 @@
-//! Tissue reconstruction (METHOD §2, the seed paper's tissue point cloud Q and normal n):
+//! Tissue reconstruction (docs/method.md §2: the paper's tissue point cloud Q and normal n):
 //! SGBM disparity on the rectified pair (optionally at reduced resolution) → point cloud;
 //! pixels on the (dilated) thread mask are dropped, then points within radius r of the
 //! thread samples (kiddo nearest neighbour); the cloud is downsampled on a regular pixel grid;

@@ -1,5 +1,5 @@
-//! The thread reconstruction on the shared dataset subset, with the acceptance targets of
-//! issue 4: no failures; mean curve error ≤ 0.5 × the published mean; on no image a max curve
+//! The thread reconstruction on the shared dataset subset, with the acceptance targets
+//! (docs/perception.md, Results): no failures; mean curve error ≤ 0.5 × the published mean; on no image a max curve
 //! error or |length error| worse than published; reprojection error ≤ published on the real
 //! pairs. The dataset is found at $REEL_DATASET or CARGO_MANIFEST_DIR/../../shared/datasets/
 //! thread-reconstruction; the test skips (saying why) only when that is absent.
@@ -35,10 +35,10 @@ fn report(pictures: Option<&std::path::Path>) -> Option<reel_skills::eval::datas
     }
 }
 
-/// The acceptance targets of issue 4, exactly. Not all are met yet (see docs/perception.md);
+/// The acceptance targets, exactly. Not all are met yet (see docs/perception.md, Results);
 /// run with `cargo test -p reel-skills --test reconstruct_dataset -- --ignored`.
 #[test]
-#[ignore = "issue 4 targets not all met yet: see docs/perception.md"]
+#[ignore = "the published targets are not all met yet: see docs/perception.md"]
 fn dataset_meets_published_targets() {
     let Some(report) = report(None) else { return };
     for r in &report.images {

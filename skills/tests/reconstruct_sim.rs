@@ -1,7 +1,8 @@
-//! Thread reconstruction on the simulated dVRK's renders (issue 4, item 7): the scenes in
-//! scenes/, rendered with increasing camera noise (the simulator's own), reconstructed with
-//! config/reconstruct-sim.yaml and compared with the visible true centreline
-//! (`perception::sim_eval`; `reel eval reconstruct-sim` prints the same table).
+//! Thread reconstruction on the simulated dVRK's renders (docs/perception.md, Simulated dVRK
+//! renders): the scenes in scenes/, rendered with increasing camera noise (the simulator's
+//! own), reconstructed with config/reconstruct-sim.yaml and compared with the visible true
+//! centreline (`reel_skills::eval::sim_eval`; `reel eval reconstruct-sim` prints the same
+//! table).
 
 use reel_skills::eval::sim_eval::evaluate_case;
 use reel_perception::{ReconstructConfig, Reconstructor, StereoPair, ThreadHints};

@@ -57,7 +57,7 @@ fn profile_residual(prof: &ColumnProfiles, u: f64, v: f64, d: f64) -> Option<(f6
     Some((vr - v, -slope))
 }
 
-/// Solve A x = r for a symmetric tridiagonal A (diagonal `diag`, off-diagonal `off`, off[j]
+/// Solve A x = r for a symmetric tridiagonal A (diagonal `diag`, off-diagonal `off`, `off[j]`
 /// coupling j and j+1). A must be positive definite.
 fn thomas(diag: &[f64], off: &[f64], rhs: &[f64]) -> Vec<f64> {
     let n = diag.len();

@@ -1,7 +1,8 @@
-//! Thread reconstruction on the simulated dVRK's renders (issue 4, item 7): the scenes in
-//! scenes/, rendered with increasing camera noise (the simulator's own), reconstructed with
-//! config/reconstruct-sim.yaml and compared with the visible true centreline
-//! (`perception::sim_eval`; `reel eval reconstruct-sim` prints the same table).
+//! Thread reconstruction on the simulated dVRK's renders (docs/perception.md, Simulated dVRK
+//! renders): the scenes in scenes/, rendered with increasing camera noise (the simulator's
+//! own), reconstructed with config/reconstruct-sim.yaml and compared with the visible true
+//! centreline (`reel_skills::eval::sim_eval`; `reel eval reconstruct-sim` prints the same
+//! table).
 
 use reel_skills::eval::sim_eval::evaluate_case;
 use reel_perception::{ReconstructConfig, Reconstructor, StereoPair, ThreadHints};
@@ -85,7 +86,8 @@ fn diagnose_noisy_easy() {
 fn a_vertical_offset_between_the_views_is_measured_and_corrected() {
     use opencv::core::{BORDER_REPLICATE, Mat, Scalar};
     use opencv::prelude::*;
-    use reel_skills::eval::sim_eval::{polyline_curve_error, visible_centreline};
+    use reel_skills::eval::curve_error::polyline_curve_error;
+    use reel_skills::eval::sim_eval::visible_centreline;
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
     let mut bad = Vec::new();
     for (scene, has_tops) in [("easy-7", false), ("medium-7", true), ("hard-7", true)] {

@@ -97,7 +97,9 @@ pub(crate) fn halt(tree: &mut TreeCore, id: usize) {
 /// idle, or the first step of a halt).
 pub(crate) fn reset(tree: &mut TreeCore, id: usize) {
     match &mut tree.nodes[id].kind {
-        Kind::Sequence(s) | Kind::SequenceWithMemory(s) | Kind::Fallback(s) => s.reset(),
+        Kind::Sequence(s) | Kind::Fallback(s) => s.reset(),
+        // sequence_with_memory keeps its position across halts (BehaviorTree.CPP v4 too); it
+        // starts again from the first child only after it succeeded.
         Kind::Parallel(s) => s.reset(),
         Kind::IfThenElse(s) => s.reset(),
         Kind::Recovery(s) => s.reset(),

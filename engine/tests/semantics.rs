@@ -25,6 +25,13 @@ fn cases() -> Vec<Case> {
         Case { name: "sequence all succeed", tree: "sequence: [{act: {id: a}}, {act: {id: b}}]", status: S, events: &["a:start", "a:success", "b:start", "b:success"], elapsed_ms: Some(20) },
         Case { name: "sequence stops at failure", tree: "sequence: [{act: {id: a, result: failure}}, {act: {id: b}}]", status: F, events: &["a:start", "a:failure"], elapsed_ms: None },
         Case { name: "sequence_with_memory", tree: "sequence_with_memory: [{act: {id: a}}, {act: {id: b}}]", status: S, events: &["a:start", "a:success", "b:start", "b:success"], elapsed_ms: None },
+        Case {
+            name: "sequence_with_memory resumes at the failed child under retry",
+            tree: "retry: {max_attempts: 2, attempt: \"{attempt}\", child: {sequence_with_memory: [{act: {id: a}}, {fallback: [{check: {key: \"{attempt}\", value: 2}}, {act: {id: b, result: failure}}]}]}}",
+            status: S,
+            events: &["a:start", "a:success", "b:start", "b:failure"],
+            elapsed_ms: None,
+        },
         Case { name: "fallback first success wins", tree: "fallback: [{act: {id: a, result: failure}}, {act: {id: b}}, {act: {id: c}}]", status: S, events: &["a:start", "a:failure", "b:start", "b:success"], elapsed_ms: Some(20) },
         Case { name: "fallback all fail", tree: "fallback: [always_failure, {act: {id: b, result: failure}}]", status: F, events: &["b:start", "b:failure"], elapsed_ms: None },
         Case { name: "reactive_fallback", tree: "reactive_fallback: [always_failure, {act: {id: b}}]", status: S, events: &["b:start", "b:success"], elapsed_ms: None },

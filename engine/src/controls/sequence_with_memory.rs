@@ -4,11 +4,9 @@
 //! fails the node fails, and its next execution starts at that child, not re-running the ones
 //! that had succeeded. Its state and loop are `sequence`'s.
 //!
-//! Difference from BehaviorTree.CPP v4 `SequenceWithMemory`: any halt clears the position
-//! here (it is the usual halt: state cleared, children halted), also the one a parent gives a
-//! finished child before running it again (`retry`, `repeat`, a finishing `sequence` do). So
-//! the failed child is resumed only when the parent ticks the node again without halting it;
-//! BehaviorTree.CPP keeps the position across halts.
+//! The position survives halts — also the halt a parent gives a finished child before running
+//! it again (`retry`, `repeat`, a finishing `sequence`) — and is cleared only when the node
+//! succeeds, as in BehaviorTree.CPP v4 `SequenceWithMemory`.
 
 use crate::controls::sequence::{self, State};
 use crate::graph;

@@ -34,7 +34,7 @@ fn physics(c: &mut Criterion) {
     g.bench_function("resting_sleeping_0.1s", |b| b.iter(|| black_box(&mut w).run_for(0.1)));
     // Thread grasped and dragged back and forth over the tissue.
     let mut w = hard_world();
-    let p = w.rope.centerline()[60];
+    let p = w.thread.centerline()[60];
     w.arms[0].config.reach_m = 10.0;
     w.arms[0].setpoint = downward_gripper(p);
     w.arms[0].tip = w.arms[0].setpoint;

@@ -1,16 +1,14 @@
 //! A simulated PSM tool tip with its jaw: speed-limited Cartesian motion with the dVRK's
 //! busy → idle behaviour (no joint model), reach limits like the real arm (an unreachable
-//! goal leaves the arm busy at its limit), and the jaw state (angle, what it holds).
-//!
-//! Jaw geometry in the gripper frame (see `geometry::frames`): tips at the origin, the pivot
-//! `length_m` behind along −y, the blades opening symmetrically about the x = 0 plane by the
-//! jaw angle, `depth_m` wide along z.
+//! goal leaves the arm busy at its limit), and the jaw's angle, which stops where it clamps
+//! something. The tool's shape at its pose is [`crate::tool::ToolShape`].
 
-use nalgebra::{Point3, Rotation3, Vector3};
+use nalgebra::{Rotation3, Vector3};
 
 use reel_geometry::frames::{Pose, interpolate, pose_from, rotation_distance, translation_distance};
 use reel_robot::interface::{ArmId, ArmState, OperatingState};
 use crate::scene::{ArmConfig, JawConfig};
+use crate::tool::{InstrumentShape, ToolShape};
 
 /// A straight-line move in progress (translation lerp, rotation slerp).
 #[derive(Debug, Clone)]
@@ -38,12 +36,13 @@ pub struct SimArm {
     pub state: OperatingState,
     pub jaw_rad: f64,
     pub jaw_target_rad: f64,
-    /// Jaw angle when the current close started (defines the swept capture volume).
-    pub closing_from_rad: Option<f64>,
-    /// Held thread particles and their positions in the gripper frame.
-    pub captured: Vec<(usize, Vector3<f64>)>,
-    /// Angle the jaw stops at while holding thread.
+    /// A close is in progress (commanded below the current angle, not finished yet).
+    pub closing: bool,
+    /// Tissue was found between the blades during the current close (reported once).
+    pub pinched: bool,
+    /// Angle the jaw stops at while it clamps thread or the needle.
     pub stop_rad: Option<f64>,
+    pub instrument: InstrumentShape,
     /// Simulated time of a pending slip.
     pub slip_at_s: Option<f64>,
     /// Incremented on every motion command (lets a waiting future see it was superseded).
@@ -77,9 +76,10 @@ impl SimArm {
             state: OperatingState { state: ArmState::Enabled, is_homed: true, is_busy: false },
             jaw_rad: jaw,
             jaw_target_rad: jaw,
-            closing_from_rad: None,
-            captured: Vec::new(),
+            closing: false,
+            pinched: false,
             stop_rad: None,
+            instrument: InstrumentShape::default(),
             slip_at_s: None,
             command_seq: 0,
             at_limit: false,
@@ -117,10 +117,9 @@ impl SimArm {
 
     /// Starts a jaw motion.
     pub fn start_jaw(&mut self, angle_rad: f64) {
-        if angle_rad < self.jaw_rad {
-            self.closing_from_rad = Some(self.jaw_rad.max(self.closing_from_rad.unwrap_or(f64::MIN)));
-        } else {
-            self.closing_from_rad = None;
+        self.closing = angle_rad < self.jaw_rad;
+        if self.closing {
+            self.pinched = false;
         }
         self.jaw_target_rad = angle_rad;
         self.command_seq += 1;
@@ -184,47 +183,9 @@ impl SimArm {
         self.update_busy();
     }
 
-    /// The angle at which the jaw tips touch something `half_width_m` thick at the tips.
-    pub fn contact_angle(&self, half_width_m: f64) -> f64 {
-        2.0 * (half_width_m / self.jaw_config.length_m).clamp(0.0, 1.0).asin()
-    }
-
-    /// Whether a point in the gripper frame lies inside the volume between the blades when
-    /// they are `opening_rad` apart, inflated by `margin_m`.
-    pub fn in_jaw_volume(&self, local: &Vector3<f64>, opening_rad: f64, margin_m: f64) -> bool {
-        let l = self.jaw_config.length_m;
-        let r = local.y + l; // distance from the pivot along the jaw
-        if r < -margin_m || r > l + margin_m {
-            return false;
-        }
-        let half_gap = r.clamp(0.0, l) * (opening_rad.max(0.0) / 2.0).tan();
-        local.x.abs() <= half_gap + margin_m && local.z.abs() <= self.jaw_config.depth_m / 2.0 + margin_m
-    }
-
-    /// Sample points of the jaw volume at `opening_rad` (gripper frame), for pinch tests.
-    pub fn jaw_volume_samples(&self, opening_rad: f64) -> Vec<Vector3<f64>> {
-        let l = self.jaw_config.length_m;
-        let mut out = Vec::new();
-        for i in 0..=6 {
-            let r = l * i as f64 / 6.0;
-            let half = r * (opening_rad.max(0.0) / 2.0).tan();
-            for j in -2..=2 {
-                for k in -1..=1 {
-                    out.push(Vector3::new(half * j as f64 / 2.0, r - l, self.jaw_config.depth_m / 2.0 * k as f64));
-                }
-            }
-        }
-        out
-    }
-
-    /// World points of the two blades (pivot, tip) for rendering.
-    pub fn blade_segments(&self) -> [(Point3<f64>, Point3<f64>); 2] {
-        let l = self.jaw_config.length_m;
-        let half = self.jaw_rad.max(0.0) / 2.0;
-        let pivot = self.tip * Point3::new(0.0, -l, 0.0);
-        let t1 = self.tip * Point3::new(l * half.sin(), -l + l * half.cos(), 0.0);
-        let t2 = self.tip * Point3::new(-l * half.sin(), -l + l * half.cos(), 0.0);
-        [(pivot, t1), (pivot, t2)]
+    /// The tool's shape at its current pose and jaw angle.
+    pub fn shape(&self) -> ToolShape {
+        ToolShape::new(self.tip, self.jaw_rad, &self.jaw_config, &self.instrument)
     }
 }
 
@@ -262,16 +223,5 @@ mod tests {
         }
         assert!(a.state.is_busy && a.at_limit);
         assert!((a.tip.translation.vector - a.world_t_base.translation.vector).norm() <= a.config.reach_m + 1e-9);
-    }
-
-    #[test]
-    fn jaw_volume_is_a_wedge() {
-        let a = arm();
-        let open = 0.8;
-        assert!(a.in_jaw_volume(&Vector3::new(0.0, -0.001, 0.0), open, 0.0));
-        assert!(a.in_jaw_volume(&Vector3::new(0.003, -0.0005, 0.0), open, 0.0));
-        assert!(!a.in_jaw_volume(&Vector3::new(0.003, -0.008, 0.0), open, 0.0), "narrow near the pivot");
-        assert!(!a.in_jaw_volume(&Vector3::new(0.0, 0.002, 0.0), open, 0.0), "beyond the tips");
-        assert!(!a.in_jaw_volume(&Vector3::new(0.0, -0.001, 0.003), open, 0.0), "beside the blades");
     }
 }

@@ -11,8 +11,15 @@
 //! while staying in view (curvature random walk, steered away from the image border; loops
 //! are deliberate curls), then leaves the view and lies off-camera for the rest of its 45 cm.
 //! Where the path crosses itself the later strand is lifted over the earlier one
-//! ([`lift_crossings`]) so the physics starts without interpenetration; loading a scene then
-//! lets it settle. Deterministic per seed.
+//! ([`lift_crossings`]) so the physics starts without interpenetration; Medium, Hard and
+//! Occlusion threads also arch off the tissue in one or two places (a suture keeps the coils of
+//! its packet: the thread's memory holds the arches up), Easy threads drape over a phantom.
+//! Loading a scene then lets it settle. Deterministic per seed.
+//!
+//! | setup | elevation of the highest point |
+//! |---|---|
+//! | Easy | ≥ 10 mm (the phantom's top) |
+//! | Medium, Hard, Occlusion | < 10 mm (arches of 1.5–8 mm, crossings, small phantoms) |
 
 use std::fmt;
 use std::str::FromStr;
@@ -94,7 +101,7 @@ impl View {
         let w_t_c = look_at_camera(Point3::from(c.eye_m), Point3::from(c.target_m), Vector3::y()).unwrap_or_else(nalgebra::Isometry3::identity);
         View {
             cam_t_world: w_t_c.inverse(),
-            cal: StereoCalibration { width_px: c.width_px, height_px: c.height_px, fx_px: c.focal_px, fy_px: c.focal_px, cx_px: (c.width_px as f64 - 1.0) / 2.0, cy_px: (c.height_px as f64 - 1.0) / 2.0, baseline_m: c.baseline_m },
+            cal: c.calibration(),
         }
     }
     /// Distance (px) inside the left image border, negative outside.
@@ -166,6 +173,32 @@ pub fn lift_crossings(xy: &[Vector2<f64>], base_z: &[f64], radius_m: f64) -> Vec
     out
 }
 
+/// Smooths a height profile (sampled every `ds` along the path) so that it has no corners —
+/// the thread keeps its initial shape as its rest shape, and a drape over a phantom or a lift
+/// over a strand must be a smooth bend, as a real suture's — while staying at or above
+/// `floor` (where the thread rests on something): repeated Gaussian smoothing (σ = 2 mm) and
+/// clamping.
+pub fn smooth_above(z: &[f64], floor: &[f64], ds: f64) -> Vec<f64> {
+    let sigma = 0.002 / ds;
+    let half = (3.0 * sigma).ceil() as isize;
+    let w: Vec<f64> = (-half..=half).map(|k| (-(k as f64).powi(2) / (2.0 * sigma * sigma)).exp()).collect();
+    let n = z.len() as isize;
+    let mut out = z.to_vec();
+    for _ in 0..6 {
+        let prev = out.clone();
+        for i in 0..n {
+            let (mut acc, mut sum) = (0.0, 0.0);
+            for (k, wk) in (-half..=half).zip(&w) {
+                let j = (i + k).clamp(0, n - 1) as usize;
+                acc += prev[j] * wk;
+                sum += wk;
+            }
+            out[i as usize] = (acc / sum).max(floor[i as usize]);
+        }
+    }
+    out
+}
+
 /// Horizontal self-crossings of a polyline (pairs of points farther than 6 mm along the path
 /// but closer than `d` horizontally), counted once per crossing region.
 pub fn count_crossings(xy: &[Vector2<f64>], d: f64) -> usize {
@@ -217,7 +250,7 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
         .collect();
     let hf = HeightField::from_config(&scene.tissue);
     let view = View::new(&scene);
-    let r = scene.thread.radius_m;
+    let r = scene.thread.radius_m();
     let ds = 0.0005;
 
     let on = |p: &Vector2<f64>| Vector3::new(p.x, p.y, hf.height(p.x, p.y));
@@ -365,7 +398,9 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
     let dir0 = (xy[1] - xy[0]).normalize();
     let left = Vector2::new(-dir0.y, dir0.x);
     scene.needle.curls_left = rng.random_bool(0.5);
-    let nc = xy[0] + left * rad_n * if scene.needle.curls_left { 1.0 } else { -1.0 };
+    // The arc leaves the swage backwards (against the thread) and curls to its own left, so
+    // its centre lies to the right of the thread's direction when `curls_left`.
+    let nc = xy[0] - left * rad_n * if scene.needle.curls_left { 1.0 } else { -1.0 };
     if xy.iter().skip(30).any(|p| ((p - nc).norm() - rad_n).abs() < 0.002 || (p - nc).norm() < rad_n) {
         return None;
     }
@@ -445,7 +480,33 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
             z
         })
         .collect();
-    let z = lift_crossings(&xy, &base, r);
+    // Arches: a suture is not glued to the tissue — its memory of the packet's coils lifts
+    // stretches of it off the surface. Medium, Hard and Occlusion threads arch 1.5–8 mm high over
+    // 12–25 mm (their highest point stays under 10 mm); Easy threads are lifted by the phantom.
+    let mut base = base;
+    if setup != Setup::Easy {
+        let arches = rng.random_range(1..=2);
+        for _ in 0..arches {
+            let span = rng.random_range(0.012..0.025);
+            let height = rng.random_range(0.0015..0.008);
+            let s0 = l_vis * rng.random_range(0.15..0.8) - span / 2.0;
+            for (k, z) in base.iter_mut().enumerate() {
+                let sk = k as f64 * ds;
+                if sk > s0 && sk < s0 + span {
+                    *z += height * (std::f64::consts::PI * (sk - s0) / span).sin().powi(2);
+                }
+            }
+        }
+    }
+    // Convex parts (a drape's top, a lift over a strand) stay, concave corners fill in.
+    let lifted = lift_crossings(&xy, &base, r);
+    let z = smooth_above(&lifted, &lifted, ds);
+    let highest = xy.iter().zip(&z).take(n_vis).map(|(p, z)| z - r - hf.height(p.x, p.y)).fold(0.0, f64::max);
+    match setup {
+        Setup::Easy if highest < 0.010 => return None,
+        Setup::Medium | Setup::Hard | Setup::Occlusion if highest >= 0.0098 => return None,
+        _ => {}
+    }
     // Keep 1 mm resolution in the file (the loader resamples to the segment length).
     let step = 2;
     let mut path: Vec<[f64; 3]> = xy.iter().zip(&z).step_by(step).map(|(p, z)| [round6(p.x), round6(p.y), round6(*z + 0.000001)]).collect();

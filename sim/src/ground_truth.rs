@@ -34,9 +34,12 @@ pub struct NeedleTruth {
     pub swage_camera_m: [f64; 3],
     pub tip_camera_m: [f64; 3],
     pub radius_m: f64,
-    /// Displacement accumulated while touching the tissue since the scene was loaded (m).
+    /// Tangential slip of the needle over the tissue since the scene was loaded (m): its
+    /// points in contact, averaged over them each step, summed over time.
     pub drag_m: f64,
     pub touching_tissue: bool,
+    /// The arm whose jaw holds the needle, if any.
+    pub held_by: Option<String>,
 }
 
 /// One arm's ground truth.
@@ -100,14 +103,15 @@ impl GroundTruth {
     pub fn of(world: &World, views: Option<(&View, &View)>) -> GroundTruth {
         let c_t_w = world.world_t_camera.inverse();
         let to_c = |p: &Vector3<f64>| arr((c_t_w * Point3::from(*p)).coords);
-        let rope = &world.rope;
-        let nseg = rope.segment_count();
+        let thread = &world.thread;
+        let x = thread.centerline();
+        let nseg = thread.segment_count();
         let (visible_left, visible_right) = match views {
             Some((l, r)) => (visible_segments(l, nseg), visible_segments(r, nseg)),
             None => (vec![false; nseg], vec![false; nseg]),
         };
-        let visible_length_left_m = (0..nseg).filter(|&k| visible_left[k]).map(|k| (rope.x[k + 1] - rope.x[k]).norm()).sum();
-        let n = &rope.needle;
+        let visible_length_left_m = (0..nseg).filter(|&k| visible_left[k]).map(|k| (x[k + 1] - x[k]).norm()).sum();
+        let n = &world.needle;
         let needle_pose = c_t_w * n.pose;
         let target = world.scene.camera.target_m;
         let (_, nrm) = world.env.tissue.height_normal(target[0], target[1]);
@@ -116,32 +120,34 @@ impl GroundTruth {
             time_s: world.time_s,
             calibration: world.calibration,
             camera_t_world: (&c_t_w).into(),
-            thread_radius_m: rope.thread_radius,
-            thread_length_m: rope.thread_length(),
-            thread_rest_length_m: rope.rest_length(),
-            centerline_camera_m: rope.centerline().iter().map(to_c).collect(),
-            centerline_world_m: rope.centerline().iter().map(|p| arr(*p)).collect(),
+            thread_radius_m: thread.radius_m,
+            thread_length_m: thread.length(),
+            thread_rest_length_m: thread.rest_length(),
+            centerline_camera_m: x.iter().map(to_c).collect(),
+            centerline_world_m: x.iter().map(|p| arr(*p)).collect(),
             visible_left,
             visible_right,
             visible_length_left_m,
-            max_elevation_m: rope.centerline().iter().map(|p| p.z - world.env.tissue.height(p.x, p.y)).fold(f64::NEG_INFINITY, f64::max),
+            max_elevation_m: x.iter().map(|p| p.z - world.env.tissue.height(p.x, p.y)).fold(f64::NEG_INFINITY, f64::max),
             needle: NeedleTruth {
                 pose_camera: (&needle_pose).into(),
-                swage_camera_m: to_c(&rope.x[n.idx[0]]),
-                tip_camera_m: to_c(&n.tip().coords),
+                swage_camera_m: to_c(&n.swage()),
+                tip_camera_m: to_c(&n.tip()),
                 radius_m: n.radius_m,
                 drag_m: world.needle_drag_m,
-                touching_tissue: rope.needle_in_contact,
+                touching_tissue: n.in_contact,
+                held_by: n.held.map(|(a, _)| world.arms[a].id.name().to_string()),
             },
             tissue_normal_camera: arr(c_t_w.rotation * nrm),
             arms: world
                 .arms
                 .iter()
-                .map(|a| ArmTruth {
+                .enumerate()
+                .map(|(k, a)| ArmTruth {
                     name: a.id.name().to_string(),
                     tip_camera: (&(c_t_w * a.tip)).into(),
                     jaw_rad: a.jaw_rad,
-                    held_particles: a.captured.iter().map(|c| c.0).collect(),
+                    held_particles: world.held_particles(k),
                     busy: a.state.is_busy,
                 })
                 .collect(),

@@ -1,6 +1,7 @@
-//! reel-sim: the simulated dVRK. Thread physics (PBD rope with self-contact), rigid needle,
-//! textured tissue, two PSM tool tips with jaws, a stereo renderer and the generator of the
-//! paper's setups; [`SimRobot`] exposes it through the robot interface. See docs/simulator.md.
+//! reel-sim: the simulated dVRK. The suture as an elastic rod, the needle as a rigid body,
+//! textured tissue with props and gauze, two PSM tools whose blades, wrists and shafts touch
+//! everything, jaws that hold by friction, a stereo renderer and the generator of the paper's
+//! setups; [`SimRobot`] exposes it through the robot interface. See docs/simulator.md.
 //!
 //! This wing depends on the robot interface (`reel-robot`), the shared geometry, and the
 //! engine's position-keeping YAML reader (for file:line:col errors in scenes) — on nothing of
@@ -11,9 +12,17 @@
 //! | [`scene`] | the scene file (YAML, validated with positions) |
 //! | [`generate`] | the paper's Easy / Medium / Hard / Occlusion setups from a seed |
 //! | [`tissue`] | the tissue height field and its texture |
-//! | [`rope`] | thread and needle as one particle system with contacts |
-//! | [`arm`] | a PSM tool tip with its jaw |
-//! | [`world`] | everything together, one physics step at a time, and the event log |
+//! | [`suture`] | suture presets by USP size and material |
+//! | [`rod`] | the thread as an elastic rod: implicit step, direct banded solve |
+//! | [`thread`] | the scene's thread: the rod laid along its path, with its contact state |
+//! | [`needle`] | the needle as a rigid body; its drag over the tissue |
+//! | [`environment`] | tissue, props and gauze as surfaces to touch |
+//! | [`contact`] | the thread's contacts with friction: surroundings, tools, needle, itself |
+//! | [`arm`] | a PSM's motion and its jaw angle |
+//! | [`tool`] | the tool's shape: blades, wrist, shaft |
+//! | [`jaw`] | clamping, grips held by friction, slips, pinches |
+//! | [`events`] | the event log |
+//! | [`world`] | everything together, one physics step at a time |
 //! | [`render`] | the stereo renderer (z-buffer, textures, noise, blur) |
 //! | [`ground_truth`] | what really is where, for scoring |
 //! | [`script`] | scripted moves (`reel sim step`) |
@@ -26,13 +35,21 @@
 //! seed and a sequence of commands give identical states and images.
 
 pub mod arm;
+pub mod contact;
+pub mod environment;
+pub mod events;
 pub mod generate;
 pub mod ground_truth;
+pub mod jaw;
+pub mod needle;
 pub mod render;
-pub mod rope;
+pub mod rod;
 pub mod scene;
 pub mod script;
+pub mod suture;
+pub mod thread;
 pub mod tissue;
+pub mod tool;
 pub mod world;
 pub mod yaml_out;
 

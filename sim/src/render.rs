@@ -275,26 +275,31 @@ fn srgb(c: [u8; 3]) -> [f32; 3] {
 /// Every capsule of the world: thread, needle, props, tools.
 pub fn capsules(world: &World) -> Vec<Capsule> {
     let mut out = Vec::new();
-    let rope = &world.rope;
+    let x = world.thread.centerline();
     let tc = srgb(world.scene.thread.color_rgb);
-    for k in 0..rope.segment_count() {
-        out.push(Capsule { a: rope.x[k], b: rope.x[k + 1], radius_m: rope.thread_radius, color: tc, specular: 0.25, id: ID_THREAD + k as u32 });
+    let radius = world.thread.radius_m;
+    for k in 0..world.thread.segment_count() {
+        out.push(Capsule { a: x[k], b: x[k + 1], radius_m: radius, color: tc, specular: 0.25, id: ID_THREAD + k as u32 });
     }
-    let n = &rope.needle;
-    for k in 0..n.idx.len() - 1 {
-        out.push(Capsule { a: rope.x[n.idx[k]], b: rope.x[n.idx[k + 1]], radius_m: n.wire_radius_m, color: [0.55, 0.57, 0.6], specular: 0.35, id: ID_NEEDLE });
+    let n = &world.needle;
+    let pts = n.points();
+    for k in 0..pts.len() - 1 {
+        out.push(Capsule { a: pts[k], b: pts[k + 1], radius_m: n.wire_radius_m, color: [0.55, 0.57, 0.6], specular: 0.35, id: ID_NEEDLE });
     }
     for p in &world.scene.props {
         out.push(Capsule { a: V3::from(p.from_m), b: V3::from(p.to_m), radius_m: p.radius_m, color: srgb(p.color_rgb), specular: 0.15, id: ID_PROP });
     }
     for arm in &world.arms {
-        for (p, t) in arm.blade_segments() {
-            out.push(Capsule { a: p.coords, b: t.coords, radius_m: 0.0006, color: [0.22, 0.22, 0.24], specular: 0.6, id: ID_TOOL });
+        let shape = arm.shape();
+        for b in &shape.blades {
+            // A blade plate as three rods across its width.
+            for t in [-1.0, 0.0, 1.0] {
+                let off = b.w * (t * (b.half_width - b.radius));
+                out.push(Capsule { a: b.origin + off, b: b.origin + b.u * b.length + off, radius_m: b.radius, color: [0.22, 0.22, 0.24], specular: 0.6, id: ID_TOOL });
+            }
         }
-        let back = arm.tip.rotation * V3::y();
-        let pivot = arm.tip.translation.vector - back * arm.jaw_config.length_m;
-        out.push(Capsule { a: pivot, b: pivot - back * 0.004, radius_m: 0.0012, color: [0.3, 0.3, 0.32], specular: 0.5, id: ID_TOOL });
-        out.push(Capsule { a: pivot - back * 0.005, b: pivot - back * 0.03, radius_m: 0.0028, color: [0.12, 0.12, 0.13], specular: 0.3, id: ID_TOOL });
+        out.push(Capsule { a: shape.wrist.a, b: shape.wrist.b, radius_m: shape.wrist.radius, color: [0.3, 0.3, 0.32], specular: 0.5, id: ID_TOOL });
+        out.push(Capsule { a: shape.shaft.a, b: shape.shaft.b, radius_m: shape.shaft.radius, color: [0.12, 0.12, 0.13], specular: 0.3, id: ID_TOOL });
     }
     out
 }

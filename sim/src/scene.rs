@@ -48,30 +48,43 @@ pub struct SceneConfig {
     pub safety: Option<SafetyConfig>,
 }
 
-/// The suture thread (a PBD rope).
+/// The suture thread: an elastic rod (see `rod`) with a suture's properties.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ThreadConfig {
+    /// The suture, by USP size and material: `2-0 silk`, `3-0 silk`, `2-0 nylon`, `3-0 nylon`
+    /// (properties in `suture`). The fields below override single properties.
+    #[serde(default = "d_suture")]
+    pub suture: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub linear_density_kg_m: Option<f64>,
+    /// Bending stiffness EI (N·m²).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bending_stiffness_n_m2: Option<f64>,
+    /// Axial stiffness EA (N).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial_stiffness_n: Option<f64>,
+    /// Coulomb friction on tissue, on itself, and between the jaws and the thread.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tissue_friction: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub self_friction: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jaw_friction: Option<f64>,
     #[serde(default = "d_thread_len")]
     pub length_m: f64,
+    /// Rest length of one rod segment (m).
     #[serde(default = "d_seg")]
     pub segment_length_m: f64,
-    #[serde(default = "d_thread_radius")]
-    pub radius_m: f64,
-    #[serde(default = "d_thread_mass")]
-    pub mass_kg: f64,
-    /// XPBD bending compliance (1/stiffness) of the i–(i+2) constraints (m/N).
-    #[serde(default = "d_bend")]
-    pub bending_compliance_m_per_n: f64,
-    /// XPBD stretch compliance (0 = inextensible).
-    #[serde(default)]
-    pub stretch_compliance_m_per_n: f64,
+    /// Share of the initial shape's curvature the thread keeps as its rest shape (0: straight
+    /// at rest, 1: it keeps the shape it was laid in, as a suture keeps the coils of its packet).
+    #[serde(default = "d_memory")]
+    pub memory: f64,
     /// Linear velocity damping (1/s).
     #[serde(default = "d_damping")]
     pub damping_per_s: f64,
-    /// Thread-on-thread friction coefficient.
-    #[serde(default = "d_self_friction")]
-    pub self_friction: f64,
     /// Colour of the thread (sRGB).
     #[serde(default = "d_thread_color")]
     pub color_rgb: [u8; 3],
@@ -79,26 +92,47 @@ pub struct ThreadConfig {
     /// and continues straight past its end if it is shorter.
     pub path_m: Vec<[f64; 3]>,
 }
+
+impl ThreadConfig {
+    /// The suture's properties: the preset with this scene's overrides; `None` for an unknown
+    /// preset name.
+    pub fn properties(&self) -> Option<crate::suture::SutureProperties> {
+        let mut p = crate::suture::preset(&self.suture)?;
+        let set = |dst: &mut f64, v: Option<f64>| {
+            if let Some(v) = v {
+                *dst = v;
+            }
+        };
+        set(&mut p.diameter_m, self.diameter_m);
+        set(&mut p.linear_density_kg_m, self.linear_density_kg_m);
+        set(&mut p.bending_stiffness_n_m2, self.bending_stiffness_n_m2);
+        set(&mut p.axial_stiffness_n, self.axial_stiffness_n);
+        set(&mut p.tissue_friction, self.tissue_friction);
+        set(&mut p.self_friction, self.self_friction);
+        set(&mut p.jaw_friction, self.jaw_friction);
+        Some(p)
+    }
+
+    /// The thread's radius (m), 0 for an unknown preset.
+    pub fn radius_m(&self) -> f64 {
+        self.properties().map_or(0.0, |p| p.diameter_m / 2.0)
+    }
+}
+
+fn d_suture() -> String {
+    crate::suture::DEFAULT_PRESET.to_string()
+}
 fn d_thread_len() -> f64 {
     0.45
 }
 fn d_seg() -> f64 {
-    0.0015
+    0.002
 }
-fn d_thread_radius() -> f64 {
-    0.00025
-}
-fn d_thread_mass() -> f64 {
-    4.0e-5
-}
-fn d_bend() -> f64 {
-    2.0
-}
-fn d_damping() -> f64 {
+fn d_memory() -> f64 {
     1.0
 }
-fn d_self_friction() -> f64 {
-    0.5
+fn d_damping() -> f64 {
+    2.0
 }
 fn d_thread_color() -> [u8; 3] {
     [52, 34, 120]
@@ -117,9 +151,12 @@ pub struct NeedleConfig {
     /// Whether the arc bends to the left (true) or right of the thread direction, seen from above.
     #[serde(default = "d_true")]
     pub curls_left: bool,
-    /// Particles along the arc (rigid shape matching).
-    #[serde(default = "d_needle_particles")]
-    pub particles: usize,
+    /// Points along the arc the needle touches things with (and is drawn through).
+    #[serde(default = "d_needle_samples")]
+    pub samples: usize,
+    /// Coulomb friction of the needle on tissue and props.
+    #[serde(default = "d_needle_friction")]
+    pub tissue_friction: f64,
 }
 fn d_needle_arc() -> f64 {
     0.036
@@ -133,12 +170,15 @@ fn d_needle_mass() -> f64 {
 fn d_true() -> bool {
     true
 }
-fn d_needle_particles() -> usize {
-    25
+fn d_needle_samples() -> usize {
+    17
+}
+fn d_needle_friction() -> f64 {
+    0.4
 }
 impl Default for NeedleConfig {
     fn default() -> Self {
-        NeedleConfig { arc_length_m: d_needle_arc(), wire_radius_m: d_needle_wire(), mass_kg: d_needle_mass(), curls_left: true, particles: d_needle_particles() }
+        NeedleConfig { arc_length_m: d_needle_arc(), wire_radius_m: d_needle_wire(), mass_kg: d_needle_mass(), curls_left: true, samples: d_needle_samples(), tissue_friction: d_needle_friction() }
     }
 }
 
@@ -171,7 +211,10 @@ fn d_gauze_lift() -> f64 {
     0.002
 }
 
-/// The rectified stereo pinhole camera.
+/// The rectified stereo pinhole camera. The defaults are the dVRK endoscope of the public
+/// thread-reconstruction dataset (its rectified calibration: f = 883 px, principal point
+/// (445.1, 190.2) px at 640 × 480, baseline 5.909 mm), looking at the tissue from about 15 cm, as
+/// in that dataset's real pairs (thread depths 150–200 mm), with a little sensor noise.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraConfig {
@@ -185,17 +228,21 @@ pub struct CameraConfig {
     pub height_px: u32,
     #[serde(default = "d_focal")]
     pub focal_px: f64,
+    /// Principal point (u, v) of the rectified pair (px); default: the dataset's at 640 × 480,
+    /// the image centre at other sizes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub principal_px: Option<[f64; 2]>,
     #[serde(default = "d_baseline")]
     pub baseline_m: f64,
     /// Standard deviation of additive Gaussian noise (0–255 intensity units).
-    #[serde(default)]
+    #[serde(default = "d_noise")]
     pub noise_std: f64,
     /// Box-blur radius (px), 0 = none.
     #[serde(default)]
     pub blur_px: u32,
 }
 fn d_eye() -> [f64; 3] {
-    [0.0, -0.035, 0.1]
+    [0.0, -0.06, 0.14]
 }
 fn d_width() -> u32 {
     640
@@ -204,14 +251,29 @@ fn d_height() -> u32 {
     480
 }
 fn d_focal() -> f64 {
-    620.0
+    883.0
 }
 fn d_baseline() -> f64 {
-    0.005
+    0.005909
+}
+fn d_noise() -> f64 {
+    2.0
 }
 impl Default for CameraConfig {
     fn default() -> Self {
-        CameraConfig { eye_m: d_eye(), target_m: [0.0; 3], width_px: 640, height_px: 480, focal_px: d_focal(), baseline_m: d_baseline(), noise_std: 0.0, blur_px: 0 }
+        CameraConfig { eye_m: d_eye(), target_m: [0.0; 3], width_px: 640, height_px: 480, focal_px: d_focal(), principal_px: None, baseline_m: d_baseline(), noise_std: d_noise(), blur_px: 0 }
+    }
+}
+
+impl CameraConfig {
+    /// The rectified pair's calibration.
+    pub fn calibration(&self) -> reel_robot::StereoCalibration {
+        let [cx_px, cy_px] = self.principal_px.unwrap_or(if (self.width_px, self.height_px) == (640, 480) {
+            [445.061467, 190.240495]
+        } else {
+            [(self.width_px as f64 - 1.0) / 2.0, (self.height_px as f64 - 1.0) / 2.0]
+        });
+        reel_robot::StereoCalibration { width_px: self.width_px, height_px: self.height_px, fx_px: self.focal_px, fy_px: self.focal_px, cx_px, cy_px, baseline_m: self.baseline_m }
     }
 }
 
@@ -273,7 +335,14 @@ pub struct JawConfig {
     /// Jaw speed (rad/s).
     #[serde(default = "d_jaw_speed")]
     pub speed_rad_s: f64,
-    /// Probability that a grasp slips shortly after closing.
+    /// Half the thickness of a blade (m).
+    #[serde(default = "d_blade")]
+    pub blade_half_thickness_m: f64,
+    /// Closing torque at the pivot (N·m): the grip force at r from the pivot is torque / r.
+    #[serde(default = "d_jaw_torque")]
+    pub torque_n_m: f64,
+    /// Fault injection: probability that a grasp slips 0.1–1 s after closing, whatever the
+    /// grip force (the physics slips a grasp only when the pull exceeds the friction).
     #[serde(default)]
     pub slip_probability: f64,
     /// Initial jaw angle (rad).
@@ -289,12 +358,26 @@ fn d_jaw_depth() -> f64 {
 fn d_jaw_speed() -> f64 {
     1.5
 }
+fn d_blade() -> f64 {
+    0.0004
+}
+fn d_jaw_torque() -> f64 {
+    0.03
+}
 fn d_jaw_open() -> f64 {
     0.0
 }
 impl Default for JawConfig {
     fn default() -> Self {
-        JawConfig { length_m: d_jaw_len(), depth_m: d_jaw_depth(), speed_rad_s: d_jaw_speed(), slip_probability: 0.0, initial_rad: d_jaw_open() }
+        JawConfig {
+            length_m: d_jaw_len(),
+            depth_m: d_jaw_depth(),
+            speed_rad_s: d_jaw_speed(),
+            blade_half_thickness_m: d_blade(),
+            torque_n_m: d_jaw_torque(),
+            slip_probability: 0.0,
+            initial_rad: d_jaw_open(),
+        }
     }
 }
 
@@ -305,7 +388,7 @@ pub struct SimConfig {
     /// Physics step (s).
     #[serde(default = "d_dt")]
     pub dt_s: f64,
-    /// Constraint iterations per step.
+    /// Gauss–Newton iterations of the thread's implicit solve per step.
     #[serde(default = "d_iter")]
     pub iterations: usize,
     /// Simulated time to let the thread settle after loading (s).
@@ -318,15 +401,15 @@ pub struct SimConfig {
     #[serde(default)]
     pub seed: u64,
     /// Let a thread that has come to rest (nothing held, every particle slower than
-    /// 1 mm/s for 0.25 s) sleep until a jaw grasps or releases it.
+    /// 1 mm/s for 0.25 s, no tool near) sleep until a tool comes near or a jaw acts.
     #[serde(default = "d_true")]
     pub sleep: bool,
 }
 fn d_dt() -> f64 {
-    0.002
+    0.004
 }
 fn d_iter() -> usize {
-    4
+    2
 }
 fn d_settle() -> f64 {
     1.0
@@ -390,23 +473,33 @@ impl SceneConfig {
             if v.is_finite() && v > 0.0 { Ok(()) } else { Err((p(path), format!("must be a positive length/quantity, got {v}"))) }
         };
         let t = &self.thread;
+        let Some(props) = t.properties() else {
+            return Err((p(&["thread", "suture"]), format!("unknown suture `{}` (presets: {})", t.suture, crate::suture::PRESETS.join(", "))));
+        };
         positive(&["thread", "length_m"], t.length_m)?;
         positive(&["thread", "segment_length_m"], t.segment_length_m)?;
-        positive(&["thread", "radius_m"], t.radius_m)?;
-        positive(&["thread", "mass_kg"], t.mass_kg)?;
+        for (name, v) in [("diameter_m", props.diameter_m), ("linear_density_kg_m", props.linear_density_kg_m), ("bending_stiffness_n_m2", props.bending_stiffness_n_m2), ("axial_stiffness_n", props.axial_stiffness_n)] {
+            positive(&["thread", name], v)?;
+        }
         if !(0.0005..=0.005).contains(&t.segment_length_m) {
             return Err((p(&["thread", "segment_length_m"]), format!("must be between 0.0005 and 0.005 m, got {}", t.segment_length_m)));
         }
         if t.length_m / t.segment_length_m > 4000.0 {
             return Err((p(&["thread", "length_m"]), "more than 4000 segments".into()));
         }
-        if t.radius_m * 2.0 > t.segment_length_m {
-            return Err((p(&["thread", "radius_m"]), format!("thread diameter {} m exceeds the segment length", 2.0 * t.radius_m)));
+        if t.length_m / t.segment_length_m < 3.0 {
+            return Err((p(&["thread", "length_m"]), format!("{} m is fewer than 3 segments of {} m", t.length_m, t.segment_length_m)));
         }
-        for (name, v) in [("bending_compliance_m_per_n", t.bending_compliance_m_per_n), ("stretch_compliance_m_per_n", t.stretch_compliance_m_per_n), ("damping_per_s", t.damping_per_s), ("self_friction", t.self_friction)] {
+        if props.diameter_m > t.segment_length_m {
+            return Err((p(&["thread", "diameter_m"]), format!("thread diameter {} m exceeds the segment length", props.diameter_m)));
+        }
+        for (name, v) in [("tissue_friction", props.tissue_friction), ("self_friction", props.self_friction), ("jaw_friction", props.jaw_friction), ("damping_per_s", t.damping_per_s)] {
             if !v.is_finite() || v < 0.0 {
                 return Err((p(&["thread", name]), format!("must be non-negative, got {v}")));
             }
+        }
+        if !(t.memory.is_finite() && (0.0..=1.0).contains(&t.memory)) {
+            return Err((p(&["thread", "memory"]), format!("must be within [0, 1], got {}", t.memory)));
         }
         if t.path_m.len() < 2 {
             return Err((p(&["thread", "path_m"]), "needs at least two points".into()));
@@ -417,9 +510,6 @@ impl SceneConfig {
         positive(&["tissue", "size_m", "1"], tissue.size_m[1])?;
         if tissue.size_m[0] / tissue.cell_m > 2000.0 || tissue.size_m[1] / tissue.cell_m > 2000.0 {
             return Err((p(&["tissue", "cell_m"]), "more than 2000 cells per side".into()));
-        }
-        if !tissue.friction.is_finite() || tissue.friction < 0.0 {
-            return Err((p(&["tissue", "friction"]), format!("must be non-negative, got {}", tissue.friction)));
         }
         for (i, b) in tissue.bumps.iter().enumerate() {
             positive(&["tissue", "bumps", &i.to_string(), "radius_m"], b.radius_m)?;
@@ -434,7 +524,7 @@ impl SceneConfig {
                 return Err((p(&path), format!("point ({:.4}, {:.4}) is outside the tissue extent", q[0], q[1])));
             }
             let h = hf.height(q[0], q[1]);
-            if q[2] < h + 0.5 * t.radius_m {
+            if q[2] < h + 0.5 * t.radius_m() {
                 let what = if i == 0 { "the thread starts inside the tissue" } else { "the thread passes inside the tissue" };
                 return Err((p(&path), format!("{what}: z = {:.5} m but the tissue surface is at {:.5} m", q[2], h)));
             }
@@ -443,8 +533,11 @@ impl SceneConfig {
         positive(&["needle", "arc_length_m"], n.arc_length_m)?;
         positive(&["needle", "wire_radius_m"], n.wire_radius_m)?;
         positive(&["needle", "mass_kg"], n.mass_kg)?;
-        if !(3..=64).contains(&n.particles) {
-            return Err((p(&["needle", "particles"]), format!("must be between 3 and 64, got {}", n.particles)));
+        if !(3..=64).contains(&n.samples) {
+            return Err((p(&["needle", "samples"]), format!("must be between 3 and 64, got {}", n.samples)));
+        }
+        if !(n.tissue_friction.is_finite() && n.tissue_friction >= 0.0) {
+            return Err((p(&["needle", "tissue_friction"]), format!("must be non-negative, got {}", n.tissue_friction)));
         }
         for (i, pr) in self.props.iter().enumerate() {
             positive(&["props", &i.to_string(), "radius_m"], pr.radius_m)?;
@@ -477,6 +570,8 @@ impl SceneConfig {
         positive(&["jaw", "length_m"], j.length_m)?;
         positive(&["jaw", "depth_m"], j.depth_m)?;
         positive(&["jaw", "speed_rad_s"], j.speed_rad_s)?;
+        positive(&["jaw", "blade_half_thickness_m"], j.blade_half_thickness_m)?;
+        positive(&["jaw", "torque_n_m"], j.torque_n_m)?;
         if !(0.0..=1.0).contains(&j.slip_probability) {
             return Err((p(&["jaw", "slip_probability"]), format!("must be within [0, 1], got {}", j.slip_probability)));
         }
@@ -485,8 +580,8 @@ impl SceneConfig {
         if s.dt_s > 0.01 {
             return Err((p(&["sim", "dt_s"]), format!("at most 0.01 s for a stable thread, got {}", s.dt_s)));
         }
-        if s.iterations == 0 || s.iterations > 100 {
-            return Err((p(&["sim", "iterations"]), "must be between 1 and 100".into()));
+        if s.iterations == 0 || s.iterations > 20 {
+            return Err((p(&["sim", "iterations"]), "must be between 1 and 20".into()));
         }
         if !(s.settle_s.is_finite() && (0.0..=60.0).contains(&s.settle_s)) {
             return Err((p(&["sim", "settle_s"]), "must be within [0, 60] s".into()));

@@ -125,7 +125,7 @@ pub async fn run(robot: &SimRobot, script: &Script, mut report: impl FnMut(&Step
                 (Some(p), _) => Some(Vector3::from(p)),
                 (None, Some(f)) => robot
                     .with_world(|w| {
-                        let c = w.rope.centerline();
+                        let c = w.thread.centerline();
                         c[(f.clamp(0.0, 1.0) * (c.len() - 1) as f64).round() as usize]
                     })
                     .ok(),

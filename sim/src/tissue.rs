@@ -34,9 +34,6 @@ pub struct TissueConfig {
     pub slope: [f64; 2],
     #[serde(default)]
     pub bumps: Vec<BumpConfig>,
-    /// Coulomb friction coefficient thread/needle on tissue.
-    #[serde(default = "d_tissue_friction")]
-    pub friction: f64,
     /// Seed of the procedural texture (default: the scene seed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub texture_seed: Option<u64>,
@@ -47,12 +44,9 @@ fn d_tissue_size() -> [f64; 2] {
 fn d_tissue_cell() -> f64 {
     0.002
 }
-fn d_tissue_friction() -> f64 {
-    0.5
-}
 impl Default for TissueConfig {
     fn default() -> Self {
-        TissueConfig { size_m: d_tissue_size(), cell_m: d_tissue_cell(), slope: [0.0, 0.0], bumps: vec![], friction: d_tissue_friction(), texture_seed: None }
+        TissueConfig { size_m: d_tissue_size(), cell_m: d_tissue_cell(), slope: [0.0, 0.0], bumps: vec![], texture_seed: None }
     }
 }
 

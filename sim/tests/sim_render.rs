@@ -68,7 +68,7 @@ fn thread_is_drawn_with_its_real_width() {
     let (u, v) = world.calibration.project_left(&c).unwrap();
     let col = u.round() as usize;
     let n = (0..l.height).filter(|&y| l.id[y * l.width + col] >= 16 && (y as f64 - v).abs() < 10.0).count() as f64;
-    let expect = 2.0 * world.rope.thread_radius * world.calibration.fy_px / c.z;
+    let expect = 2.0 * world.thread.radius_m * world.calibration.fy_px / c.z;
     assert!((n - expect).abs() <= 1.5, "{n} px vs {expect} px");
 }
 
@@ -80,7 +80,7 @@ fn gauze_hides_the_thread_below_it() {
     let renderer = Renderer::new(&world);
     let (l, r) = renderer.render_stereo(&world, &[]);
     let gt = GroundTruth::of(&world, Some((&l, &r)));
-    for (k, p) in world.rope.centerline().windows(2).enumerate() {
+    for (k, p) in world.thread.centerline().windows(2).enumerate() {
         let mid = (p[0] + p[1]) / 2.0;
         let under = (mid.x - 0.01).abs() < 0.0085 && mid.y.abs() < 0.0085;
         let clear = (mid.x - 0.01).abs() > 0.0115;
@@ -101,14 +101,14 @@ async fn run_trial(seed: u64) -> (Vec<u8>, Vec<u8>, Vec<Vector3<f64>>, usize) {
     let safe = SafeRobot::new(Arc::new(sim.clone()));
     let c_t_w = sim.with_world(|w| w.world_t_camera.inverse()).unwrap();
     let arm = safe.arm(ArmId::Psm1);
-    let p = sim.with_world(|w| w.rope.centerline()[30]).unwrap();
+    let p = sim.with_world(|w| w.thread.centerline()[30]).unwrap();
     arm.jaw_move(0.8).await.unwrap();
     arm.move_cp(c_t_w * reel_sim::arm::downward_gripper(p)).await.unwrap();
     arm.jaw_move(-0.3).await.unwrap();
     arm.move_cp(c_t_w * reel_sim::arm::downward_gripper(p + Vector3::new(0.0, 0.0, 0.02))).await.unwrap();
     safe.sleep(0.5).await;
     let frame = sim.camera().latest().await.unwrap();
-    let state = sim.with_world(|w| w.rope.x.clone()).unwrap();
+    let state = sim.with_world(|w| w.thread.rod.x.clone()).unwrap();
     (frame.left.rgb, frame.right.rgb, state, sim.events().len())
 }
 

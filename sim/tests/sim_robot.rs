@@ -4,18 +4,30 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Vector3};
 use reel_geometry::frames::Pose;
 use reel_sim::arm::downward_gripper;
 use reel_sim::scene::SceneConfig;
 use reel_sim::{EventKind, SimRobot};
 use reel_robot::{ArmId, Robot, RobotError, SafeRobot, SafetyRule};
 
+/// A 10 cm thread across two phantoms 3 cm apart, so that it spans the gap in the air where a
+/// jaw can close on it without touching the tissue.
 fn small_scene() -> SceneConfig {
-    let mut s = SceneConfig::from_yaml("thread:\n  length_m: 0.1\n  path_m: [[-0.03, 0.0, 0.0004], [0.07, 0.0, 0.0004]]\n", "small.yaml").unwrap();
-    s.sim.settle_s = 0.3;
+    let src = "thread:\n  length_m: 0.1\n  path_m: [[-0.03, 0.0, 0.0004], [-0.005, 0.0, 0.0004], [0.0, 0.0, 0.0064], [0.03, 0.0, 0.0064], [0.035, 0.0, 0.0004], [0.07, 0.0, 0.0004]]\nprops:\n  - {from_m: [0.0, -0.02, 0.003], to_m: [0.0, 0.02, 0.003], radius_m: 0.003}\n  - {from_m: [0.03, -0.02, 0.003], to_m: [0.03, 0.02, 0.003], radius_m: 0.003}\n";
+    let mut s = SceneConfig::from_yaml(src, "small.yaml").unwrap();
+    s.sim.settle_s = 0.5;
     s.tissue.size_m = [0.3, 0.3];
     s
+}
+
+/// The thread particle in the middle of the span between the phantoms.
+fn span_middle(sim: &SimRobot) -> usize {
+    sim.with_world(|w| {
+        let c = w.thread.centerline();
+        (0..c.len()).min_by(|&a, &b| (c[a].x - 0.015).abs().total_cmp(&(c[b].x - 0.015).abs())).unwrap()
+    })
+    .unwrap()
 }
 
 fn robot() -> (SimRobot, SafeRobot, Pose) {
@@ -114,36 +126,36 @@ async fn refused_commands_never_move_the_arm() {
     assert_eq!(before, after);
 }
 
-/// Grasps the thread `mm_from_needle` along it with PSM1 through the interface.
+/// Grasps the thread at particle `index` with PSM1 through the interface, the tips 1.5 mm past it.
 async fn grasp(sim: &SimRobot, safe: &SafeRobot, c_t_w: &Pose, index: usize) {
     let arm = safe.arm(ArmId::Psm1);
-    let p = sim.with_world(|w| w.rope.centerline()[index]).unwrap();
+    let p = sim.with_world(|w| w.thread.centerline()[index]).unwrap();
     arm.jaw_move(0.8).await.unwrap();
     arm.move_cp(c_t_w * downward_gripper(p + Vector3::new(0.0, 0.0, 0.01))).await.unwrap();
-    arm.move_cp(c_t_w * downward_gripper(p)).await.unwrap();
+    arm.move_cp(c_t_w * downward_gripper(p - Vector3::new(0.0, 0.0, 0.0015))).await.unwrap();
     arm.jaw_move(-0.3).await.unwrap();
 }
 
 #[tokio::test]
 async fn grasp_through_the_interface_holds_and_dragging_moves_the_needle() {
     let (sim, safe, c_t_w) = robot();
-    // 15 mm from the needle (10 segments of 1.5 mm).
-    grasp(&sim, &safe, &c_t_w, 10).await;
+    let i = span_middle(&sim);
+    grasp(&sim, &safe, &c_t_w, i).await;
     let arm = safe.arm(ArmId::Psm1);
     let jaw = arm.jaw_measured().unwrap();
     assert!(jaw > 0.0, "a jaw holding thread stops before closing fully ({jaw})");
-    assert!(sim.events().iter().any(|e| matches!(e.kind, EventKind::Capture { strands: 1, .. })));
+    assert!(sim.events().iter().any(|e| matches!(e.kind, EventKind::Capture { strands: 1, .. })), "{:?}", sim.events());
+    assert!(!sim.events().iter().any(|e| matches!(e.kind, EventKind::Pinch { .. })), "{:?}", sim.events());
     let drag0 = sim.with_world(|w| w.needle_drag_m).unwrap();
-    // Pull along the tissue, away from the needle: the needle is dragged.
+    // Pull away from the needle, over the second phantom: the needle is dragged.
     let tip = sim.with_world(|w| w.arms[0].tip.translation.vector).unwrap();
-    arm.move_cp(c_t_w * downward_gripper(tip + Vector3::new(0.03, 0.0, 0.001))).await.unwrap();
+    arm.move_cp(c_t_w * downward_gripper(tip + Vector3::new(0.04, 0.0, 0.01))).await.unwrap();
     safe.sleep(0.3).await;
     let drag = sim.with_world(|w| w.needle_drag_m).unwrap() - drag0;
-    assert!(drag > 0.01, "needle drag {drag}");
+    assert!(drag > 0.005, "needle drag {drag}");
     // Opening lets go.
     arm.jaw_move(0.8).await.unwrap();
-    assert!(sim.with_world(|w| w.arms[0].captured.is_empty()).unwrap());
-    let _ = Point3::<f64>::origin();
+    assert!(sim.with_world(|w| !w.holds(0)).unwrap());
 }
 
 #[tokio::test]
@@ -153,7 +165,8 @@ async fn slip_probability_one_always_slips() {
     let sim = SimRobot::from_scene(scene, 9);
     let safe = SafeRobot::new(Arc::new(sim.clone()));
     let c_t_w = sim.with_world(|w| w.world_t_camera.inverse()).unwrap();
-    grasp(&sim, &safe, &c_t_w, 40).await;
+    let i = span_middle(&sim);
+    grasp(&sim, &safe, &c_t_w, i).await;
     safe.sleep(1.2).await;
     let ev = sim.events();
     assert!(ev.iter().any(|e| matches!(e.kind, EventKind::Slip { .. })), "{ev:?}");

@@ -104,7 +104,7 @@ pub fn run(cmd: SimCommand) -> CmdResult {
             let rt = tokio::runtime::Builder::new_current_thread().enable_time().build().map_err(|e| CliError::Other(Box::new(e)))?;
             let reports = rt.block_on(script::run(&robot, &script_v, |r| out!("{r}")));
             let failures = reports.iter().filter(|r| r.result.is_err()).count();
-            let (drag, len, rest) = robot.with_world(|w| (w.needle_drag_m, w.rope.thread_length(), w.rope.rest_length())).map_err(sim_err)?;
+            let (drag, len, rest) = robot.with_world(|w| (w.needle_drag_m, w.thread.length(), w.thread.rest_length())).map_err(sim_err)?;
             out!("needle drag {drag:.5} m; thread length {len:.4} m (rest {rest:.4} m); {failures} failed step(s)");
             if let Some(dir) = out {
                 let (frame, truth) = robot.render().map_err(sim_err)?;

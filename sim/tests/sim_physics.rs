@@ -365,8 +365,11 @@ fn probe_scene() {
     if std::env::var("NOPROP").is_ok() { s.props.clear(); }
     if std::env::var("MEM0").is_ok() { s.thread.memory = 0.0; }
     if std::env::var("NF0").is_ok() { s.needle.tissue_friction = 0.0; }
+    if let Ok(d) = std::env::var("DT") { s.sim.dt_s = d.parse().unwrap(); }
+    if let Ok(d) = std::env::var("ITERS") { s.sim.iterations = d.parse().unwrap(); }
+    let steps = (1.2 / s.sim.dt_s) as usize;
     let mut w = World::new(s, 7);
-    for k in 0..300 {
+    for k in 0..steps {
         w.step();
         if k % 1 == 0 || w.thread.max_speed() > 1.0 {
             let v = &w.thread.rod.v;

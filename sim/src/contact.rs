@@ -4,7 +4,7 @@
 //!
 //! Contacts with the surroundings and the tools are found before the thread's solve and enter
 //! it as one-sided penalties with Coulomb friction ([`gather`]; the friction limit is μ times
-//! the normal force of the step before), so a stiff thread bends as a whole around a blade
+//! the normal force of the step before, bounded by [`friction_load`]), so a stiff thread bends as a whole around a blade
 //! that pushes one of its points, and sticks or slides consistently with its own elasticity,
 //! instead of fighting corrections made after the solve. The position passes after the solve
 //! ([`environment`], [`tool`], [`needle`], [`SelfContact`]) are the safety net for what the
@@ -33,6 +33,21 @@ fn friction(moved: &V3, n: &V3, depth: f64, mu: f64) -> V3 {
         return V3::zeros();
     }
     if l <= mu * depth { -tangential } else { -tangential * (mu * depth / l) }
+}
+
+/// The normal load a particle's friction may take from the step before, in multiples of its
+/// weight. A penalty's force in the step a point lands is an impact transient, thousands of
+/// times its weight; as a friction limit in the next step it made the sticking light particles
+/// ring against their stiff segments until the thread exploded (above about 1000 weights on the
+/// generated scenes; stable at 1 to 100). A thread lying, sliding, or pulled over a bump is
+/// pressed well below this bound, except under a strong tension around a sharp bend, where the
+/// simulated friction is then lower than a real one (docs/simulator.md, "Limits").
+pub const FRICTION_LOAD_MAX_WEIGHTS: f64 = 100.0;
+
+/// The normal forces the next step's friction limits use: the last step's, bounded by
+/// [`FRICTION_LOAD_MAX_WEIGHTS`] times each particle's weight.
+pub fn friction_load(normal_force: &[f64], mass_kg: &[f64], gravity_m_s2: f64) -> Vec<f64> {
+    normal_force.iter().zip(mass_kg).map(|(f, m)| f.min(FRICTION_LOAD_MAX_WEIGHTS * m * gravity_m_s2)).collect()
 }
 
 /// Stiffness of the contact penalties in the thread's solve (N/m).

@@ -223,11 +223,11 @@ impl World {
             let x0: Vec<V3> = (0..n).map(|i| if rod.pinned[i] { rod.x[i] } else { rod.x_start[i] + rod.v[i] * dt }).collect();
             let mut pinned = rod.pinned.clone();
             pinned[0] = true; // the swage: the needle's contacts hold it
-            let (mu_t, mu_j) = if std::env::var("NOFRIC").is_ok() { (0.0, 0.0) } else { (props.tissue_friction, props.jaw_friction) };
-            contact::gather(&x0, &rod.x_start, &pinned, &held, &self.thread.normal_force, &self.env, shapes, radius, mu_t, mu_j, &mut self.planes);
+            let load = contact::friction_load(&self.thread.normal_force, &rod.mass, GRAVITY.norm());
+            contact::gather(&x0, &rod.x_start, &pinned, &held, &load, &self.env, shapes, radius, props.tissue_friction, props.jaw_friction, &mut self.planes);
         }
         let iterations = self.scene.sim.iterations;
-        if std::env::var("NOBODY").is_ok() { self.thread.rod.pinned[0] = true; self.thread.rod.solve(dt, &y, &attachments, &self.planes, None, iterations); } else { self.thread.rod.solve(dt, &y, &attachments, &self.planes, Some(&mut body), iterations); }
+        self.thread.rod.solve(dt, &y, &attachments, &self.planes, Some(&mut body), iterations);
         self.needle_drag_m += self.needle.finish(&body, dt, &self.env);
         // The thread's contacts: forces and residues of the solve's, then the position passes.
         let rod = &mut self.thread.rod;
@@ -235,16 +235,16 @@ impl World {
         let mut pinned = rod.pinned.clone();
         pinned[0] = true;
         let mut touching = vec![false; n];
-        if std::env::var("NOENV").is_err() { contact::environment(&mut rod.x, &rod.x_start, &pinned, &self.env, radius, 0.0, &mut touching); }
+        contact::environment(&mut rod.x, &rod.x_start, &pinned, &self.env, radius, 0.0, &mut touching);
         for (t, u) in self.thread.touching.iter_mut().zip(&touching) {
             *t |= *u;
         }
         for (a, shape) in shapes.iter().enumerate() {
             contact::tool(&mut rod.x, &rod.x_start, &pinned, &held[a], shape, radius, 0.0);
         }
-        if std::env::var("NONEEDLE").is_err() { contact::needle(&mut rod.x, &pinned, &self.needle, radius); }
+        contact::needle(&mut rod.x, &pinned, &self.needle, radius);
         let speed = rod.max_speed();
-        if std::env::var("NOSELF").is_err() { self.thread.self_contact.resolve(&mut rod.x, &rod.x_start, &pinned, radius, props.self_friction, speed, dt); }
+        self.thread.self_contact.resolve(&mut rod.x, &rod.x_start, &pinned, radius, props.self_friction, speed, dt);
         rod.finish(dt);
         // Rest and sleep.
         let held = !self.grips.is_empty() || self.needle.held.is_some();

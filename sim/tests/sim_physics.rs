@@ -357,45 +357,28 @@ fn a_thread_under_gauze_catches_when_lifted() {
     }
 }
 
+/// Every shipped scene comes to rest after loading: no particle or needle speeds up, the
+/// thread keeps its length, and the needle stays on its swage (the generated setups' arches,
+/// props and bumps, with friction, were where an implicit step could gain energy).
 #[test]
-fn probe_scene() {
-    let path = std::env::var("SCENE").unwrap_or("../scenes/medium-7.yaml".into());
-    let mut s = SceneConfig::from_file(std::path::Path::new(&path)).unwrap();
-    if std::env::var("FLAT").is_ok() { s.tissue.slope = [0.0, 0.0]; s.tissue.bumps.clear(); s.props.clear(); }
-    if std::env::var("NOPROP").is_ok() { s.props.clear(); }
-    if std::env::var("MEM0").is_ok() { s.thread.memory = 0.0; }
-    if std::env::var("NF0").is_ok() { s.needle.tissue_friction = 0.0; }
-    if let Ok(d) = std::env::var("DT") { s.sim.dt_s = d.parse().unwrap(); }
-    if let Ok(d) = std::env::var("ITERS") { s.sim.iterations = d.parse().unwrap(); }
-    let steps = (1.2 / s.sim.dt_s) as usize;
-    let mut w = World::new(s, 7);
-    for k in 0..steps {
-        w.step();
-        if k % 1 == 0 || w.thread.max_speed() > 1.0 {
-            let v = &w.thread.rod.v;
-            let i = (0..v.len()).max_by(|&a, &b| v[a].norm().total_cmp(&v[b].norm())).unwrap();
-            let p = w.thread.centerline()[i];
-            let x = w.thread.centerline();
-            let l = w.thread.segment_m();
-            let j = (0..x.len()-1).max_by(|&a, &b| ((x[a+1]-x[a]).norm()-l).abs().total_cmp(&((x[b+1]-x[b]).norm()-l).abs())).unwrap();
-            let ke: f64 = w.thread.rod.v.iter().zip(&w.thread.rod.mass).map(|(v, m)| 0.5 * m * v.norm_squared()).sum();
-            println!("KE {ke:.3e} needle Fn {:.3e} weight {:.3e}", w.needle.normal_force_total(), w.needle.mass_kg * 9.81);
-            println!("step {k} speed {:.4} at {i} (h {:.5}, touching {}) strain {:.4} at {j} needle v {:.3} w {:.2} in_contact {} swage gap {:.2e}", w.thread.max_speed(), p.z - w.env.tissue.height(p.x, p.y), w.thread.touching[i], w.thread.rod.max_strain(), w.needle.v.norm(), w.needle.w.norm(), w.needle.in_contact, (w.thread.rod.x[0] - w.needle.swage()).norm());
-            if w.thread.max_speed() > 1.0 { break; }
+fn the_shipped_scenes_settle_without_gaining_energy() {
+    for name in ["easy-7", "medium-7", "hard-7", "occlusion-7", "default"] {
+        let path = format!("{}/../scenes/{name}.yaml", env!("CARGO_MANIFEST_DIR"));
+        let s = SceneConfig::from_file(std::path::Path::new(&path)).unwrap();
+        let steps = (1.2 / s.sim.dt_s) as usize;
+        let mut w = World::new(s, 7);
+        let (mut fastest, mut strain, mut gap) = (0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..steps {
+            w.step();
+            fastest = fastest.max(w.thread.max_speed());
+            strain = strain.max(w.thread.rod.max_strain());
+            gap = gap.max((w.thread.rod.x[0] - w.needle.swage()).norm());
         }
-    }
-}
-#[test]
-fn probe_first_step() {
-    let s = SceneConfig::from_file(std::path::Path::new("../scenes/medium-7.yaml")).unwrap();
-    let mut w = World::new(s, 7);
-    let x0 = w.thread.centerline().to_vec();
-    w.step();
-    let x1 = w.thread.centerline();
-    for i in 14..28 {
-        let p = x0[i];
-        let (d, _, surf) = w.env.distance(&p);
-        let dn = w.needle.points().iter().map(|q| (q - p).norm()).fold(1.0, f64::min);
-        println!("p{i} moved {:.3e} h {:.5} env d {:.5} {:?} needle dist {:.5} bend0 {:.3e}", (x1[i]-p).norm(), p.z - w.env.tissue.height(p.x, p.y), d, surf, dn, w.thread.rod.rest_bend[i].norm());
+        eprintln!("{name}: fastest {fastest:.4} m/s, strain {strain:.5}, swage gap {:.3} mm", gap * 1e3);
+        assert!(strain < 0.02, "{name}: strain {strain:.4}");
+        assert!(gap < 1e-3, "{name}: the swage parted by {:.2} mm", gap * 1e3);
+        assert!(fastest < 0.5, "{name}: a thread point reached {fastest:.3} m/s while settling");
+        assert!(w.thread.max_speed() < 0.01, "{name}: still moving at {:.4} m/s after {:.1} s", w.thread.max_speed(), w.time_s);
+        assert!(w.needle.v.norm() < 0.01 && w.needle.w.norm() < 0.5, "{name}: the needle still moves: v {:.4} m/s, w {:.3} rad/s", w.needle.v.norm(), w.needle.w.norm());
     }
 }

@@ -80,16 +80,26 @@ fn gauze_hides_the_thread_below_it() {
     let renderer = Renderer::new(&world);
     let (l, r) = renderer.render_stereo(&world, &[]);
     let gt = GroundTruth::of(&world, Some((&l, &r)));
+    let (mut hidden, mut seen) = (0, 0);
     for (k, p) in world.thread.centerline().windows(2).enumerate() {
         let mid = (p[0] + p[1]) / 2.0;
         let under = (mid.x - 0.01).abs() < 0.0085 && mid.y.abs() < 0.0085;
         let clear = (mid.x - 0.01).abs() > 0.0115;
         if under {
             assert!(!gt.visible_left[k], "segment {k} under the gauze must be hidden");
+            hidden += 1;
         } else if clear && mid.x < 0.045 {
-            assert!(gt.visible_left[k], "segment {k} at x = {} must be visible", mid.x);
+            // Only where the segment is in the left image (the endoscope's view is narrow).
+            let c = world.world_t_camera.inverse() * nalgebra::Point3::from(mid);
+            let Some((u, v)) = world.calibration.project_left(&c) else { continue };
+            if u < 2.0 || v < 2.0 || u > l.width as f64 - 3.0 || v > l.height as f64 - 3.0 {
+                continue;
+            }
+            assert!(gt.visible_left[k], "segment {k} at x = {} (left pixel {u:.0}, {v:.0}) must be visible", mid.x);
+            seen += 1;
         }
     }
+    assert!(hidden >= 5 && seen >= 5, "{hidden} segments checked hidden, {seen} visible");
 }
 
 async fn run_trial(seed: u64) -> (Vec<u8>, Vec<u8>, Vec<Vector3<f64>>, usize) {

@@ -256,9 +256,6 @@ impl Rod {
                 }
                 alpha *= 0.5;
             }
-            if std::env::var("LSDBG").is_ok() {
-                eprintln!("    it {it} e0 {e0:.6e} e {:.6e} alpha {alpha} largest {largest:.3e}", self.energy(dt, y, attachments, contacts, body.as_deref()));
-            }
             if largest < 1e-9 || (it + 1 >= iterations && largest < CONVERGED_M) {
                 break;
             }
@@ -426,9 +423,8 @@ impl Rod {
         for i in 0..n {
             self.v[i] = if self.pinned[i] { (self.x[i] - self.x_start[i]) / dt } else { (self.x[i] - self.x_start[i]) / dt * decay };
         }
-        let no_transport = std::env::var("NOTRANSPORT").is_ok();
         for j in 1..n - 1 {
-            if self.rest_bend[j] == V3::zeros() || no_transport {
+            if self.rest_bend[j] == V3::zeros() {
                 continue;
             }
             let (Some(from), Some(to)) = ((self.x_start[j + 1] - self.x_start[j - 1]).try_normalize(1e-15), (self.x[j + 1] - self.x[j - 1]).try_normalize(1e-15)) else {

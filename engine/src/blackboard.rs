@@ -17,6 +17,15 @@ struct Inner {
     values: Vec<Option<Value>>,
     /// `scope/key` for messages.
     names: Vec<Arc<str>>,
+    /// Writes not yet reported, kept only while someone observes the tree.
+    log: Option<Vec<LoggedWrite>>,
+}
+
+/// A write kept for the observers of a tree (see [`crate::Observer::on_write`]).
+pub(crate) struct LoggedWrite {
+    pub(crate) slot: SlotId,
+    pub(crate) node: Option<Arc<str>>,
+    pub(crate) value: Value,
 }
 
 /// Shared key-value store of one tree instance.
@@ -33,7 +42,7 @@ impl Default for Blackboard {
 
 impl Blackboard {
     pub fn new() -> Self {
-        Blackboard { inner: Arc::new(Mutex::new(Inner { values: Vec::new(), names: Vec::new() })) }
+        Blackboard { inner: Arc::new(Mutex::new(Inner { values: Vec::new(), names: Vec::new(), log: None })) }
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, Inner> {
@@ -49,13 +58,47 @@ impl Blackboard {
         SlotId(g.values.len() as u32 - 1)
     }
 
+    /// The number of slots.
+    pub fn len(&self) -> usize {
+        self.lock().values.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
     pub fn get(&self, slot: SlotId) -> Option<Value> {
         self.lock().values.get(slot.0 as usize).cloned().flatten()
     }
 
     pub fn set(&self, slot: SlotId, value: Value) {
-        if let Some(v) = self.lock().values.get_mut(slot.0 as usize) {
+        self.set_by(slot, value, None);
+    }
+
+    /// Writes a value on behalf of a node (`None`: from outside the tree).
+    pub(crate) fn set_by(&self, slot: SlotId, value: Value, node: Option<&Arc<str>>) {
+        let mut g = self.lock();
+        if let Some(log) = &mut g.log {
+            log.push(LoggedWrite { slot, node: node.cloned(), value: value.clone() });
+        }
+        if let Some(v) = g.values.get_mut(slot.0 as usize) {
             *v = Some(value);
+        }
+    }
+
+    /// Starts keeping writes for observers.
+    pub(crate) fn log_writes(&self) {
+        let mut g = self.lock();
+        if g.log.is_none() {
+            g.log = Some(Vec::new());
+        }
+    }
+
+    /// The writes kept since the last call.
+    pub(crate) fn take_writes(&self) -> Vec<LoggedWrite> {
+        match &mut self.lock().log {
+            Some(l) if !l.is_empty() => std::mem::take(l),
+            _ => Vec::new(),
         }
     }
 

@@ -37,9 +37,8 @@ pub(crate) enum Kind {
     Subtree,
     /// `always_success` / `always_failure`: built in so they cost no call.
     Constant(Status),
-    /// A registered condition, and why its last check failed with an error (reported with the
-    /// failure transition).
-    Condition(Box<dyn Condition>, Option<String>),
+    /// A registered condition.
+    Condition(Box<dyn Condition>),
     /// A registered action (or a substituted node).
     Action(Box<ActionSlot>),
 }

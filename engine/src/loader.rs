@@ -3,6 +3,7 @@
 //!
 //! ```yaml
 //! main: pickup                 # the tree `reel run` starts (optional with one tree)
+//! library: false               # true: a file only for `include:`, with no tree to run
 //! include: [grasp.yaml]        # paths relative to this file
 //! blackboard:                  # initial values of the main tree's keys (optional)
 //!   max_attempts: 3
@@ -39,6 +40,13 @@ pub struct Library {
     pub main: Option<(String, FileId, Span)>,
     /// `blackboard:` initial values of the first file (for its main tree).
     pub initial: Vec<(String, FileId, Node)>,
+    /// Inputs of the tree that runs, whichever it is (`reel run --set`, a test case's
+    /// `inputs:`); they override `blackboard:`.
+    pub inputs: Vec<(String, FileId, Node)>,
+    /// The first file says `library: true`: it is only for `include:` and has no tree to run.
+    pub library: bool,
+    /// Where the first file's `trees:` is (for "which tree?" errors).
+    pub trees_at: Option<(FileId, Span)>,
     pub diagnostics: Vec<Diagnostic>,
     /// Files given on the command line (not through `include:`).
     pub roots: Vec<FileId>,
@@ -60,7 +68,7 @@ impl fmt::Display for LoadError {
 
 impl std::error::Error for LoadError {}
 
-const TOP_KEYS: &[&str] = &["main", "include", "blackboard", "trees"];
+const TOP_KEYS: &[&str] = &["main", "library", "include", "blackboard", "trees"];
 
 impl Library {
     /// Reads files (and everything they include).
@@ -148,7 +156,7 @@ impl Library {
         for (k, _) in entries {
             if !TOP_KEYS.contains(&k.name.as_str()) {
                 self.diagnostics.push(
-                    Diagnostic::error(id, k.span, format!("unknown top-level key `{}` (expected main, include, blackboard, trees)", k.name))
+                    Diagnostic::error(id, k.span, format!("unknown top-level key `{}` (expected main, library, include, blackboard, trees)", k.name))
                         .with_suggestion(suggest(&k.name, TOP_KEYS.iter().copied())),
                 );
             }
@@ -180,6 +188,18 @@ impl Library {
                 None => self.diagnostics.push(Diagnostic::error(id, m.span, "`main` must be a tree name")),
             }
         }
+        if let Some(l) = doc.get("library") {
+            match l.as_str() {
+                Some("true") if is_root && self.roots.len() <= 1 && self.trees_at.is_none() => self.library = true,
+                Some("true" | "false") => {}
+                _ => self.diagnostics.push(Diagnostic::error(id, l.span, "`library` must be true or false")),
+            }
+            if l.as_str() == Some("true") && doc.get("main").is_some() {
+                let d = Diagnostic::error(id, l.span, "a file with `library: true` has no tree to run; it cannot also name a `main:`")
+                    .with_help("remove `main:`, or `library: true` if the file is meant to be run");
+                self.diagnostics.push(d);
+            }
+        }
         if let Some(bb) = doc.get("blackboard") {
             match bb.as_map() {
                 Some(entries) if stack.len() <= 1 => {
@@ -196,6 +216,9 @@ impl Library {
             Some(t) => match t.as_map() {
                 None => self.diagnostics.push(Diagnostic::error(id, t.span, format!("`trees` must map names to nodes, found {}", t.shape()))),
                 Some(entries) => {
+                    if is_root && self.trees_at.is_none() {
+                        self.trees_at = Some((id, doc.get_key("trees").map(|k| k.span).unwrap_or(t.span)));
+                    }
                     for (k, v) in entries {
                         if let Some(prev) = self.trees.get(&k.name) {
                             let d = Diagnostic::error(id, k.span, format!("duplicate tree name `{}`", k.name))
@@ -216,7 +239,18 @@ impl Library {
             if self.trees.contains_key(r) {
                 return Ok(r.to_string());
             }
-            return Err(Diagnostic::global(format!("no tree named `{r}`")).with_suggestion(suggest(r, self.trees.keys().map(|s| s.as_str()))));
+            let known = self.trees.keys().map(|s| s.as_str()).collect::<Vec<_>>().join(", ");
+            return Err(Diagnostic::global(format!("no tree named `{r}` (trees: {known})")).with_suggestion(suggest(r, self.trees.keys().map(|s| s.as_str()))));
+        }
+        let first = self.roots.first().copied();
+        let own: Vec<&String> = self.trees.values().filter(|t| Some(t.file) == first).map(|t| &t.name).collect();
+        let names = own.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ");
+        let at = |msg: String| match self.trees_at {
+            Some((f, s)) => Diagnostic::error(f, s, msg),
+            None => Diagnostic::global(msg),
+        };
+        if self.library {
+            return Err(at(format!("this file is a library (`library: true`): it has no tree to run; choose one with --tree ({names})")));
         }
         if let Some((name, file, span)) = &self.main {
             if self.trees.contains_key(name) {
@@ -225,16 +259,63 @@ impl Library {
             return Err(Diagnostic::error(*file, *span, format!("`main` names an unknown tree `{name}`"))
                 .with_suggestion(suggest(name, self.trees.keys().map(|s| s.as_str()))));
         }
-        let first = self.roots.first().copied();
-        let own: Vec<&String> = self.trees.values().filter(|t| Some(t.file) == first).map(|t| &t.name).collect();
         match own.as_slice() {
             [one] => Ok((*one).clone()),
-            [] => Err(Diagnostic::global("the file defines no tree")),
-            many => Err(Diagnostic::global(format!(
-                "the file defines {} trees and no `main:`; choose one with --tree ({})",
-                many.len(),
-                many.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
+            [] => Err(at("the file defines no tree".into())),
+            many => Err(at(format!("the file defines {} trees ({names}) and no `main:`, so `reel run` cannot choose one", many.len())).with_help(format!(
+                "name the tree to run with `main: {}`, or mark a file that is only included by others with `library: true`",
+                many[0]
             ))),
         }
+    }
+
+    /// Adds an input `key=value` (`reel run --set`): the value is YAML (`psm2`, `[5mm, 0, 0]`),
+    /// typed by the ports that use the key when the tree is built. `label` names where it came
+    /// from in messages (`--set`); errors point into the text itself.
+    pub fn add_input(&mut self, label: &str, assignment: &str) {
+        let id = self.sources.add(PathBuf::from(label), assignment.to_string());
+        let Some((key, value)) = assignment.split_once('=') else {
+            let d = Diagnostic::error(id, Span::new(0, assignment.len(), 1, 1), format!("expected KEY=VALUE, found `{assignment}`")).with_help("e.g. `--set arm=psm2` or `--set offset=[5mm,0,0]`");
+            self.diagnostics.push(d);
+            return;
+        };
+        let key = key.trim();
+        let offset = assignment.len() - value.len();
+        if key.is_empty() || key.starts_with('{') {
+            let d = Diagnostic::error(id, Span::new(0, offset.saturating_sub(1).max(1), 1, 1), format!("expected a key name before `=`, found `{key}`")).with_help("write the key without braces: `--set arm=psm2`");
+            self.diagnostics.push(d);
+            return;
+        }
+        match yaml::parse(value) {
+            Ok(mut node) => {
+                shift(&mut node, offset);
+                self.inputs.push((key.to_string(), id, node));
+            }
+            Err(e) => {
+                let mut span = e.span;
+                span.start += offset;
+                span.end += offset;
+                span.col += offset as u32;
+                span.line = 1;
+                self.diagnostics.push(Diagnostic::error(id, span, format!("invalid value for `{key}`: {}", e.message)));
+            }
+        }
+    }
+}
+
+/// Moves the spans of a value parsed on its own to where it sits in a one-line text.
+fn shift(node: &mut Node, by: usize) {
+    node.span.start += by;
+    node.span.end += by;
+    node.span.col += by as u32;
+    match &mut node.kind {
+        yaml::NodeKind::Seq(items) => items.iter_mut().for_each(|i| shift(i, by)),
+        yaml::NodeKind::Map(entries) => entries.iter_mut().for_each(|(k, v)| {
+            k.span.start += by;
+            k.span.end += by;
+            k.span.col += by as u32;
+            shift(v, by)
+        }),
+        yaml::NodeKind::Scalar(..) => {}
     }
 }

@@ -1,77 +1,184 @@
-//! Observability: status transitions to observers, a JSON-lines trace writer, and per-node
-//! statistics.
+//! Observability: status transitions, blackboard writes, backend events and the end of a
+//! run to observers; a JSON-lines trace writer; per-node statistics.
 
-use std::io::Write;
 use std::time::Duration;
 
 use crate::status::Status;
 use crate::tree_core::NodeInfo;
+use crate::value::Value;
 
 /// One status change (or, when `from == to`, a note about a node such as a resource wait).
 pub struct Transition<'a> {
-    /// Seconds since the tree was created (tokio's monotonic clock; paused in tests).
+    /// Seconds on the tree's clock since the tree was built (the backend's time: simulated
+    /// on the simulator; tokio's clock, paused in tests, with no robot).
     pub time_s: f64,
+    /// Seconds of wall time since the tree was built, when the tree's clock is not the wall.
+    pub wall_s: Option<f64>,
     pub node: &'a NodeInfo,
     pub from: Status,
     pub to: Status,
     /// Execution number of the node (1 = first start).
     pub attempt: u32,
-    /// Failure reason or note.
+    /// Failure reason, halt cause (`running → idle`) or note.
     pub note: Option<&'a str>,
+    /// The failure's stable reason code, if it has one (see [`crate::reason`]).
+    pub code: Option<&'a str>,
+}
+
+/// A blackboard write.
+pub struct Write<'a> {
+    pub time_s: f64,
+    pub wall_s: Option<f64>,
+    /// The node that wrote it; `None` for initial values (`blackboard:`, `--set`, test inputs).
+    pub node: Option<&'a str>,
+    /// The key, qualified by its subtree call for private keys (`root/subtree:key`).
+    pub key: &'a str,
+    pub value: &'a Value,
+}
+
+/// Something that happened in the backend (a simulator event, a command the mock received).
+#[derive(Clone, Debug)]
+pub struct BackendEvent {
+    /// The backend time it happened at (the tree's clock, from its epoch): set by the source.
+    pub at: Duration,
+    /// Seconds since the tree was built (filled in by the engine).
+    pub time_s: f64,
+    /// Wall seconds since the tree was built, when the clock is not the wall (engine).
+    pub wall_s: Option<f64>,
+    /// Who reports it: `sim`, `mock`.
+    pub source: String,
+    /// The event's kind (`pinch`, `capture`, `move_cp`).
+    pub kind: String,
+    /// The rest of the event (its arm and fields).
+    pub data: serde_json::Value,
+}
+
+/// A backend's event log, polled by the engine once per cycle while observers listen.
+pub trait EventSource: Send {
+    /// The events since the last poll.
+    fn poll(&mut self) -> Vec<BackendEvent>;
+}
+
+/// How a run ended, for [`Observer::on_finish`].
+pub struct RunEnd<'a> {
+    pub time_s: f64,
+    pub wall_s: Option<f64>,
+    /// The root's final status; `None` when the run stopped with an error.
+    pub status: Option<Status>,
+    pub interrupted: bool,
+    pub ticks: u64,
+    /// The error that stopped the run (a fatal node error, a halt overrun, a budget).
+    pub error: Option<&'a crate::error::EngineError>,
 }
 
 /// Receives every transition as it happens. Keep it fast: it runs inside the tick.
 pub trait Observer: Send {
     fn on_transition(&mut self, t: &Transition<'_>);
+    /// A blackboard write (reported just before the status change of the node that made it).
+    fn on_write(&mut self, _w: &Write<'_>) {}
+    /// An event of the backend.
+    fn on_event(&mut self, _e: &BackendEvent) {}
     /// Called once per engine cycle, after the tick (flush buffers, redraw views).
     fn on_cycle(&mut self) {}
     /// Called once when a run ends (finished, interrupted or failed): final redraws, flushes.
-    fn on_finish(&mut self) {}
+    fn on_finish(&mut self, _end: &RunEnd<'_>) {}
 }
 
-/// Writes `{"t":…,"node":…,"from":…,"status":…,"attempt":…}` lines, flushed every engine cycle
-/// so a crash or Ctrl-C leaves everything so far on disk.
-pub struct TraceWriter<W: Write + Send> {
+fn round6(x: f64) -> f64 {
+    (x * 1e6).round() / 1e6
+}
+
+/// Writes one JSON line per transition, blackboard write, backend event and the end of the
+/// run, after an optional header line; flushed every engine cycle so a crash or Ctrl-C leaves
+/// everything so far on disk. The format is in docs/tree-format.md ("Observing a run").
+pub struct TraceWriter<W: std::io::Write + Send> {
     out: W,
     error: Option<std::io::Error>,
 }
 
-impl<W: Write + Send> TraceWriter<W> {
+impl<W: std::io::Write + Send> TraceWriter<W> {
     pub fn new(out: W) -> Self {
         TraceWriter { out, error: None }
+    }
+    /// Writes the header line: `{"event": "header", "format": 2, "engine": VERSION, ...fields}`.
+    pub fn header(&mut self, fields: serde_json::Map<String, serde_json::Value>) {
+        let mut line = serde_json::Map::new();
+        line.insert("event".into(), "header".into());
+        line.insert("format".into(), 2.into());
+        line.insert("engine".into(), env!("CARGO_PKG_VERSION").into());
+        line.extend(fields);
+        self.line(&serde_json::Value::Object(line));
+        self.on_cycle();
     }
     /// The first write error, if any.
     pub fn take_error(&mut self) -> Option<std::io::Error> {
         self.error.take()
     }
-}
-
-impl<W: Write + Send> Observer for TraceWriter<W> {
-    fn on_transition(&mut self, t: &Transition<'_>) {
+    fn line(&mut self, v: &serde_json::Value) {
         if self.error.is_some() {
             return;
         }
-        let mut line = serde_json::json!({
-            "t": (t.time_s * 1e6).round() / 1e6,
-            "node": &*t.node.path,
-            "type": &*t.node.type_name,
-            "from": t.from,
-            "status": t.to,
-            "attempt": t.attempt,
-        });
-        if let Some(n) = t.note {
-            line["note"] = serde_json::Value::String(n.to_string());
-        }
-        if let Err(e) = writeln!(self.out, "{line}") {
+        if let Err(e) = writeln!(self.out, "{v}") {
             self.error = Some(e);
         }
+    }
+}
+
+fn stamp(line: &mut serde_json::Value, time_s: f64, wall_s: Option<f64>) {
+    line["t"] = round6(time_s).into();
+    if let Some(w) = wall_s {
+        line["wall"] = round6(w).into();
+    }
+}
+
+impl<W: std::io::Write + Send> Observer for TraceWriter<W> {
+    fn on_transition(&mut self, t: &Transition<'_>) {
+        let mut line = serde_json::json!({});
+        stamp(&mut line, t.time_s, t.wall_s);
+        line["node"] = (&*t.node.path).into();
+        line["type"] = (&*t.node.type_name).into();
+        line["from"] = t.from.as_str().into();
+        line["status"] = t.to.as_str().into();
+        line["attempt"] = t.attempt.into();
+        if let Some(n) = t.note {
+            line["note"] = n.into();
+        }
+        if let Some(c) = t.code {
+            line["code"] = c.into();
+        }
+        self.line(&line);
+    }
+    fn on_write(&mut self, w: &Write<'_>) {
+        let mut line = serde_json::json!({"event": "write"});
+        stamp(&mut line, w.time_s, w.wall_s);
+        line["key"] = w.key.into();
+        line["node"] = w.node.map(Into::into).unwrap_or(serde_json::Value::Null);
+        line["value"] = w.value.to_json_summary();
+        self.line(&line);
+    }
+    fn on_event(&mut self, e: &BackendEvent) {
+        let mut line = serde_json::json!({"event": "backend"});
+        stamp(&mut line, e.time_s, e.wall_s);
+        line["source"] = e.source.as_str().into();
+        line["kind"] = e.kind.as_str().into();
+        line["data"] = e.data.clone();
+        self.line(&line);
     }
     fn on_cycle(&mut self) {
         if let Err(e) = self.out.flush() {
             self.error.get_or_insert(e);
         }
     }
-    fn on_finish(&mut self) {
+    fn on_finish(&mut self, end: &RunEnd<'_>) {
+        let mut line = serde_json::json!({"event": "end"});
+        stamp(&mut line, end.time_s, end.wall_s);
+        line["status"] = end.status.map(|s| s.as_str().into()).unwrap_or(serde_json::Value::Null);
+        line["interrupted"] = end.interrupted.into();
+        line["ticks"] = end.ticks.into();
+        if let Some(e) = end.error {
+            line["error"] = e.to_string().into();
+        }
+        self.line(&line);
         self.on_cycle();
     }
 }
@@ -83,7 +190,7 @@ pub struct NodeStats {
     pub successes: u64,
     pub failures: u64,
     pub running_time: Duration,
-    pub(crate) running_since: Option<tokio::time::Instant>,
+    pub(crate) running_since: Option<Duration>,
 }
 
 /// A row of the statistics table printed after a run.

@@ -47,11 +47,17 @@ pub struct PortSpec {
     /// Required ports without a default must be given.
     pub required: bool,
     pub doc: String,
+    /// The unit of bare numbers written for this port (`mm` for a length, `deg` for an angle);
+    /// without one, lengths and angles other than 0 must carry their unit.
+    pub unit: Option<&'static str>,
+    /// The node handles this input being unset (as `check` does with `key`): `reel check` does
+    /// not warn when it may be read before anything wrote it.
+    pub unset_ok: bool,
 }
 
 impl PortSpec {
     fn new(name: &str, direction: Direction, ty: PortType) -> Self {
-        PortSpec { name: name.into(), direction, ty, default: None, required: true, doc: String::new() }
+        PortSpec { name: name.into(), direction, ty, default: None, required: true, doc: String::new(), unit: None, unset_ok: false }
     }
     /// An input port of Rust type `T`.
     pub fn input<T: PortValue>(name: &str) -> Self {
@@ -79,6 +85,16 @@ impl PortSpec {
     }
     pub fn doc(mut self, doc: &str) -> Self {
         self.doc = doc.into();
+        self
+    }
+    /// Bare numbers written for this port are in `unit` (`mm`, `cm`, `m`, `deg`, `rad`).
+    pub fn unit(mut self, unit: &'static str) -> Self {
+        self.unit = Some(unit);
+        self
+    }
+    /// The node handles the input unset (no "may be read before it is written" warning).
+    pub fn unset_ok(mut self) -> Self {
+        self.unset_ok = true;
         self
     }
 }
@@ -207,7 +223,7 @@ impl Ports {
                     actual: actual.to_string(),
                 });
             }
-            self.bb.set(slot, value);
+            self.bb.set_by(slot, value, Some(&self.path));
         }
         Ok(())
     }

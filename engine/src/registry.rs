@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use crate::action::{Action, Condition};
+use crate::clock::{Clock, WallClock};
 use crate::kind::Kind;
 use crate::ports::PortSpec;
 use crate::tree_core::ResourceRef;
@@ -41,6 +42,9 @@ impl Category {
 pub struct NodeConfig<'a> {
     pub path: &'a str,
     pub name: Option<&'a str>,
+    /// The tree's clock: an action that waits uses it (not tokio's timers) so it waits in the
+    /// backend's time.
+    pub clock: &'a Arc<dyn Clock>,
 }
 
 pub type ActionFactory = Arc<dyn Fn(&NodeConfig) -> Result<Box<dyn Action>, String> + Send + Sync>;
@@ -133,20 +137,32 @@ impl NodeSpec {
     }
 }
 
-/// All node types known to a loader.
+/// All node types known to a loader, and the clock the trees built with them run on.
 #[derive(Clone)]
 pub struct Registry {
     pub(crate) specs: BTreeMap<String, NodeSpec>,
+    pub(crate) clock: Arc<dyn Clock>,
 }
 
 impl Default for Registry {
-    /// The built-in controls, decorators and leaves.
+    /// The built-in controls, decorators and leaves, on the wall clock.
     fn default() -> Self {
-        Registry { specs: crate::builtins::specs().map(|s| (s.name.clone(), s)).collect() }
+        Registry { specs: crate::builtins::specs().map(|s| (s.name.clone(), s)).collect(), clock: WallClock::shared() }
     }
 }
 
 impl Registry {
+    /// The clock of the backend these nodes command: trees built with this registry take every
+    /// timer and timestamp from it.
+    pub fn set_clock(&mut self, clock: Arc<dyn Clock>) -> &mut Self {
+        self.clock = clock;
+        self
+    }
+
+    pub fn clock(&self) -> &Arc<dyn Clock> {
+        &self.clock
+    }
+
     /// Registers an action type.
     pub fn add_action<F>(&mut self, spec: NodeSpec, factory: F) -> &mut Self
     where

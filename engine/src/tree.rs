@@ -3,15 +3,18 @@
 //! before returning), with its statistics, live view and structure.
 //!
 //! The loop ticks, then sleeps until a running action's future, a timer, a finished cleanup
-//! or a released resource wakes it: no busy loop. `max_rate_hz` bounds how often it ticks.
+//! or a released resource wakes it: no busy loop. `max_rate_hz` bounds how often it ticks;
+//! `time_scale` paces it so the tree's clock (a simulation's) runs no faster than that multiple
+//! of wall time — a view setting: what the tree sees is the same at any scale.
 
 use std::future::Future;
 use std::pin::pin;
 use std::time::Duration;
 
 use crate::blackboard::Blackboard;
+use crate::clock::Clock;
 use crate::error::EngineError;
-use crate::observe::{Observer, StatsRow};
+use crate::observe::{EventSource, Observer, RunEnd, StatsRow, Write};
 use crate::status::Status;
 use crate::tree_core::{NodeInfo, TreeCore};
 
@@ -22,6 +25,11 @@ pub struct RunOptions {
     pub max_rate_hz: Option<f64>,
     /// Stop with [`EngineError::TickBudget`] after this many ticks (a guard for trials).
     pub max_ticks: Option<u64>,
+    /// Stop with [`EngineError::TimeBudget`] after this much time on the tree's clock.
+    pub max_time: Option<Duration>,
+    /// Pace the run so the tree's clock advances at most this many times faster than wall time
+    /// (1 = real time; for watching a simulation). Nothing the tree sees changes.
+    pub time_scale: Option<f64>,
 }
 
 /// How a run ended.
@@ -40,6 +48,8 @@ pub struct Tree {
     root: usize,
     name: String,
     ticks: u64,
+    /// Initial values were reported to the observers.
+    announced: bool,
 }
 
 /// One line of a live view: indentation depth, label and status.
@@ -54,7 +64,7 @@ pub struct NodeView {
 impl Tree {
     pub(crate) fn new(core: TreeCore, name: String) -> Self {
         let root = core.nodes.len() - 1;
-        Tree { core, root, name, ticks: 0 }
+        Tree { core, root, name, ticks: 0, announced: false }
     }
 
     /// The name of the tree that was instantiated.
@@ -67,7 +77,29 @@ impl Tree {
     }
 
     pub fn add_observer(&mut self, o: Box<dyn Observer>) {
+        self.core.bb.log_writes();
         self.core.observers.push(o);
+    }
+
+    /// Adds a backend's event log (simulator events, mock commands), polled every cycle and
+    /// reported to the observers with the tree's timestamps.
+    pub fn add_event_source(&mut self, s: Box<dyn EventSource>) {
+        self.core.sources.push(s);
+    }
+
+    /// The clock the tree runs on.
+    pub fn clock(&self) -> &std::sync::Arc<dyn Clock> {
+        &self.core.clock
+    }
+
+    /// The clock's time when the tree was built: traces count from here.
+    pub fn clock_start(&self) -> Duration {
+        self.core.start
+    }
+
+    /// Seconds on the tree's clock since it was built.
+    pub fn elapsed_s(&self) -> f64 {
+        self.core.stamps(None).0
     }
 
     /// Number of nodes in the instantiated tree (subtrees expanded).
@@ -82,21 +114,50 @@ impl Tree {
 
     /// One engine cycle: tick the root, detached cleanups, and halting actions.
     pub fn tick_once(&mut self) -> Result<Status, EngineError> {
+        if !self.announced {
+            self.announce();
+        }
         self.core.epoch += 1;
         self.core.retick = false;
         self.ticks += 1;
         let st = self.core.tick(self.root).map_err(|e| *e)?;
         self.core.tick_detached().map_err(|e| *e)?;
         self.core.poll_halting().map_err(|e| *e)?;
+        self.end_cycle();
+        Ok(st)
+    }
+
+    fn end_cycle(&mut self) {
+        if self.core.observers.is_empty() {
+            return;
+        }
+        self.core.flush_writes();
+        self.core.poll_sources();
         for o in &mut self.core.observers {
             o.on_cycle();
         }
-        Ok(st)
+    }
+
+    /// Reports the values the blackboard starts with (`blackboard:`, `--set`, test inputs).
+    fn announce(&mut self) {
+        self.announced = true;
+        if self.core.observers.is_empty() {
+            return;
+        }
+        let (time_s, wall_s) = self.core.stamps(None);
+        for (key, value) in self.core.bb.snapshot() {
+            let w = Write { time_s, wall_s, node: None, key: &key, value: &value };
+            for o in &mut self.core.observers {
+                o.on_write(&w);
+            }
+        }
+        self.core.bb.take_writes();
     }
 
     /// Halts whatever runs (cleanups continue in the background of later cycles) and resets the
     /// tree to idle, so the next tick starts it afresh.
     pub fn reset(&mut self) {
+        self.core.halt_parent = self.root;
         self.core.halt(self.root);
     }
 
@@ -107,9 +168,22 @@ impl Tree {
 
     /// Like [`Tree::run`], halting the tree when `shutdown` completes (e.g. Ctrl-C).
     pub async fn run_with<F: Future<Output = ()>>(&mut self, opts: RunOptions, shutdown: F) -> Result<RunOutcome, EngineError> {
+        let start_ticks = self.ticks;
         let out = self.run_inner(opts, shutdown).await;
-        for o in &mut self.core.observers {
-            o.on_finish();
+        if !self.core.observers.is_empty() {
+            self.end_cycle();
+            let (time_s, wall_s) = self.core.stamps(None);
+            let end = RunEnd {
+                time_s,
+                wall_s,
+                status: out.as_ref().ok().map(|o| o.status),
+                interrupted: out.as_ref().is_ok_and(|o| o.interrupted),
+                ticks: self.ticks - start_ticks,
+                error: out.as_ref().err(),
+            };
+            for o in &mut self.core.observers {
+                o.on_finish(&end);
+            }
         }
         out
     }
@@ -118,26 +192,56 @@ impl Tree {
         let mut shutdown = pin!(shutdown);
         let period = opts.max_rate_hz.filter(|r| *r > 0.0).map(|r| Duration::from_secs_f64(1.0 / r));
         let start_ticks = self.ticks;
+        let run_start = self.core.clock.now();
+        let mut pace = opts.time_scale.filter(|s| s.is_finite() && *s > 0.0).map(|s| Pace::new(s, run_start));
+        // On the wall clock a stuck tree must still meet its time budget: a timer for it. (On
+        // a simulated clock a timer would advance the simulation itself; the budget is checked
+        // after each cycle instead.)
+        let mut watchdog = match (opts.max_time, self.core.clock.kind()) {
+            (Some(limit), crate::clock::ClockKind::Wall) => Some(self.core.clock.sleep_until(run_start + limit)),
+            _ => None,
+        };
+        let interrupted = |t: &Tree| RunOutcome { status: Status::Failure, interrupted: true, ticks: t.ticks - start_ticks };
         loop {
             let before = tokio::time::Instant::now();
             let st = self.tick_once()?;
             if let Some(max) = opts.max_ticks {
                 if self.ticks - start_ticks >= max && !st.is_done() {
-                    self.halt_and_drain().await?;
+                    self.halt_tree(format!("the tick budget of {max} ticks ran out")).await?;
                     return Err(EngineError::TickBudget { ticks: max });
                 }
             }
             if st.is_done() {
-                self.core.halt(self.root);
+                self.core.halt_because(self.root, || "the tree finished".into());
                 self.drain().await?;
                 return Ok(RunOutcome { status: st, interrupted: false, ticks: self.ticks - start_ticks });
+            }
+            let now = self.core.clock.now();
+            if let Some(limit) = opts.max_time {
+                if now.saturating_sub(run_start) >= limit {
+                    let clock = self.core.clock.name().to_string();
+                    self.halt_tree(format!("the time budget of {limit:?} ran out")).await?;
+                    return Err(EngineError::TimeBudget { limit, clock });
+                }
+            }
+            if let Some(target) = pace.as_mut().and_then(|p| p.target(now)) {
+                tokio::select! {
+                    _ = tokio::time::sleep_until(target) => {}
+                    _ = &mut shutdown => {
+                        self.halt_tree("interrupted".into()).await?;
+                        return Ok(interrupted(self));
+                    }
+                }
             }
             if !self.core.retick {
                 tokio::select! {
                     _ = self.core.engine_wake.notify.notified() => {}
+                    _ = async { match watchdog.as_mut() { Some(w) => w.await, None => std::future::pending().await } } => {
+                        watchdog = None;
+                    }
                     _ = &mut shutdown => {
-                        self.halt_and_drain().await?;
-                        return Ok(RunOutcome { status: Status::Failure, interrupted: true, ticks: self.ticks - start_ticks });
+                        self.halt_tree("interrupted".into()).await?;
+                        return Ok(interrupted(self));
                     }
                 }
             }
@@ -149,7 +253,12 @@ impl Tree {
 
     /// Halts everything that runs and waits for every cleanup (bounded by halt deadlines).
     pub async fn halt_and_drain(&mut self) -> Result<(), EngineError> {
-        self.core.halt(self.root);
+        self.halt_tree("halted from outside the tree".into()).await
+    }
+
+    async fn halt_tree(&mut self, cause: String) -> Result<(), EngineError> {
+        self.core.halt_parent = self.root;
+        self.core.halt_because(self.root, || cause);
         self.drain().await
     }
 
@@ -160,9 +269,7 @@ impl Tree {
             self.core.epoch += 1;
             self.core.tick_detached().map_err(|e| *e)?;
             self.core.poll_halting().map_err(|e| *e)?;
-            for o in &mut self.core.observers {
-                o.on_cycle();
-            }
+            self.end_cycle();
             if self.core.halting.is_empty() && self.core.detached.is_empty() {
                 return Ok(());
             }
@@ -236,5 +343,34 @@ impl Tree {
                 (n.info.clone(), n.children.iter().map(|c| pos[c]).collect())
             })
             .collect()
+    }
+}
+
+/// Paces a run against wall time (see [`RunOptions::time_scale`]). A cycle that took longer
+/// than its share (a long computation) is not made up for afterwards.
+struct Pace {
+    scale: f64,
+    wall0: tokio::time::Instant,
+    clock0: Duration,
+}
+
+impl Pace {
+    fn new(scale: f64, clock_now: Duration) -> Self {
+        Pace { scale, wall0: tokio::time::Instant::now(), clock0: clock_now }
+    }
+
+    /// When the wall clock should be at for the tree's clock to be at `now`; `None` if it is
+    /// there already.
+    fn target(&mut self, now: Duration) -> Option<tokio::time::Instant> {
+        let t = self.wall0 + now.saturating_sub(self.clock0).div_f64(self.scale);
+        let wall = tokio::time::Instant::now();
+        if t > wall {
+            return Some(t);
+        }
+        if wall - t > Duration::from_millis(100) {
+            self.wall0 = wall;
+            self.clock0 = now;
+        }
+        None
     }
 }

@@ -7,19 +7,19 @@
 //! waker, so a tick never blocks and the run loop ([`crate::tree`]) sleeps until something
 //! progresses.
 
-use std::pin::Pin;
+use std::borrow::Cow;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::task::{Context, Poll, Wake, Waker};
 use std::time::Duration;
 
 use tokio::sync::Notify;
-use tokio::time::{Instant, Sleep};
 
 use crate::action::{Action, ActionFuture, HaltFuture};
 use crate::blackboard::Blackboard;
-use crate::error::{ActionError, EngineError};
-use crate::observe::{NodeStats, Observer, Transition};
+use crate::clock::{Clock, ClockSleep};
+use crate::error::{ActionError, EngineError, NodeError};
+use crate::observe::{BackendEvent, EventSource, NodeStats, Observer, Transition, Write};
 use crate::ports::Ports;
 use crate::resources::ResourceTable;
 use crate::status::Status;
@@ -80,12 +80,23 @@ pub(crate) struct ActionSlot {
     pub(crate) wake: Arc<ActionWake>,
     pub(crate) waker: Waker,
     pub(crate) halt_timeout: Duration,
-    /// Reason of the last failure, for the trace.
-    pub(crate) reason: Option<String>,
 }
 
-/// A timer polled in place.
-pub(crate) type Timer = Option<Pin<Box<Sleep>>>;
+/// A timer on the tree's clock, polled in place.
+pub(crate) type Timer = Option<ClockSleep>;
+
+/// Why a node failed: the human message and, where there is one, a stable code.
+#[derive(Clone, Debug)]
+pub(crate) struct Reason {
+    pub(crate) message: String,
+    pub(crate) code: Option<Cow<'static, str>>,
+}
+
+impl From<ActionError> for Reason {
+    fn from(e: ActionError) -> Self {
+        Reason { message: e.message, code: e.code }
+    }
+}
 
 /// Static facts about a node instance.
 #[derive(Clone, Debug)]
@@ -110,6 +121,8 @@ pub(crate) struct Node {
     pub(crate) stats: NodeStats,
     /// Executions started (1 = first), reported as `attempt` in traces.
     pub(crate) executions: u32,
+    /// Why the node is about to fail (or failed): reported with the failure transition.
+    pub(crate) reason: Option<Box<Reason>>,
 }
 
 /// Everything a tick needs.
@@ -123,7 +136,17 @@ pub(crate) struct TreeCore {
     pub(crate) engine_wake: Arc<EngineWake>,
     pub(crate) waker: Waker,
     pub(crate) observers: Vec<Box<dyn Observer>>,
-    pub(crate) start: Instant,
+    /// Backend events (simulator events, mock commands) polled every cycle for observers.
+    pub(crate) sources: Vec<Box<dyn EventSource>>,
+    /// The tree's clock, and its time when the tree was built (traces count from there).
+    pub(crate) clock: Arc<dyn Clock>,
+    pub(crate) start: Duration,
+    /// Wall time when the tree was built, for the second stamp of traces on a non-wall clock.
+    pub(crate) wall_start: std::time::Instant,
+    /// Why the nodes being halted now are halted (set by the node that halts them).
+    pub(crate) halt_cause: Option<String>,
+    /// The node whose children are being halted, for "halted by" when no cause is given.
+    pub(crate) halt_parent: usize,
     pub(crate) epoch: u64,
     /// Set by nodes that want another tick right away (repeat, keep_running_until_failure).
     pub(crate) retick: bool,
@@ -136,12 +159,12 @@ pub(crate) struct TreeCore {
 pub(crate) struct Halting {
     pub(crate) node: usize,
     pub(crate) fut: HaltFuture,
-    pub(crate) deadline: Pin<Box<Sleep>>,
+    pub(crate) deadline: ClockSleep,
     pub(crate) timeout: Duration,
 }
 
 impl TreeCore {
-    pub(crate) fn new(bb: Blackboard) -> Self {
+    pub(crate) fn new(bb: Blackboard, clock: Arc<dyn Clock>) -> Self {
         let engine_wake = Arc::new(EngineWake { notify: Notify::new() });
         let waker = Waker::from(engine_wake.clone());
         TreeCore {
@@ -153,7 +176,12 @@ impl TreeCore {
             engine_wake,
             waker,
             observers: Vec::new(),
-            start: Instant::now(),
+            sources: Vec::new(),
+            start: clock.now(),
+            clock,
+            wall_start: std::time::Instant::now(),
+            halt_cause: None,
+            halt_parent: 0,
             epoch: 0,
             retick: false,
             pending: 0,
@@ -169,7 +197,6 @@ impl TreeCore {
             waker: Waker::from(wake.clone()),
             wake,
             halt_timeout,
-            reason: None,
         }
     }
 
@@ -199,23 +226,37 @@ impl TreeCore {
     /// Ticks a registered condition.
     pub(crate) fn tick_condition(&mut self, id: usize) -> TickResult {
         let n = &mut self.nodes[id];
-        let Kind::Condition(c, note) = &mut n.kind else { unreachable!() };
-        if note.is_some() {
-            *note = None;
-        }
+        let Kind::Condition(c) = &mut n.kind else { unreachable!() };
         match c.check(&n.ports) {
             Ok(true) => Ok(Status::Success),
             Ok(false) => Ok(Status::Failure),
             Err(e) if e.fatal => Err(Box::new(EngineError::ActionFatal { node: n.info.path.to_string(), message: e.message })),
             Err(e) => {
-                *note = Some(e.message);
+                n.reason = Some(Box::new(e.into()));
                 Ok(Status::Failure)
             }
         }
     }
 
+    /// A port error of a built-in node: a missing input fails the node with reason code
+    /// `missing_input` (as in actions, see [`ActionError`]'s `From<NodeError>`); any other
+    /// stops the run.
+    pub(crate) fn input_error(&mut self, id: usize, e: NodeError) -> TickResult {
+        let e = ActionError::from(e);
+        if e.fatal {
+            return Err(Box::new(EngineError::ActionFatal { node: self.nodes[id].info.path.to_string(), message: e.message }));
+        }
+        self.nodes[id].reason = Some(Box::new(e.into()));
+        Ok(Status::Failure)
+    }
+
+    /// Gives the node a failure reason for its coming failure transition.
+    pub(crate) fn fail_with(&mut self, id: usize, code: &'static str, message: String) {
+        self.nodes[id].reason = Some(Box::new(Reason { message, code: Some(Cow::Borrowed(code)) }));
+    }
+
     /// Resolves the resource names of an action (port-valued ones are read now).
-    fn action_resources(&self, id: usize) -> Result<Vec<Arc<str>>, Box<EngineError>> {
+    fn action_resources(&self, id: usize) -> Result<Vec<Arc<str>>, NodeError> {
         let n = &self.nodes[id];
         let Kind::Action(slot) = &n.kind else { unreachable!() };
         let mut out = Vec::with_capacity(slot.resources.len());
@@ -223,7 +264,7 @@ impl TreeCore {
             match r {
                 ResourceRef::Fixed(s) => out.push(s.clone()),
                 ResourceRef::Port(p) => {
-                    let v: String = n.ports.get(p).map_err(|e| Box::new(EngineError::Node(e)))?;
+                    let v: String = n.ports.get(p)?;
                     // Resource names are case-insensitive; an empty name means "no resource".
                     if !v.is_empty() {
                         out.push(v.to_ascii_lowercase().into());
@@ -248,7 +289,23 @@ impl TreeCore {
                 return Ok(Status::Running);
             }
             let names = if let Kind::Action(slot) = &self.nodes[id].kind {
-                if slot.resources.is_empty() { Vec::new() } else { self.action_resources(id)? }
+                if slot.resources.is_empty() {
+                    Vec::new()
+                } else {
+                    match self.action_resources(id) {
+                        Ok(n) => n,
+                        Err(e) => {
+                            // A resource named by a key nobody wrote: the action fails unstarted.
+                            if matches!(&self.nodes[id].kind, Kind::Action(s) if matches!(s.phase, ActionPhase::Pending)) {
+                                if let Kind::Action(s) = &mut self.nodes[id].kind {
+                                    s.phase = ActionPhase::Idle;
+                                }
+                                self.pending -= 1;
+                            }
+                            return self.input_error(id, e);
+                        }
+                    }
+                }
             } else {
                 unreachable!()
             };
@@ -262,7 +319,6 @@ impl TreeCore {
             if matches!(slot.phase, ActionPhase::Pending) {
                 self.pending -= 1;
             }
-            slot.reason = None;
             let fut = slot.action.start(n.ports.clone());
             slot.phase = ActionPhase::Running(fut);
             slot.wake.ready.store(true, Ordering::Relaxed);
@@ -286,11 +342,9 @@ impl TreeCore {
         match out {
             Ok(s @ (Status::Success | Status::Failure)) => Ok(s),
             Ok(status) => Err(Box::new(EngineError::BadActionStatus { node: path.to_string(), status })),
-            Err(ActionError { fatal: true, message }) => Err(Box::new(EngineError::ActionFatal { node: path.to_string(), message })),
-            Err(ActionError { fatal: false, message }) => {
-                if let Kind::Action(slot) = &mut self.nodes[id].kind {
-                    slot.reason = Some(message);
-                }
+            Err(ActionError { fatal: true, message, .. }) => Err(Box::new(EngineError::ActionFatal { node: path.to_string(), message })),
+            Err(e) => {
+                self.nodes[id].reason = Some(Box::new(e.into()));
                 Ok(Status::Failure)
             }
         }
@@ -332,7 +386,7 @@ impl TreeCore {
         let now = if self.observers.is_empty() && to != Status::Running && self.nodes[id].status != Status::Running {
             None
         } else {
-            Some(Instant::now())
+            Some(self.clock.now())
         };
         let n = &mut self.nodes[id];
         let from = n.status;
@@ -341,28 +395,48 @@ impl TreeCore {
             n.stats.running_since = now;
         } else if from == Status::Running
             && let (Some(since), Some(now)) = (n.stats.running_since.take(), now) {
-                n.stats.running_time += now - since;
+                n.stats.running_time += now.saturating_sub(since);
             }
         // Resets of finished nodes back to idle carry no information; halts (running → idle) do.
         if self.observers.is_empty() || (to == Status::Idle && from != Status::Running) {
             return;
         }
-        let reason = match (&n.kind, to) {
-            (Kind::Action(slot), Status::Failure) => slot.reason.clone(),
-            (Kind::Condition(_, note), Status::Failure) => note.clone(),
-            _ => None,
+        // Writes made during this tick come first: the value a node wrote, then its status.
+        self.flush_writes();
+        let n = &mut self.nodes[id];
+        let reason = if to == Status::Failure { n.reason.take() } else { None };
+        let cause = if to == Status::Idle {
+            Some(match &self.halt_cause {
+                Some(c) => c.clone(),
+                None if self.halt_parent != id && self.halt_parent < self.nodes.len() => format!("halted by `{}`", self.nodes[self.halt_parent].info.path),
+                None => "halted".to_string(),
+            })
+        } else {
+            None
         };
+        let n = &self.nodes[id];
+        let (time_s, wall_s) = self.stamps(now);
         let t = Transition {
-            time_s: (now.unwrap_or_else(Instant::now) - self.start).as_secs_f64(),
+            time_s,
+            wall_s,
             node: &n.info,
             from,
             to,
             attempt: n.executions,
-            note: reason.as_deref(),
+            note: reason.as_ref().map(|r| r.message.as_str()).or(cause.as_deref()),
+            code: reason.as_ref().and_then(|r| r.code.as_deref()),
         };
         for o in &mut self.observers {
             o.on_transition(&t);
         }
+    }
+
+    /// Seconds on the tree's clock since the build, and on the wall clock when the tree's
+    /// clock is not the wall.
+    pub(crate) fn stamps(&self, now: Option<Duration>) -> (f64, Option<f64>) {
+        let now = now.unwrap_or_else(|| self.clock.now());
+        let wall = (self.clock.kind() != crate::clock::ClockKind::Wall).then(|| self.wall_start.elapsed().as_secs_f64());
+        (now.saturating_sub(self.start).as_secs_f64(), wall)
     }
 
     /// A message about a node without a status change (a wait, a recoverable error).
@@ -370,17 +444,77 @@ impl TreeCore {
         if self.observers.is_empty() {
             return;
         }
+        self.flush_writes();
+        let (time_s, wall_s) = self.stamps(None);
         let n = &self.nodes[id];
-        let t = Transition {
-            time_s: (Instant::now() - self.start).as_secs_f64(),
-            node: &n.info,
-            from: n.status,
-            to: n.status,
-            attempt: n.executions,
-            note: Some(note),
-        };
+        let t = Transition { time_s, wall_s, node: &n.info, from: n.status, to: n.status, attempt: n.executions, note: Some(note), code: None };
         for o in &mut self.observers {
             o.on_transition(&t);
+        }
+    }
+
+    /// Reports the blackboard writes since the last call to the observers.
+    pub(crate) fn flush_writes(&mut self) {
+        let writes = self.bb.take_writes();
+        if writes.is_empty() {
+            return;
+        }
+        let (time_s, wall_s) = self.stamps(None);
+        for w in &writes {
+            let key = self.bb.key_name(w.slot);
+            let ev = Write { time_s, wall_s, node: w.node.as_deref(), key: &key, value: &w.value };
+            for o in &mut self.observers {
+                o.on_write(&ev);
+            }
+        }
+    }
+
+    /// Polls the backend event sources and reports what they had to the observers.
+    pub(crate) fn poll_sources(&mut self) {
+        if self.sources.is_empty() || self.observers.is_empty() {
+            return;
+        }
+        let mut events: Vec<BackendEvent> = Vec::new();
+        for s in &mut self.sources {
+            events.extend(s.poll());
+        }
+        if events.is_empty() {
+            return;
+        }
+        self.flush_writes();
+        let (_, wall_s) = self.stamps(None);
+        for mut e in events {
+            e.time_s = (e.at.saturating_sub(self.start)).as_secs_f64();
+            e.wall_s = wall_s;
+            for o in &mut self.observers {
+                o.on_event(&e);
+            }
+        }
+    }
+
+    /// Halts a node, naming why (the cause is written with every halt it causes, unless an
+    /// enclosing halt already gave one).
+    pub(crate) fn halt_because(&mut self, id: usize, cause: impl FnOnce() -> String) {
+        if self.nodes[id].status != Status::Running {
+            self.halt(id);
+            return;
+        }
+        let outer = self.halt_cause.is_some();
+        if !outer {
+            self.halt_cause = Some(cause());
+        }
+        self.halt(id);
+        if !outer {
+            self.halt_cause = None;
+        }
+    }
+
+    /// Halts the children of `id` from `from` on, naming why.
+    pub(crate) fn halt_children_because(&mut self, id: usize, from: usize, cause: impl Fn() -> String) {
+        self.halt_parent = id;
+        for i in from..self.nodes[id].children.len() {
+            let c = self.nodes[id].children[i];
+            self.halt_because(c, &cause);
         }
     }
 
@@ -399,7 +533,10 @@ impl TreeCore {
         }
         let was_running = self.nodes[id].status == Status::Running;
         if was_running {
+            let parent = self.halt_parent;
+            self.halt_parent = id;
             kind::halt(self, id);
+            self.halt_parent = parent;
         } else {
             kind::reset(self, id);
         }
@@ -408,6 +545,7 @@ impl TreeCore {
 
     /// Halts children from `from` on.
     pub(crate) fn halt_children(&mut self, id: usize, from: usize) {
+        self.halt_parent = id;
         for i in from..self.nodes[id].children.len() {
             let c = self.nodes[id].children[i];
             self.halt(c);
@@ -416,6 +554,7 @@ impl TreeCore {
 
     /// Halts one child by index.
     pub(crate) fn halt_child(&mut self, id: usize, index: usize) {
+        self.halt_parent = id;
         let c = self.nodes[id].children[index];
         self.halt(c);
     }
@@ -433,7 +572,7 @@ impl TreeCore {
                 match slot.action.halt() {
                     Some(cleanup) => {
                         let timeout = slot.halt_timeout;
-                        let mut h = Halting { node: id, fut: cleanup, deadline: Box::pin(tokio::time::sleep(timeout)), timeout };
+                        let mut h = Halting { node: id, fut: cleanup, deadline: self.clock.sleep(timeout), timeout };
                         // Poll once now: a cleanup that is already done frees the resources at once.
                         let mut cx = Context::from_waker(&self.waker);
                         if h.fut.as_mut().poll(&mut cx).is_ready() {
@@ -490,8 +629,13 @@ impl TreeCore {
         Ok(())
     }
 
+    /// A timer on the tree's clock firing `d` from now.
+    pub(crate) fn timer(&self, d: Duration) -> ClockSleep {
+        self.clock.sleep(d)
+    }
+
     /// Polls a timer with the engine waker; true when it fired.
-    pub(crate) fn poll_timer(&self, timer: &mut Pin<Box<Sleep>>) -> bool {
+    pub(crate) fn poll_timer(&self, timer: &mut ClockSleep) -> bool {
         let mut cx = Context::from_waker(&self.waker);
         timer.as_mut().poll(&mut cx).is_ready()
     }

@@ -89,7 +89,37 @@ impl Value {
             Value::Duration(d) => format!("{}s", d.as_secs_f64()),
             Value::Pose(p) => format!("xyz {:?} quat {:?}", p.xyz_m, p.quat_xyzw),
             Value::List(l) => format!("[{}]", l.iter().map(|v| v.display()).collect::<Vec<_>>().join(", ")),
-            Value::Any(a) => format!("<{}>", a.type_name),
+            Value::Any(a) => match summary_of(a) {
+                Some(s) => format!("<{}: {s}>", a.type_name),
+                None => format!("<{}>", a.type_name),
+            },
+        }
+    }
+
+    /// The value as JSON for traces, cut short where it is large: strings after
+    /// [`SUMMARY_CHARS`] characters, lists after [`SUMMARY_ITEMS`] items, domain values as
+    /// `{"type": …, "summary": …}` (the summary registered with [`register_summary`]).
+    pub fn to_json_summary(&self) -> serde_json::Value {
+        use serde_json::json;
+        match self {
+            Value::Bool(b) => json!(b),
+            Value::Int(i) => json!(i),
+            Value::Float(x) if x.is_finite() => json!(x),
+            Value::Float(x) => json!(x.to_string()),
+            Value::Str(s) => json!(truncate(s)),
+            Value::Duration(d) => json!(format!("{}s", d.as_secs_f64())),
+            Value::Pose(p) => json!({"xyz_m": p.xyz_m, "quat_xyzw": p.quat_xyzw}),
+            Value::List(l) => {
+                let mut items: Vec<serde_json::Value> = l.iter().take(SUMMARY_ITEMS).map(|v| v.to_json_summary()).collect();
+                if l.len() > SUMMARY_ITEMS {
+                    items.push(json!(format!("… {} more", l.len() - SUMMARY_ITEMS)));
+                }
+                serde_json::Value::Array(items)
+            }
+            Value::Any(a) => match summary_of(a) {
+                Some(s) => json!({"type": a.type_name, "summary": truncate(&s)}),
+                None => json!({"type": a.type_name}),
+            },
         }
     }
 
@@ -203,8 +233,8 @@ impl PortType {
             PortType::Bool => json!({"type": "boolean"}),
             PortType::Int => json!({"type": "integer"}),
             PortType::Float => json!({"type": "number"}),
-            PortType::Length => json!({"anyOf": [{"type": "number"}, {"type": "string", "pattern": "^-?[0-9.eE+-]+\\s*(mm|cm|m)$"}]}),
-            PortType::Angle => json!({"anyOf": [{"type": "number"}, {"type": "string", "pattern": "^-?[0-9.eE+-]+\\s*(deg|rad)$"}]}),
+            PortType::Length => json!({"anyOf": [{"const": 0}, {"type": "string", "pattern": "^-?[0-9.eE+-]+\\s*(um|mm|cm|m)$"}]}),
+            PortType::Angle => json!({"anyOf": [{"const": 0}, {"type": "string", "pattern": "^-?[0-9.eE+-]+\\s*(deg|rad)$"}]}),
             PortType::Duration => json!({"anyOf": [{"type": "number"}, {"type": "string", "pattern": "^[0-9.eE+-]+\\s*(ms|s|min)$"}]}),
             PortType::String => json!({"type": "string"}),
             PortType::Pose => json!({"anyOf": [{"type": "array", "minItems": 3, "maxItems": 7}, {"type": "object"}]}),
@@ -213,6 +243,32 @@ impl PortType {
             PortType::Choice(c) => json!({"type": "string", "enum": c}),
         };
         json!({"anyOf": [lit, key_ref, {"type": "object", "maxProperties": 1}]})
+    }
+
+    /// Parses a literal written for a port whose bare numbers are in `unit` (see
+    /// [`crate::PortSpec::unit`]); without a unit, like [`PortType::parse_literal`].
+    pub fn parse_literal_in(&self, node: &Node, unit: Option<&str>) -> Result<Value, String> {
+        match unit {
+            Some(u) if self.takes_units() => self.parse_literal(&with_unit(node, u)),
+            _ => self.parse_literal(node),
+        }
+    }
+
+    /// Parses text (a default) for a port whose bare numbers are in `unit`.
+    pub fn parse_text_in(&self, s: &str, unit: Option<&str>) -> Result<Value, String> {
+        match unit {
+            Some(u) if self.takes_units() && is_bare_number(s.trim()) => self.parse_text(&format!("{}{u}", s.trim()), false),
+            _ => self.parse_text(s, false),
+        }
+    }
+
+    /// Lengths, angles and lists of them.
+    fn takes_units(&self) -> bool {
+        match self {
+            PortType::Length | PortType::Angle => true,
+            PortType::List(t) => t.takes_units(),
+            _ => false,
+        }
     }
 
     /// Parses a literal written in a tree file into a value of this type.
@@ -265,6 +321,21 @@ impl PortType {
     }
 }
 
+/// `15`, `-0.5`, `1e-3`: a number without a unit.
+fn is_bare_number(t: &str) -> bool {
+    parse_number(t).is_some()
+}
+
+/// A copy of a literal with `unit` appended to its bare numbers (plain scalars, in lists too).
+fn with_unit(node: &Node, unit: &str) -> Node {
+    let kind = match &node.kind {
+        NodeKind::Scalar(s, ScalarStyle::Plain) if is_bare_number(s.trim()) => NodeKind::Scalar(format!("{}{unit}", s.trim()), ScalarStyle::Plain),
+        NodeKind::Seq(items) => NodeKind::Seq(items.iter().map(|i| with_unit(i, unit)).collect()),
+        k => k.clone(),
+    };
+    Node { kind, span: node.span }
+}
+
 fn parse_number(t: &str) -> Option<f64> {
     let x: f64 = t.parse().ok()?;
     x.is_finite().then_some(x)
@@ -276,12 +347,15 @@ fn split_unit(t: &str) -> (&str, &str) {
     (t[..idx].trim(), t[idx..].trim())
 }
 
-/// `20mm`, `2cm`, `0.02m`, `0.02` (metres) → metres.
+/// `20mm`, `2cm`, `0.02m`, `0` → metres. A length other than 0 must carry its unit: a bare
+/// `15` could be millimetres as well as metres.
 pub fn parse_length_m(t: &str) -> Result<f64, String> {
     let (num, unit) = split_unit(t);
     let x = parse_number(num).ok_or_else(|| format!("expected length like `20mm` or `0.02m`, found `{t}`"))?;
     let scale = match unit {
-        "" | "m" => 1.0,
+        "" if x == 0.0 => 1.0,
+        "" => return Err(format!("length `{t}` needs a unit: `{t}mm`, `{t}cm` or `{t}m` (only 0 may be written without one)")),
+        "m" => 1.0,
         "cm" => 1e-2,
         "mm" => 1e-3,
         "um" | "µm" => 1e-6,
@@ -290,12 +364,14 @@ pub fn parse_length_m(t: &str) -> Result<f64, String> {
     Ok(x * scale)
 }
 
-/// `30deg`, `0.5rad`, `0.5` (radians) → radians.
+/// `30deg`, `0.5rad`, `0` → radians. An angle other than 0 must carry its unit.
 pub fn parse_angle_rad(t: &str) -> Result<f64, String> {
     let (num, unit) = split_unit(t);
     let x = parse_number(num).ok_or_else(|| format!("expected angle like `30deg` or `0.5rad`, found `{t}`"))?;
     match unit {
-        "" | "rad" => Ok(x),
+        "" if x == 0.0 => Ok(0.0),
+        "" => Err(format!("angle `{t}` needs a unit: `{t}deg` or `{t}rad` (only 0 may be written without one)")),
+        "rad" => Ok(x),
         "deg" | "°" => Ok(x.to_radians()),
         _ => Err(format!("unknown angle unit `{unit}` in `{t}` (use deg or rad)")),
     }
@@ -527,7 +603,7 @@ mod tests {
             (PortType::Duration, "1min", "60s"),
             (PortType::Length, "20mm", "0.02"),
             (PortType::Length, "2cm", "0.02"),
-            (PortType::Length, "0.02", "0.02"),
+            (PortType::Length, "0", "0"),
             (PortType::Length, "1e-3m", "0.001"),
             (PortType::Angle, "180deg", &"3.141592653589793"),
             (PortType::Int, "3", "3"),
@@ -535,7 +611,7 @@ mod tests {
             (PortType::String, "hello", "hello"),
             (PortType::Choice(&["psm1", "psm2"]), "PSM2", "psm2"),
             (PortType::List(Box::new(PortType::Length)), "[1mm, 2mm]", "[0.001, 0.002]"),
-            (PortType::Pose, "[0.01, 0, 50mm]", "xyz [0.01, 0.0, 0.05] quat [0.0, 0.0, 0.0, 1.0]"),
+            (PortType::Pose, "[10mm, 0, 50mm]", "xyz [0.01, 0.0, 0.05] quat [0.0, 0.0, 0.0, 1.0]"),
         ];
         for (t, src, want) in cases {
             let v = lit(t.clone(), src).unwrap_or_else(|e| panic!("{t} {src}: {e}"));
@@ -552,6 +628,10 @@ mod tests {
             (PortType::Length, "2 furlongs", "unknown length unit"),
             (PortType::Int, "2.5", "expected int"),
             (PortType::Pose, "[1, 2]", "found a list of 2"),
+            (PortType::Length, "15", "length `15` needs a unit: `15mm`, `15cm` or `15m`"),
+            (PortType::Angle, "0.5", "angle `0.5` needs a unit"),
+            (PortType::Pose, "[0, 0, 15]", "length `15` needs a unit"),
+            (PortType::List(Box::new(PortType::Length)), "[0, 0, 15]", "length `15` needs a unit"),
             (PortType::Pose, "{xyz: [1, 2, 3], foo: 1}", "unknown pose field `foo`"),
             (PortType::Choice(&["psm1", "psm2"]), "psm3", "expected one of psm1, psm2, found `psm3` (did you mean `psm1`?)"),
             (PortType::Custom("ThreadEstimate"), "x", "cannot be written as literals"),
@@ -560,6 +640,19 @@ mod tests {
             let e = lit(t.clone(), src).unwrap_err();
             assert!(e.contains(want), "{t} {src}: {e}");
         }
+    }
+
+    #[test]
+    fn a_port_may_declare_the_unit_of_bare_numbers() {
+        let node = crate::yaml::parse("[0, 1.5, 15]").unwrap();
+        let lengths = PortType::List(Box::new(PortType::Length));
+        assert_eq!(lengths.parse_literal_in(&node, Some("mm")).unwrap().display(), "[0, 0.0015, 0.015]");
+        let deg = crate::yaml::parse("90").unwrap();
+        assert!((PortType::Angle.parse_literal_in(&deg, Some("deg")).unwrap().as_f64().unwrap() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert_eq!(PortType::Length.parse_text_in("20", Some("mm")).unwrap().display(), "0.02");
+        // Units written out still win.
+        let written = crate::yaml::parse("2cm").unwrap();
+        assert_eq!(PortType::Length.parse_literal_in(&written, Some("mm")).unwrap().display(), "0.02");
     }
 
     #[test]
@@ -578,6 +671,40 @@ mod tests {
         assert!(PortType::Any.compatible(&PortType::Pose));
         assert!(!PortType::Pose.compatible(&PortType::String));
     }
+}
+
+/// Strings in traces are cut after this many characters.
+pub const SUMMARY_CHARS: usize = 200;
+/// Lists in traces are cut after this many items.
+pub const SUMMARY_ITEMS: usize = 16;
+
+fn truncate(s: &str) -> String {
+    match s.char_indices().nth(SUMMARY_CHARS) {
+        Some((i, _)) => format!("{}…", &s[..i]),
+        None => s.to_string(),
+    }
+}
+
+type Summarize = Box<dyn Fn(&(dyn Any + Send + Sync)) -> Option<String> + Send + Sync>;
+
+fn summaries() -> &'static std::sync::RwLock<std::collections::HashMap<std::any::TypeId, Summarize>> {
+    static S: std::sync::OnceLock<std::sync::RwLock<std::collections::HashMap<std::any::TypeId, Summarize>>> = std::sync::OnceLock::new();
+    S.get_or_init(Default::default)
+}
+
+/// Registers how traces and views show a domain type carried on the blackboard (a short line:
+/// "42 samples, 0.120 m"); without one they show its type name only.
+pub fn register_summary<T: Send + Sync + 'static>(f: fn(&T) -> String) {
+    let g: Summarize = Box::new(move |v| v.downcast_ref::<T>().map(f));
+    if let Ok(mut m) = summaries().write() {
+        m.insert(std::any::TypeId::of::<T>(), g);
+    }
+}
+
+fn summary_of(a: &AnyValue) -> Option<String> {
+    let inner: &(dyn Any + Send + Sync) = &*a.value;
+    let m = summaries().read().ok()?;
+    m.get(&Any::type_id(inner)).and_then(|f| f(inner))
 }
 
 /// The name of a domain type as shown in type errors and the schema: its Rust name with the

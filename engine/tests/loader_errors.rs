@@ -31,8 +31,8 @@ snap!(
     key_type_mismatch_between_ports,
     "trees:\n  main:\n    sequence:\n      - retry: {max_attempts: 2, attempt: \"{n}\", child: always_success}\n      - wait: {duration: \"{n}\"}\n"
 );
-snap!(unknown_subtree_suggests, "trees:\n  main:\n    subtree: grasp_threed\n  grasp_thread:\n    always_success\n");
-snap!(recursive_subtree, "trees:\n  main:\n    subtree: a\n  a:\n    sequence: [{subtree: b}]\n  b:\n    subtree: a\n");
+snap!(unknown_subtree_suggests, "main: main\ntrees:\n  main:\n    subtree: grasp_threed\n  grasp_thread:\n    always_success\n");
+snap!(recursive_subtree, "main: main\ntrees:\n  main:\n    subtree: a\n  a:\n    sequence: [{subtree: b}]\n  b:\n    subtree: a\n");
 snap!(duplicate_node_names, "trees:\n  main:\n    sequence:\n      - wait: {name: pause, duration: 1s}\n      - wait: {name: pause, duration: 2s}\n");
 snap!(key_read_but_never_written, "trees:\n  main:\n    check: {key: \"{grasped}\", value: true}\n");
 snap!(malformed_yaml, "trees:\n  main:\n    sequence: [always_success\n");
@@ -41,7 +41,7 @@ snap!(too_few_children, "trees:\n  main:\n    if_then_else: [always_success]\n")
 snap!(output_port_given_a_literal, "trees:\n  main:\n    retry: {max_attempts: 2, attempt: 3, child: always_success}\n");
 snap!(unknown_top_level_key, "main: main\ntree:\n  main: always_success\n");
 snap!(unknown_main_tree, "main: mian\ntrees:\n  main: always_success\n");
-snap!(subtree_port_that_does_not_exist, "trees:\n  main:\n    subtree: {tree: inner, ports: {resutl: \"{r}\"}}\n  inner:\n    set: {key: \"{result}\", value: 1}\n");
+snap!(subtree_port_that_does_not_exist, "main: main\ntrees:\n  main:\n    subtree: {tree: inner, ports: {resutl: \"{r}\"}}\n  inner:\n    set: {key: \"{result}\", value: 1}\n");
 snap!(duplicate_yaml_key, "trees:\n  main:\n    wait: {duration: 1s, duration: 2s}\n");
 
 fn fixture(name: &str) -> Library {

@@ -44,6 +44,11 @@ pub(super) struct SlotUse {
     pub(super) span: Span,
     pub(super) node: String,
     pub(super) port: String,
+    /// The unit the port gives bare numbers (see [`PortSpec::unit`]).
+    pub(super) unit: Option<&'static str>,
+    /// Reading it before anything wrote it is fine (an optional port, or one the node
+    /// handles unset, like `check`'s `key`).
+    pub(super) unset_ok: bool,
 }
 
 /// `{key}` written as a string, or `{key}` unquoted (a one-entry mapping with a null value).
@@ -100,7 +105,7 @@ impl Builder<'_> {
                             self.err(file, v.span, format!("output port `{}` of `{ty}` must name a key, e.g. `\"{{{}}}\"`", spec.name, spec.name));
                             Binding::Unbound
                         } else {
-                            match spec.ty.parse_literal(v) {
+                            match spec.ty.parse_literal_in(v, spec.unit) {
                                 Ok(val) => Binding::Literal(val),
                                 Err(e) => {
                                     self.err(file, v.span, format!("port `{}` of `{ty}`: {e}", spec.name));
@@ -111,7 +116,7 @@ impl Builder<'_> {
                     }
                 },
                 None => match &spec.default {
-                    Some(d) => match spec.ty.parse_text(d, false) {
+                    Some(d) => match spec.ty.parse_text_in(d, spec.unit) {
                         Ok(v) => Binding::Literal(v),
                         Err(e) => {
                             self.err(file, ty_span, format!("default of port `{}` of `{ty}` is invalid: {e}", spec.name));
@@ -145,7 +150,7 @@ impl Builder<'_> {
                     .related = Some((lf, n.span, "bound here".into()));
                 return Binding::Unbound;
             }
-            return match spec.ty.parse_literal(&n) {
+            return match spec.ty.parse_literal_in(&n, spec.unit) {
                 Ok(v) => Binding::Literal(v),
                 Err(e) => {
                     self.err(lf, n.span, format!("`{key}` (read by `{path}` port `{}`): {e}", spec.name));
@@ -154,7 +159,8 @@ impl Builder<'_> {
             };
         }
         let slot = self.slot(scope, key);
-        self.uses.push(SlotUse { slot, ty: spec.ty.clone(), dir: spec.direction, file, span, node: path.to_string(), port: spec.name.clone() });
+        let unset_ok = !spec.required || spec.unset_ok;
+        self.uses.push(SlotUse { slot, ty: spec.ty.clone(), dir: spec.direction, file, span, node: path.to_string(), port: spec.name.clone(), unit: spec.unit, unset_ok });
         Binding::Key(slot)
     }
 }

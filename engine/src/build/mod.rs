@@ -7,7 +7,10 @@
 //! | `node.rs` | node syntax: a YAML node to an arena node (type, body, children, paths, substitutions) |
 //! | `binding.rs` | port binding: keys, literals and defaults, and the blackboard scopes they resolve in |
 //! | `subtree.rs` | subtree calls: their own scope, key remapping, recursion |
+//! | `substitution.rs` | substitution rules: scripted stand-ins with the replaced node's ports, unmatched rules |
+//! | `initial.rs` | initial values (`blackboard:`, inputs such as `reel run --set`), typed by the ports that use them |
 //! | `type_check.rs` | the load-time type check over every key that connects ports |
+//! | `data_flow.rs` | keys a node may read before anything wrote them, and on which path |
 //!
 //! Node syntax (docs/tree-format.md has the full reference):
 //! ```yaml
@@ -22,8 +25,11 @@
 //! literal parsed into the port's type.
 
 mod binding;
+mod data_flow;
+mod initial;
 mod node;
 mod subtree;
+mod substitution;
 mod type_check;
 
 use std::collections::HashSet;
@@ -36,8 +42,7 @@ use crate::registry::Registry;
 use crate::substitute::Substitution;
 use crate::tree::Tree;
 use crate::tree_core::TreeCore;
-use crate::value::PortType;
-use crate::yaml::Span;
+use crate::yaml::{Node, Span};
 use binding::{Scope, SlotUse};
 
 /// Options of [`build`].
@@ -61,6 +66,12 @@ struct Builder<'a> {
     uses: Vec<SlotUse>,
     /// Slots given initial values in `blackboard:`.
     initialised: HashSet<SlotId>,
+    /// Initial values waiting for the type of the ports that use their key.
+    pending_initial: Vec<(SlotId, String, FileId, Node)>,
+    /// Nodes each substitution rule replaced.
+    sub_hits: Vec<usize>,
+    /// Path and name of every node built (for "did you mean" of unmatched rules).
+    node_names: Vec<(String, Option<String>)>,
     stack: Vec<String>,
     halt_timeout: Duration,
 }
@@ -79,7 +90,8 @@ pub fn build(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Result<(Tree
             return Err(fail(diags));
         }
     };
-    let (core, mut more) = build_core(lib, reg, opts, &name, true);
+    let initial = !lib.library && lib.main_tree(None).is_ok_and(|m| m == name);
+    let (core, mut more) = build_core(lib, reg, opts, &name, if initial { Initial::Main } else { Initial::InputsOnly });
     diags.append(&mut more);
     if diags.iter().any(|d| d.severity == Severity::Error) {
         return Err(fail(diags));
@@ -89,14 +101,25 @@ pub fn build(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Result<(Tree
 
 /// Checks every tree of the library (the main tree and any tree not reached from it),
 /// returning all diagnostics, deduplicated.
+///
+/// A file `reel run` could be given must name its tree: several trees and no `main:` is an
+/// error. A file meant only to be included says so with `library: true`; all its trees are
+/// then checked as subtrees (their keys are their interface, written by the caller).
+/// Substitution rules are not checked here (they belong to a run): see [`build`].
 pub fn check(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Vec<Diagnostic> {
     let mut diags = lib.diagnostics.clone();
+    let opts = &BuildOptions { substitutions: Vec::new(), ..opts.clone() };
     let mut names: Vec<String> = Vec::new();
-    if !lib.trees.is_empty() {
+    let mut main = None;
+    if !lib.trees.is_empty() && (!lib.library || opts.tree.is_some()) {
         match lib.main_tree(opts.tree.as_deref()) {
-            Ok(main) => names.push(main),
-            Err(d) if lib.main.is_some() || opts.tree.is_some() => diags.push(d),
-            Err(_) => {} // several trees and no `main:` is fine for a library file
+            Ok(m) => {
+                names.push(m.clone());
+                main = Some(m);
+            }
+            // A file whose every tree was rejected (a duplicate) has its errors already.
+            Err(_) if lib.has_errors() && !lib.trees.values().any(|t| Some(t.file) == lib.roots.first().copied()) => {}
+            Err(d) => diags.push(d),
         }
     }
     for n in lib.trees.keys() {
@@ -104,10 +127,11 @@ pub fn check(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Vec<Diagnost
             names.push(n.clone());
         }
     }
-    for (i, n) in names.iter().enumerate() {
+    for n in &names {
         // Only the main tree's blackboard gets initial values; other trees are checked as
         // subtrees would be, without "nothing writes" warnings for their interface keys.
-        let (_, mut d) = build_core(lib, reg, opts, n, i == 0);
+        let how = if main.as_deref() == Some(n.as_str()) { Initial::Main } else { Initial::Interface };
+        let (_, mut d) = build_core(lib, reg, opts, n, how);
         diags.append(&mut d);
     }
     let mut seen = HashSet::new();
@@ -117,40 +141,53 @@ pub fn check(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Vec<Diagnost
     diags
 }
 
-fn build_core(lib: &Library, reg: &Registry, opts: &BuildOptions, name: &str, is_main: bool) -> (TreeCore, Vec<Diagnostic>) {
+/// Which initial values a tree gets.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Initial {
+    /// The file's main tree: `blackboard:` and the inputs.
+    Main,
+    /// Another tree run on its own (`--tree`): the inputs only.
+    InputsOnly,
+    /// A tree checked as a subtree: every key it uses is its interface.
+    Interface,
+}
+
+fn build_core(lib: &Library, reg: &Registry, opts: &BuildOptions, name: &str, how: Initial) -> (TreeCore, Vec<Diagnostic>) {
     let mut b = Builder {
         lib,
         reg,
         opts,
-        core: TreeCore::new(Blackboard::new()),
+        core: TreeCore::new(Blackboard::new(), reg.clock.clone()),
         diags: Vec::new(),
         scopes: vec![Scope::new(None, String::new())],
         uses: Vec::new(),
         initialised: HashSet::new(),
+        pending_initial: Vec::new(),
+        sub_hits: vec![0; opts.substitutions.len()],
+        node_names: Vec::new(),
         stack: vec![name.to_string()],
         halt_timeout: opts.halt_timeout.unwrap_or(Duration::from_secs(2)),
     };
-    if is_main {
-        for (k, file, v) in &lib.initial {
-            let slot = b.slot(0, k);
-            match PortType::Any.parse_literal(v) {
-                Ok(val) => {
-                    b.core.bb.set(slot, val);
-                    b.initialised.insert(slot);
-                }
-                Err(e) => b.diags.push(Diagnostic::error(*file, v.span, format!("blackboard `{k}`: {e}"))),
-            }
-        }
+    if how == Initial::Main {
+        b.declare_initial(&lib.initial, "blackboard");
+    }
+    if how != Initial::Interface {
+        b.declare_initial(&lib.inputs, "input");
     }
     let def = &lib.trees[name];
     b.build_node(def.file, &def.root, name, name, 0, 0);
-    if !is_main {
+    if how == Initial::Interface {
         // A tree checked on its own: its keys are its interface, written by whoever uses it.
         b.uses.iter().map(|u| u.slot).collect::<Vec<_>>().into_iter().for_each(|s| {
             b.initialised.insert(s);
         });
     }
+    b.set_initial(name);
     b.type_check();
+    b.data_flow();
+    if !b.opts.substitutions.is_empty() {
+        b.unmatched_substitutions(name);
+    }
     (b.core, b.diags)
 }
 

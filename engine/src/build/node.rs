@@ -60,10 +60,8 @@ impl Builder<'_> {
         let (ty, ty_span, body) = self.split(file, node)?;
         let path = if depth == 0 { parent_path.to_string() } else { format!("{parent_path}/{segment}") };
         let name = body.and_then(|b| b.get("name")).and_then(|n| n.as_str()).map(|s| s.to_string());
-        if let Some(sub) = self.opts.substitutions.iter().find(|s| s.matches(&path, name.as_deref())) {
-            let sub = sub.clone();
-            let info = self.info(file, ty, ty_span, &path, name.clone(), depth);
-            return Some(self.push(Kind::Action(Box::new(self.core.new_action_slot(sub.action(), vec![], self.halt_timeout))), vec![], info, Vec::new()));
+        if let Some(rule) = self.substitution_for(&path, name.as_deref()) {
+            return Some(self.build_substituted(rule, file, ty, ty_span, body, &path, name, depth, scope));
         }
         let Some(spec) = self.reg.get(ty).cloned() else {
             let sug = self.reg.suggest(ty);
@@ -193,14 +191,14 @@ impl Builder<'_> {
         let kind = match spec.factory.clone() {
             Factory::Builtin(make) => make(children.len()),
             Factory::Unset => unreachable!("the registry holds only specs with a factory"),
-            Factory::Condition(f) => match f(&NodeConfig { path: &path, name: name.as_deref() }) {
-                Ok(c) => Kind::Condition(c, None),
+            Factory::Condition(f) => match f(&NodeConfig { path: &path, name: name.as_deref(), clock: &self.reg.clock }) {
+                Ok(c) => Kind::Condition(c),
                 Err(e) => {
                     self.err(file, ty_span, format!("cannot create `{ty}`: {e}"));
                     return None;
                 }
             },
-            Factory::Action(f) => match f(&NodeConfig { path: &path, name: name.as_deref() }) {
+            Factory::Action(f) => match f(&NodeConfig { path: &path, name: name.as_deref(), clock: &self.reg.clock }) {
                 Ok(a) => {
                     let ht = match map.and_then(|m| m.get("halt_timeout")) {
                         None => self.halt_timeout,
@@ -238,6 +236,7 @@ impl Builder<'_> {
             info,
             stats: NodeStats::default(),
             executions: 0,
+            reason: None,
         });
         self.core.nodes.len() - 1
     }

@@ -76,7 +76,12 @@ impl Builder<'_> {
                 Some(entries) => {
                     for (k, v) in entries {
                         let entry = match key_ref(v) {
-                            Some((outer, _)) => Entry::Slot(self.slot(scope, &outer)),
+                            // A key the caller itself got as a literal passes the literal on, so
+                            // `arm: psm2` given to a subtree reaches the subtrees it calls.
+                            Some((outer, _)) => match self.lookup(scope, &outer) {
+                                Some(Entry::Literal(f, n)) => Entry::Literal(*f, n.clone()),
+                                _ => Entry::Slot(self.slot(scope, &outer)),
+                            },
                             None => Entry::Literal(file, v.clone()),
                         };
                         new_scope.keys.insert(k.name.clone(), entry);

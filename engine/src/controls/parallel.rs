@@ -59,8 +59,10 @@ fn threshold(t: i64, n: usize) -> usize {
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let n = tree.child_count(id);
     let ports = tree.nodes[id].ports.clone();
-    let need_s = threshold(ports.get::<i64>("success_count").map_err(|e| Box::new(e.into()))?, n);
-    let need_f = threshold(ports.get::<i64>("failure_count").map_err(|e| Box::new(e.into()))?, n);
+    let (need_s, need_f) = match (ports.get::<i64>("success_count"), ports.get::<i64>("failure_count")) {
+        (Ok(s), Ok(f)) => (threshold(s, n), threshold(f, n)),
+        (Err(e), _) | (_, Err(e)) => return tree.input_error(id, e),
+    };
     for i in 0..n {
         if state(tree, id).done[i].is_done() {
             continue;
@@ -76,14 +78,16 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
         s.done[i] = st;
     }
     let s = state(tree, id);
-    let result = if s.successes >= need_s {
+    let (successes, failures) = (s.successes, s.failures);
+    let result = if successes >= need_s {
         Status::Success
-    } else if s.failures >= need_f.max(1) || n - s.failures < need_s {
+    } else if failures >= need_f.max(1) || n - failures < need_s {
         Status::Failure
     } else {
         return Ok(Status::Running);
     };
-    tree.halt_children(id, 0);
+    let path = tree.nodes[id].info.path.clone();
+    tree.halt_children_because(id, 0, || format!("`{path}` finished ({result}: {successes} succeeded, {failures} failed)"));
     state(tree, id).reset();
     Ok(result)
 }

@@ -38,16 +38,32 @@ pub(crate) fn run(tree: &mut TreeCore, id: usize, go_on: Status) -> TickResult {
         let c = tree.child(id, i);
         match tree.tick(c)? {
             Status::Running => {
+                tree.halt_parent = id;
                 for j in 0..n {
-                    if j != i {
-                        tree.halt_child(id, j);
+                    if j == i {
+                        continue;
+                    }
+                    let other = tree.child(id, j);
+                    match tree.nodes[other].status {
+                        Status::Idle => {}
+                        Status::Running => {
+                            let (me, by) = (tree.nodes[id].info.path.clone(), tree.nodes[c].info.path.clone());
+                            let cause = if j > i {
+                                format!("`{me}` re-ticked its children: `{by}`, before this one, is running")
+                            } else {
+                                format!("`{me}` moved on to `{by}`")
+                            };
+                            tree.halt_because(other, || cause);
+                        }
+                        _ => tree.halt(other),
                     }
                 }
                 return Ok(Status::Running);
             }
             s if s == go_on => {}
             s => {
-                tree.halt_children(id, 0);
+                let (me, by) = (tree.nodes[id].info.path.clone(), tree.nodes[c].info.path.clone());
+                tree.halt_children_because(id, 0, || format!("`{me}` re-checked its children: `{by}` returned {s}"));
                 return Ok(s);
             }
         }

@@ -53,7 +53,10 @@ fn finish(tree: &mut TreeCore, id: usize, status: Status) -> TickResult {
 }
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
-    let max: u32 = tree.nodes[id].ports.get("retries").map_err(|e| Box::new(e.into()))?;
+    let max: u32 = match tree.nodes[id].ports.get("retries") {
+        Ok(m) => m,
+        Err(e) => return tree.input_error(id, e),
+    };
     loop {
         let State { retries, recovering } = *state(tree, id);
         if !recovering {

@@ -117,9 +117,10 @@ pub(crate) fn halt(tree: &mut TreeCore, id: usize) {
     st(tree, id).reset();
     if catch_on_halt {
         let timeout = tree.nodes[id].ports.get::<Duration>("halt_timeout").unwrap_or(Duration::from_secs(5));
+        let deadline = tree.timer(timeout);
         let s = st(tree, id);
         s.cleanup = true;
-        s.deadline = Some(Box::pin(tokio::time::sleep(timeout)));
+        s.deadline = Some(deadline);
         if !tree.detached.contains(&id) {
             tree.detached.push(id);
         }

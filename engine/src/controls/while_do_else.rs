@@ -28,12 +28,16 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
         Status::Running => return Ok(Status::Running),
         Status::Success => {
             if n == 3 {
-                tree.halt_child(id, 2);
+                let me = tree.nodes[id].info.path.clone();
+                tree.halt_parent = id;
+                tree.halt_because(tree.child(id, 2), || format!("the condition of `{me}` holds again"));
             }
             1
         }
         _ => {
-            tree.halt_child(id, 1);
+            let me = tree.nodes[id].info.path.clone();
+            tree.halt_parent = id;
+            tree.halt_because(tree.child(id, 1), || format!("the condition of `{me}` no longer holds"));
             if n == 3 {
                 2
             } else {

@@ -44,8 +44,11 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     if !state(tree, id).elapsed {
         let mut timer = state(tree, id).timer.take();
         if timer.is_none() {
-            let d: Duration = tree.nodes[id].ports.get("duration").map_err(|e| Box::new(e.into()))?;
-            timer = Some(Box::pin(tokio::time::sleep(d)));
+            let d: Duration = match tree.nodes[id].ports.get("duration") {
+                Ok(d) => d,
+                Err(e) => return tree.input_error(id, e),
+            };
+            timer = Some(tree.timer(d));
         }
         let mut t = timer.unwrap();
         if !tree.poll_timer(&mut t) {

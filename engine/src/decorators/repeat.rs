@@ -36,7 +36,10 @@ impl State {
 }
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
-    let max: i64 = tree.nodes[id].ports.get("num_cycles").map_err(|e| Box::new(e.into()))?;
+    let max: i64 = match tree.nodes[id].ports.get("num_cycles") {
+        Ok(m) => m,
+        Err(e) => return tree.input_error(id, e),
+    };
     if max == 0 {
         return Ok(Status::Success);
     }

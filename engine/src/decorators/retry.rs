@@ -60,11 +60,13 @@ fn st(tree: &mut TreeCore, id: usize) -> &mut State {
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let ports = tree.nodes[id].ports.clone();
-    let e = |e: crate::error::NodeError| Box::new(e.into());
-    let max: i64 = ports.get("max_attempts").map_err(e)?;
-    let delay: Duration = ports.get("delay").map_err(e)?;
-    let backoff: f64 = ports.get("backoff").map_err(e)?;
-    let max_delay: Option<Duration> = ports.get_opt("max_delay").map_err(e)?;
+    let read = || -> Result<(i64, Duration, f64, Option<Duration>), crate::error::NodeError> {
+        Ok((ports.get("max_attempts")?, ports.get("delay")?, ports.get("backoff")?, ports.get_opt("max_delay")?))
+    };
+    let (max, delay, backoff, max_delay) = match read() {
+        Ok(v) => v,
+        Err(e) => return tree.input_error(id, e),
+    };
     loop {
         // Waiting between attempts?
         if let Some(mut t) = st(tree, id).timer.take()
@@ -76,7 +78,9 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
         let attempt = s.failed + 1;
         if s.announced != attempt {
             s.announced = attempt;
-            ports.set_value("attempt", crate::value::Value::Int(attempt as i64)).map_err(e)?;
+            if let Err(e) = ports.set_value("attempt", crate::value::Value::Int(attempt as i64)) {
+                return tree.input_error(id, e);
+            }
         }
         let c = tree.child(id, 0);
         match tree.tick(c)? {
@@ -101,7 +105,8 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
                         next = next.min(m);
                     }
                     s.next_delay = Some(next);
-                    s.timer = Some(Box::pin(tokio::time::sleep(d)));
+                    let timer = tree.timer(d);
+                    st(tree, id).timer = Some(timer);
                     // Poll now so the timer registers its wake-up.
                     continue;
                 }

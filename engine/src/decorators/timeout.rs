@@ -26,6 +26,7 @@ pub(crate) fn spec() -> NodeSpec {
 #[derive(Default)]
 pub(crate) struct State {
     timer: Timer,
+    duration: Duration,
 }
 
 impl State {
@@ -44,14 +45,20 @@ fn state(tree: &mut TreeCore, id: usize) -> &mut State {
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
     let mut timer = state(tree, id).timer.take();
     if timer.is_none() {
-        let d: Duration = tree.nodes[id].ports.get("duration").map_err(|e| Box::new(e.into()))?;
-        timer = Some(Box::pin(tokio::time::sleep(d)));
+        let d: Duration = match tree.nodes[id].ports.get("duration") {
+            Ok(d) => d,
+            Err(e) => return tree.input_error(id, e),
+        };
+        state(tree, id).duration = d;
+        timer = Some(tree.timer(d));
     }
     let mut t = timer.unwrap();
     if tree.poll_timer(&mut t) {
-        tree.emit_note(id, "timed out: halting the child");
+        let d = state(tree, id).duration;
         let c = tree.child(id, 0);
-        tree.halt(c);
+        let path = tree.nodes[id].info.path.clone();
+        tree.halt_because(c, || format!("`{path}` timed out after {}", fmt_duration(d)));
+        tree.fail_with(id, crate::reason::TIMEOUT, format!("timed out after {}", fmt_duration(d)));
         return Ok(Status::Failure);
     }
     let c = tree.child(id, 0);
@@ -62,4 +69,9 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
         tree.halt(c);
     }
     Ok(st)
+}
+
+/// `300ms`, `1.5s`: a duration as a tree file writes it.
+pub(crate) fn fmt_duration(d: Duration) -> String {
+    if d < Duration::from_secs(1) { format!("{}ms", d.as_millis()) } else { format!("{}s", d.as_secs_f64()) }
 }

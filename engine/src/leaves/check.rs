@@ -11,7 +11,7 @@ use crate::value::PortType;
 
 pub(crate) fn spec() -> NodeSpec {
     NodeSpec::condition("check", "Succeed when `key` compares to `value` by `op` (default ==).")
-        .port(PortSpec::typed("key", Direction::In, PortType::Any).doc("the key to read, e.g. `{attempt}`"))
+        .port(PortSpec::typed("key", Direction::In, PortType::Any).unset_ok().doc("the key to read, e.g. `{attempt}`; unset fails the check"))
         .port(PortSpec::typed("value", Direction::In, PortType::Any).doc("the value to compare with"))
         .port(PortSpec::typed("op", Direction::In, PortType::String).default("==").doc("==, !=, <, <=, >, >="))
         .with_condition(|_| {

@@ -1,6 +1,7 @@
 //! `wait`: succeeds after `duration`.
 //!
-//! An action on a tokio timer: it reports `Running` meanwhile, and a halt cancels the wait.
+//! An action on the tree's clock (the backend's time, docs/tree-format.md "Time"): it reports
+//! `Running` meanwhile, and a halt cancels the wait.
 //! BehaviorTree.CPP v4 calls it `Sleep` (port `msec`).
 
 use std::time::Duration;
@@ -14,11 +15,15 @@ use crate::value::PortType;
 pub(crate) fn spec() -> NodeSpec {
     NodeSpec::action("wait", "Succeed after `duration`.")
         .port(PortSpec::typed("duration", Direction::In, PortType::Duration).doc("time to wait"))
-        .with_action(|_| {
-            Ok(Box::new(FnAction::new(|ports: crate::Ports| async move {
-                let d: Duration = ports.get("duration")?;
-                tokio::time::sleep(d).await;
-                Ok(Status::Success)
+        .with_action(|cfg| {
+            let clock = cfg.clock.clone();
+            Ok(Box::new(FnAction::new(move |ports: crate::Ports| {
+                let clock = clock.clone();
+                async move {
+                    let d: Duration = ports.get("duration")?;
+                    clock.sleep(d).await;
+                    Ok(Status::Success)
+                }
             })))
         })
 }

@@ -1,0 +1,11 @@
+//! Stable reason codes of failures the engine itself produces. A failure carries a code beside
+//! its human message ([`crate::ActionError::code`]); traces write it as `code`, and test
+//! expectations (`reason:` in `reel test` files) match a code exactly or a message by a
+//! substring. Skills add their own codes the same way.
+
+/// An input port's key had no value when the node read it.
+pub const MISSING_INPUT: &str = "missing_input";
+/// A `timeout` halted its child.
+pub const TIMEOUT: &str = "timeout";
+/// A substituted node failed as its rule said.
+pub const SUBSTITUTED: &str = "substituted";

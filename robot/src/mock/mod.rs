@@ -1,15 +1,20 @@
-//! Scriptable mock robot for unit tests of skills.
+//! Scriptable mock robot for unit tests of skills and trees.
 //!
-//! Every command is recorded with its time ([`Recorded`]); the outcome of each motion command
-//! (`move_cp`, `jaw_move`) is taken in order from a per-arm script ([`Outcome`]): succeed,
-//! fail with FAULT or an IK error after N ms, never finish (until cancelled), or — for a jaw
-//! close — slip (the grasp is lost N ms after the jaw closed). Time is tokio time, so tests
-//! run instantly under `#[tokio::test(start_paused = true)]`.
+//! Every arm command is recorded with its time ([`Recorded`]); the outcome of each motion
+//! command is taken in order from the arm's script ([`Outcome`], see [`arm`]): succeed, fail
+//! with a reason, FAULT or an IK error after N ms, stay busy (until cancelled), or — for a jaw
+//! close — hold, close on nothing, or slip. The camera returns scripted stereo pairs
+//! ([`camera`]). A whole set-up can be written as a YAML file ([`script`], docs/testing.md:
+//! `reel run --backend mock --mock FILE`). Time is tokio time, so tests run instantly under
+//! `#[tokio::test(start_paused = true)]` (and `reel` runs the mock on virtual time).
 //!
 //! Jaw semantics match the simulator: a successful close "holds something" and the jaw stops
 //! at [`HOLDING_JAW_RAD`]; after a slip the jaw reaches the commanded angle.
 
-use std::collections::VecDeque;
+pub mod arm;
+pub mod camera;
+pub mod script;
+
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -17,32 +22,12 @@ use nalgebra::Isometry3;
 use tokio::time::Instant;
 
 use reel_geometry::frames::{Pose, Registration};
-use crate::error::{RobotError, RobotResult};
-use crate::interface::{
-    Arm, ArmId, ArmState, BoxFut, Image, OperatingState, Robot, StereoCalibration, StereoCamera, StereoFrame,
-};
+use crate::interface::{Arm, ArmId, BoxFut, Robot, StereoCamera};
 use crate::safety_filter::SafetyConfig;
 
-/// The jaw angle a mock jaw stops at when it closes on something (rad).
-pub const HOLDING_JAW_RAD: f64 = 0.1;
-
-/// What the next motion command of an arm does.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Outcome {
-    /// Busy for `after_ms`, then reaches the goal.
-    Succeed { after_ms: u64 },
-    /// Busy for `after_ms`, then the arm goes FAULT (stays where it was).
-    Fault { after_ms: u64 },
-    /// Fails with an IK error after `after_ms` without moving.
-    IkError { after_ms: u64 },
-    /// Busy forever; only cancelling (dropping the future) ends it.
-    NeverFinish,
-    /// Jaw close succeeds after `after_ms`, then the grasp slips `slip_after_ms` later.
-    Slip { after_ms: u64, slip_after_ms: u64 },
-}
-
-/// The default outcome when an arm's script is empty.
-pub const DEFAULT_OUTCOME: Outcome = Outcome::Succeed { after_ms: 10 };
+pub use arm::{DEFAULT_OUTCOME, HOLDING_JAW_RAD, MockArm, Outcome};
+pub use camera::MockCamera;
+pub use script::{MockScript, MockScriptError};
 
 /// A recorded command.
 #[derive(Debug, Clone, PartialEq)]
@@ -59,6 +44,22 @@ pub enum Command {
     Slipped,
 }
 
+impl Command {
+    /// The command's name as written in logs and test expectations (`move_cp`, `jaw_move`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Command::Enable => "enable",
+            Command::Home => "home",
+            Command::MoveCp { .. } => "move_cp",
+            Command::ServoCp { .. } => "servo_cp",
+            Command::Hold => "hold",
+            Command::JawMove { .. } => "jaw_move",
+            Command::Cancelled { .. } => "cancelled",
+            Command::Slipped => "slipped",
+        }
+    }
+}
+
 /// A command with the arm and the time since the mock was created.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recorded {
@@ -67,17 +68,27 @@ pub struct Recorded {
     pub command: Command,
 }
 
-#[derive(Debug)]
-struct ArmInner {
-    state: OperatingState,
-    measured: Pose,
-    setpoint: Pose,
-    jaw_rad: f64,
-    holding: bool,
-    /// Commanded jaw angle (reached once nothing is held).
-    jaw_commanded_rad: f64,
-    slip_at: Option<Instant>,
-    script: VecDeque<Outcome>,
+impl Recorded {
+    /// One JSON object: `{"t", "arm", "command", ...}` with the goal as `xyz_m` and `quat_xyzw`
+    /// (base frame), the jaw angle as `angle_rad`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut v = serde_json::json!({"t": (self.t_s * 1e6).round() / 1e6, "arm": self.arm, "command": self.command.name()});
+        let pose = |p: &Pose| {
+            let q = p.rotation.coords;
+            (serde_json::json!([p.translation.x, p.translation.y, p.translation.z]), serde_json::json!([q.x, q.y, q.z, q.w]))
+        };
+        match &self.command {
+            Command::MoveCp { goal: p } | Command::ServoCp { setpoint: p } => {
+                let (xyz, q) = pose(p);
+                v["xyz_m"] = xyz;
+                v["quat_xyzw"] = q;
+            }
+            Command::JawMove { angle_rad } => v["angle_rad"] = (*angle_rad).into(),
+            Command::Cancelled { command } => v["of"] = (*command).into(),
+            _ => {}
+        }
+        v
+    }
 }
 
 #[derive(Debug)]
@@ -95,294 +106,13 @@ impl Shared {
     }
 }
 
-/// One mock arm.
-#[derive(Debug)]
-pub struct MockArm {
-    id: ArmId,
-    shared: Arc<Shared>,
-    inner: Mutex<ArmInner>,
-}
-
-/// Marks a motion as cancelled if dropped before completion.
-struct CancelGuard<'a> {
-    arm: &'a MockArm,
-    command: &'static str,
-    done: bool,
-}
-
-impl Drop for CancelGuard<'_> {
-    fn drop(&mut self) {
-        if !self.done {
-            if let Ok(mut a) = self.arm.inner.lock() {
-                a.state.is_busy = false;
-                a.setpoint = a.measured;
-            }
-            self.arm.shared.record(self.arm.id, Command::Cancelled { command: self.command });
-        }
-    }
-}
-
-impl MockArm {
-    fn new(id: ArmId, shared: Arc<Shared>, start: Pose) -> Self {
-        MockArm {
-            id,
-            shared,
-            inner: Mutex::new(ArmInner {
-                state: OperatingState { state: ArmState::Enabled, is_homed: true, is_busy: false },
-                measured: start,
-                setpoint: start,
-                jaw_rad: 0.5,
-                holding: false,
-                jaw_commanded_rad: 0.5,
-                slip_at: None,
-                script: VecDeque::new(),
-            }),
-        }
-    }
-
-    fn lock(&self) -> RobotResult<std::sync::MutexGuard<'_, ArmInner>> {
-        self.inner.lock().map_err(|_| RobotError::Backend { backend: "mock".into(), message: "arm state poisoned".into() })
-    }
-
-    /// Appends outcomes for the next motion commands.
-    pub fn script(&self, outcomes: impl IntoIterator<Item = Outcome>) {
-        if let Ok(mut a) = self.inner.lock() {
-            a.script.extend(outcomes);
-        }
-    }
-
-    /// Forces an operating state (e.g. DISABLED to test "arm not ready").
-    pub fn set_state(&self, state: OperatingState) {
-        if let Ok(mut a) = self.inner.lock() {
-            a.state = state;
-        }
-    }
-
-    /// Whether the jaw currently holds something (ground truth of the mock).
-    pub fn holding(&self) -> bool {
-        self.update_slip();
-        self.inner.lock().map(|a| a.holding).unwrap_or(false)
-    }
-
-    /// Applies a due scripted slip.
-    fn update_slip(&self) {
-        let slipped = match self.inner.lock() {
-            Ok(mut a) => match a.slip_at {
-                Some(t) if Instant::now() >= t => {
-                    a.slip_at = None;
-                    a.holding = false;
-                    a.jaw_rad = a.jaw_commanded_rad;
-                    true
-                }
-                _ => false,
-            },
-            Err(_) => false,
-        };
-        if slipped {
-            self.shared.record(self.id, Command::Slipped);
-        }
-    }
-
-    fn check_ready(&self, command: &str) -> RobotResult<()> {
-        let a = self.lock()?;
-        if a.state.state == ArmState::Fault {
-            return Err(RobotError::Fault { arm: self.id.name().into(), command: command.into(), reason: "arm is in FAULT".into() });
-        }
-        if !a.state.is_ready() {
-            return Err(RobotError::NotReady { arm: self.id.name().into(), command: command.into(), state: a.state.state.to_string() });
-        }
-        Ok(())
-    }
-
-    fn next_outcome(&self) -> Outcome {
-        self.inner.lock().ok().and_then(|mut a| a.script.pop_front()).unwrap_or(DEFAULT_OUTCOME)
-    }
-
-    async fn run_motion(&self, command: &'static str, apply: impl FnOnce(&mut ArmInner, bool)) -> RobotResult<()> {
-        self.check_ready(command)?;
-        let outcome = self.next_outcome();
-        let name = self.id.name().to_string();
-        let mut guard = CancelGuard { arm: self, command, done: false };
-        self.lock()?.state.is_busy = !matches!(outcome, Outcome::IkError { .. });
-        let result = match outcome {
-            Outcome::Succeed { after_ms } => {
-                tokio::time::sleep(Duration::from_millis(after_ms)).await;
-                apply(&mut *self.lock()?, true);
-                Ok(())
-            }
-            Outcome::Slip { after_ms, slip_after_ms } => {
-                tokio::time::sleep(Duration::from_millis(after_ms)).await;
-                let mut a = self.lock()?;
-                apply(&mut a, true);
-                if a.holding {
-                    a.slip_at = Some(Instant::now() + Duration::from_millis(slip_after_ms));
-                }
-                Ok(())
-            }
-            Outcome::Fault { after_ms } => {
-                tokio::time::sleep(Duration::from_millis(after_ms)).await;
-                let mut a = self.lock()?;
-                a.state.state = ArmState::Fault;
-                a.state.is_busy = false;
-                Err(RobotError::Fault { arm: name, command: command.into(), reason: "scripted FAULT".into() })
-            }
-            Outcome::IkError { after_ms } => {
-                tokio::time::sleep(Duration::from_millis(after_ms)).await;
-                Err(RobotError::Unreachable { arm: name, command: command.into(), reason: "scripted IK error".into() })
-            }
-            Outcome::NeverFinish => {
-                std::future::pending::<()>().await;
-                Ok(())
-            }
-        };
-        if let Ok(mut a) = self.lock() {
-            a.state.is_busy = false;
-        }
-        guard.done = true;
-        result
-    }
-}
-
-impl Arm for MockArm {
-    fn name(&self) -> &str {
-        self.id.name()
-    }
-
-    fn operating_state(&self) -> OperatingState {
-        self.inner.lock().map(|a| a.state).unwrap_or(OperatingState { state: ArmState::Fault, is_homed: false, is_busy: false })
-    }
-
-    fn enable(&self) -> BoxFut<'_, RobotResult<()>> {
-        Box::pin(async move {
-            self.shared.record(self.id, Command::Enable);
-            let mut a = self.lock()?;
-            a.state.state = ArmState::Enabled;
-            Ok(())
-        })
-    }
-
-    fn home(&self) -> BoxFut<'_, RobotResult<()>> {
-        Box::pin(async move {
-            self.shared.record(self.id, Command::Home);
-            let mut a = self.lock()?;
-            if a.state.state != ArmState::Enabled {
-                return Err(RobotError::NotReady { arm: self.id.name().into(), command: "home".into(), state: a.state.state.to_string() });
-            }
-            a.state.is_homed = true;
-            Ok(())
-        })
-    }
-
-    fn measured_cp(&self) -> RobotResult<Pose> {
-        Ok(self.lock()?.measured)
-    }
-
-    fn setpoint_cp(&self) -> RobotResult<Pose> {
-        Ok(self.lock()?.setpoint)
-    }
-
-    fn move_cp(&self, goal: Pose) -> BoxFut<'_, RobotResult<()>> {
-        Box::pin(async move {
-            self.shared.record(self.id, Command::MoveCp { goal });
-            self.lock()?.setpoint = goal;
-            self.run_motion("move_cp", move |a, ok| {
-                if ok {
-                    a.measured = goal;
-                    a.setpoint = goal;
-                }
-            })
-            .await
-            .inspect_err(|_| {
-                if let Ok(mut a) = self.inner.lock() {
-                    a.setpoint = a.measured;
-                }
-            })
-        })
-    }
-
-    fn servo_cp(&self, setpoint: Pose) -> RobotResult<()> {
-        self.shared.record(self.id, Command::ServoCp { setpoint });
-        self.check_ready("servo_cp")?;
-        let mut a = self.lock()?;
-        a.setpoint = setpoint;
-        a.measured = setpoint;
-        Ok(())
-    }
-
-    fn hold(&self) -> RobotResult<()> {
-        self.shared.record(self.id, Command::Hold);
-        let mut a = self.lock()?;
-        a.setpoint = a.measured;
-        Ok(())
-    }
-
-    fn jaw_move(&self, angle_rad: f64) -> BoxFut<'_, RobotResult<()>> {
-        Box::pin(async move {
-            self.shared.record(self.id, Command::JawMove { angle_rad });
-            self.run_motion("jaw_move", move |a, ok| {
-                if ok {
-                    a.jaw_commanded_rad = angle_rad;
-                    a.slip_at = None;
-                    if angle_rad <= HOLDING_JAW_RAD {
-                        a.holding = true;
-                        a.jaw_rad = HOLDING_JAW_RAD;
-                    } else {
-                        a.holding = false;
-                        a.jaw_rad = angle_rad;
-                    }
-                }
-            })
-            .await
-        })
-    }
-
-    fn jaw_measured(&self) -> RobotResult<f64> {
-        self.update_slip();
-        Ok(self.lock()?.jaw_rad)
-    }
-}
-
-/// A camera that returns a fixed (by default mid-grey) stereo pair.
-#[derive(Debug)]
-pub struct MockCamera {
-    calibration: StereoCalibration,
-    frame: Mutex<Option<StereoFrame>>,
-    shared: Arc<Shared>,
-}
-
-impl MockCamera {
-    /// Replaces the pair the camera returns.
-    pub fn set_frame(&self, frame: StereoFrame) {
-        if let Ok(mut f) = self.frame.lock() {
-            *f = Some(frame);
-        }
-    }
-}
-
-impl StereoCamera for MockCamera {
-    fn calibration(&self) -> StereoCalibration {
-        self.calibration
-    }
-    fn latest(&self) -> BoxFut<'_, RobotResult<StereoFrame>> {
-        Box::pin(async move {
-            let stamp_s = self.shared.start.elapsed().as_secs_f64();
-            let set = self.frame.lock().map_err(|_| RobotError::Camera("mock frame poisoned".into()))?.clone();
-            Ok(set.unwrap_or_else(|| {
-                let (w, h) = (self.calibration.width_px, self.calibration.height_px);
-                let grey = Image { width: w, height: h, rgb: vec![128; (w * h * 3) as usize] };
-                StereoFrame { left: grey.clone(), right: grey, stamp_s }
-            }))
-        })
-    }
-}
-
 /// The mock robot: two [`MockArm`]s, a [`MockCamera`], identity registrations by default.
 #[derive(Debug)]
 pub struct MockRobot {
     shared: Arc<Shared>,
     arms: [Arc<MockArm>; 2],
     camera: Arc<MockCamera>,
-    registrations: [Registration; 2],
+    registrations: Mutex<[Registration; 2]>,
     safety: SafetyConfig,
 }
 
@@ -393,21 +123,24 @@ impl MockRobot {
         let start = [Isometry3::translation(-0.01, 0.0, 0.1), Isometry3::translation(0.01, 0.0, 0.1)];
         MockRobot {
             arms: [Arc::new(MockArm::new(ArmId::Psm1, shared.clone(), start[0])), Arc::new(MockArm::new(ArmId::Psm2, shared.clone(), start[1]))],
-            camera: Arc::new(MockCamera {
-                calibration: StereoCalibration { width_px: 640, height_px: 480, fx_px: 600.0, fy_px: 600.0, cx_px: 320.0, cy_px: 240.0, baseline_m: 0.005 },
-                frame: Mutex::new(None),
-                shared: shared.clone(),
-            }),
-            registrations: [Registration::new(Isometry3::identity()); 2],
+            camera: Arc::new(MockCamera::new(shared.clone())),
+            registrations: Mutex::new([Registration::new(Isometry3::identity()); 2]),
             safety: SafetyConfig::default(),
             shared,
         }
     }
 
     /// Sets an arm's registration.
-    pub fn with_registration(mut self, id: ArmId, registration: Registration) -> Self {
-        self.registrations[id as usize] = registration;
+    pub fn with_registration(self, id: ArmId, registration: Registration) -> Self {
+        self.set_registration(id, registration);
         self
+    }
+
+    /// Sets an arm's registration (`camera_T_base`).
+    pub fn set_registration(&self, id: ArmId, registration: Registration) {
+        if let Ok(mut r) = self.registrations.lock() {
+            r[id as usize] = registration;
+        }
     }
 
     /// Sets the safety configuration reported to [`crate::SafeRobot`].
@@ -449,7 +182,7 @@ impl Robot for MockRobot {
         self.camera.clone()
     }
     fn registration(&self, id: ArmId) -> Registration {
-        self.registrations[id as usize]
+        self.registrations.lock().map(|r| r[id as usize]).unwrap_or_else(|_| Registration::new(Isometry3::identity()))
     }
     fn safety_config(&self) -> SafetyConfig {
         self.safety.clone()
@@ -465,6 +198,8 @@ impl Robot for MockRobot {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::RobotError;
+    use crate::interface::{ArmState, OperatingState};
     use crate::safe_robot::SafeRobot;
     use crate::safety_filter::SafetyRule;
 
@@ -481,7 +216,7 @@ mod tests {
         ];
         for (outcome, expect) in cases {
             let mock = MockRobot::new();
-            mock.mock_arm(ArmId::Psm1).script([outcome]);
+            mock.mock_arm(ArmId::Psm1).script([outcome.clone()]);
             let arm = mock.arm(ArmId::Psm1);
             let start = Instant::now();
             let r = arm.move_cp(goal(0.0)).await;
@@ -540,6 +275,25 @@ mod tests {
         let log = mock.log();
         assert_eq!(log.last().unwrap().command, Command::Slipped);
         assert!((log.last().unwrap().t_s - 0.601).abs() < 1e-6);
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn moves_and_jaw_commands_take_their_own_outcomes() {
+        let mock = MockRobot::new();
+        let m = mock.mock_arm(ArmId::Psm1).clone();
+        m.script_moves([Outcome::Fail { after_ms: 5, unreachable: true, reason: "too far".into() }]);
+        m.script_jaw([Outcome::Empty { after_ms: 20 }, Outcome::Hold { after_ms: 20 }]);
+        m.jaw_move(-0.3).await.unwrap();
+        assert!(!m.holding(), "the jaw's first outcome (closes on nothing), not the move's");
+        assert_eq!(m.jaw_measured().unwrap(), -0.3);
+        let e = m.move_cp(goal(0.0)).await.unwrap_err();
+        assert!(matches!(&e, RobotError::Unreachable { reason, .. } if reason == "too far"), "{e}");
+        m.jaw_move(-0.3).await.unwrap();
+        assert!(m.holding());
+        assert_eq!(m.jaw_measured().unwrap(), HOLDING_JAW_RAD);
+        let names: Vec<&str> = mock.log().iter().map(|r| r.command.name()).collect();
+        assert_eq!(names, ["jaw_move", "move_cp", "jaw_move"]);
+        assert_eq!(mock.log()[1].to_json()["xyz_m"], serde_json::json!([0.0, 0.0, 0.1]));
     }
 
     #[tokio::test(start_paused = true)]

@@ -1,8 +1,9 @@
 //! The skills as behaviour-tree nodes: ports, resources and registration.
 //!
-//! [`register`] adds every skill to an engine [`Registry`]. Nodes that command the robot take
-//! it from the [`SkillContext`]; without one (for `reel check` and `reel schema`) the nodes
-//! still load and type-check, and fail with a clear error if run.
+//! [`register`] adds every skill to an engine [`Registry`] and puts the registry on the robot's
+//! clock ([`clock::RobotClock`]). Nodes that command the robot take it from the
+//! [`SkillContext`]; without one (for `reel check` and `reel schema`) the nodes still load and
+//! type-check, and fail with a clear error if run.
 //!
 //! | node | file |
 //! |---|---|
@@ -16,6 +17,7 @@
 
 pub mod arm_state;
 pub mod capture;
+pub mod clock;
 pub mod convert;
 pub mod enable_arm;
 pub mod jaw;
@@ -38,6 +40,11 @@ pub struct SkillContext {
     reconstructor: std::sync::Arc<std::sync::OnceLock<Result<std::sync::Arc<reel_perception::Reconstructor>, String>>>,
     /// Where `reconstruct` writes a picture of every attempt (`reel run --record DIR`).
     pub recording: Option<std::sync::Arc<PerceptionRecording>>,
+    /// Run CPU-bound work (perception) inline in the tree's own polling instead of on tokio's
+    /// blocking pool. Set for backends whose time is simulated: while perception computes on
+    /// another thread, other actions would go on stepping the simulation by an amount that
+    /// depends on the machine's load; inline, the same tree, scene and seed give the same run.
+    pub inline_compute: bool,
 }
 
 /// A directory receiving one numbered picture per reconstruction attempt
@@ -66,8 +73,18 @@ impl PerceptionRecording {
 }
 
 impl SkillContext {
+    /// Skills on `robot`; CPU-bound work runs inline when its time is simulated.
     pub fn new(robot: SafeRobot) -> Self {
-        SkillContext { robot: Some(robot), ..Default::default() }
+        let inline_compute = reel_engine::Clock::kind(&clock::RobotClock::new(robot.backend().clone())) == reel_engine::ClockKind::Simulated;
+        SkillContext { robot: Some(robot), inline_compute, ..Default::default() }
+    }
+
+    /// The clock of the robot (the wall clock without one).
+    pub fn clock(&self) -> std::sync::Arc<dyn reel_engine::Clock> {
+        match &self.robot {
+            Some(r) => std::sync::Arc::new(clock::RobotClock::new(r.backend().clone())),
+            None => reel_engine::WallClock::shared(),
+        }
     }
 
     /// With perception settings (e.g. the simulator's coloured thread).
@@ -159,8 +176,10 @@ pub(crate) fn failure(e: impl std::fmt::Display) -> ActionError {
     ActionError::failure(e)
 }
 
-/// Registers every skill node.
+/// Registers every skill node, on the robot's clock.
 pub fn register(registry: &mut Registry, ctx: SkillContext) {
+    registry.set_clock(ctx.clock());
+    summaries();
     enable_arm::register(registry, &ctx);
     move_arm::register(registry, &ctx);
     jaw::register(registry, &ctx);
@@ -168,4 +187,15 @@ pub fn register(registry: &mut Registry, ctx: SkillContext) {
     capture::register(registry, &ctx);
     reconstruct::register(registry, &ctx);
     select_grasp::register(registry, &ctx);
+}
+
+/// How traces and views show the domain values skills put on the blackboard.
+fn summaries() {
+    use reel_engine::value::register_summary;
+    register_summary::<reel_robot::StereoFrame>(|f| format!("{}x{} stereo pair at {:.3} s", f.left.width, f.left.height, f.stamp_s));
+    register_summary::<reel_perception::ThreadEstimate>(|t| {
+        let unit = t.unit_to_m.unwrap_or(1.0);
+        format!("thread {:.1} mm, {} samples, {} keypoints", t.length * unit * 1e3, t.samples.len(), t.regions.len())
+    });
+    register_summary::<reel_perception::TissueEstimate>(|t| format!("tissue surface, {} points", t.surface.len()));
 }

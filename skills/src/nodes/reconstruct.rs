@@ -6,7 +6,8 @@
 //! (`perception::overlay`): the fit by reliability in both views, or the pair and why it failed.
 //!
 //! The image work runs on tokio's blocking pool so the tree keeps ticking (other arms,
-//! Ctrl-C) meanwhile.
+//! Ctrl-C) meanwhile — or inline when the context says so (`SkillContext::inline_compute`, on
+//! simulated time, so other actions cannot step the simulation while it computes).
 
 use std::sync::Arc;
 
@@ -40,7 +41,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         let calib = super::robot_adapters::calibration(&robot.calibration());
         let recording = ctx.recording.clone();
         let node = ports.node_path().to_string();
-        let work = tokio::task::spawn_blocking(move || -> Result<(ThreadEstimate, TissueEstimate), String> {
+        let work = move || -> Result<(ThreadEstimate, TissueEstimate), String> {
             let pair = super::robot_adapters::stereo_pair(&frame).map_err(|e| e.to_string())?;
             let thread = rec.reconstruct_thread(&pair, &calib, &hints);
             if let Some(r) = &recording {
@@ -53,8 +54,9 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             let thread = thread.map_err(|e| e.to_string())?;
             let tissue = rec.reconstruct_tissue(&pair, &calib, Some(&thread)).map_err(|e| e.to_string())?;
             Ok((thread, tissue))
-        });
-        let (thread, tissue) = work.await.map_err(|e| ActionError::fatal(format!("reconstruction task: {e}")))?.map_err(failure)?;
+        };
+        let result = if ctx.inline_compute { work() } else { tokio::task::spawn_blocking(work).await.map_err(|e| ActionError::fatal(format!("reconstruction task: {e}")))? };
+        let (thread, tissue) = result.map_err(failure)?;
         let unit = thread.unit_to_m.unwrap_or(1.0);
         robot.set_tissue(Some(tissue.surface.clone()));
         ports.set("thread_length", thread.length * unit)?;

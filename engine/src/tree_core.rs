@@ -92,9 +92,18 @@ pub(crate) struct Reason {
     pub(crate) code: Option<Cow<'static, str>>,
 }
 
-impl From<ActionError> for Reason {
-    fn from(e: ActionError) -> Self {
-        Reason { message: e.message, code: e.code }
+/// A message without a leading `path: ` (port errors name their node; the trace line and the
+/// run error name it already).
+fn unprefixed(path: &str, message: String) -> String {
+    match message.strip_prefix(path).and_then(|m| m.strip_prefix(": ")) {
+        Some(rest) => rest.to_string(),
+        None => message,
+    }
+}
+
+impl Reason {
+    fn of(path: &str, e: ActionError) -> Reason {
+        Reason { message: unprefixed(path, e.message), code: e.code }
     }
 }
 
@@ -230,9 +239,9 @@ impl TreeCore {
         match c.check(&n.ports) {
             Ok(true) => Ok(Status::Success),
             Ok(false) => Ok(Status::Failure),
-            Err(e) if e.fatal => Err(Box::new(EngineError::ActionFatal { node: n.info.path.to_string(), message: e.message })),
+            Err(e) if e.fatal => Err(Box::new(EngineError::ActionFatal { node: n.info.path.to_string(), message: unprefixed(&n.info.path, e.message) })),
             Err(e) => {
-                n.reason = Some(Box::new(e.into()));
+                n.reason = Some(Box::new(Reason::of(&n.info.path, e)));
                 Ok(Status::Failure)
             }
         }
@@ -243,10 +252,11 @@ impl TreeCore {
     /// stops the run.
     pub(crate) fn input_error(&mut self, id: usize, e: NodeError) -> TickResult {
         let e = ActionError::from(e);
+        let path = self.nodes[id].info.path.clone();
         if e.fatal {
-            return Err(Box::new(EngineError::ActionFatal { node: self.nodes[id].info.path.to_string(), message: e.message }));
+            return Err(Box::new(EngineError::ActionFatal { node: path.to_string(), message: unprefixed(&path, e.message) }));
         }
-        self.nodes[id].reason = Some(Box::new(e.into()));
+        self.nodes[id].reason = Some(Box::new(Reason::of(&path, e)));
         Ok(Status::Failure)
     }
 
@@ -282,6 +292,10 @@ impl TreeCore {
             let Kind::Action(slot) = &self.nodes[id].kind else { unreachable!() };
             matches!(slot.phase, ActionPhase::Idle | ActionPhase::Pending)
         };
+        // An action that finishes on its first poll after its backend's clock moved (a short
+        // wait on a simulated clock steps the simulation inside the poll) was running meanwhile:
+        // with observers, its start is reported at the time it started.
+        let started_at = if starting && !self.observers.is_empty() { Some(self.clock.now()) } else { None };
         if starting {
             if self.halting.iter().any(|h| h.node == id) {
                 // Its own cleanup from an earlier halt is still running.
@@ -339,12 +353,18 @@ impl TreeCore {
         slot.phase = ActionPhase::Idle;
         let path = n.info.path.clone();
         self.release(id);
+        if let Some(t0) = started_at
+            && self.nodes[id].status != Status::Running
+            && self.clock.now() > t0
+        {
+            self.set_status_at(id, Status::Running, Some(t0));
+        }
         match out {
             Ok(s @ (Status::Success | Status::Failure)) => Ok(s),
             Ok(status) => Err(Box::new(EngineError::BadActionStatus { node: path.to_string(), status })),
-            Err(ActionError { fatal: true, message, .. }) => Err(Box::new(EngineError::ActionFatal { node: path.to_string(), message })),
+            Err(ActionError { fatal: true, message, .. }) => Err(Box::new(EngineError::ActionFatal { node: path.to_string(), message: unprefixed(&path, message) })),
             Err(e) => {
-                self.nodes[id].reason = Some(Box::new(e.into()));
+                self.nodes[id].reason = Some(Box::new(Reason::of(&path, e)));
                 Ok(Status::Failure)
             }
         }
@@ -383,10 +403,15 @@ impl TreeCore {
 
     /// Records a status change: statistics, then observers.
     pub(crate) fn set_status(&mut self, id: usize, to: Status) {
+        self.set_status_at(id, to, None);
+    }
+
+    /// Records a status change that happened at `at` (now if `None`).
+    pub(crate) fn set_status_at(&mut self, id: usize, to: Status, at: Option<Duration>) {
         let now = if self.observers.is_empty() && to != Status::Running && self.nodes[id].status != Status::Running {
             None
         } else {
-            Some(self.clock.now())
+            Some(at.unwrap_or_else(|| self.clock.now()))
         };
         let n = &mut self.nodes[id];
         let from = n.status;

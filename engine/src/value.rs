@@ -262,6 +262,18 @@ impl PortType {
         }
     }
 
+    /// Where in a literal that does not parse the problem is: the first list item that does
+    /// not parse (a pose's coordinate), else the whole literal.
+    pub fn error_span(&self, node: &Node, unit: Option<&str>) -> crate::yaml::Span {
+        let Some(items) = node.as_seq() else { return node.span };
+        let bad = match self {
+            PortType::List(inner) => items.iter().find(|i| inner.parse_literal_in(i, unit).is_err()),
+            PortType::Pose if matches!(items.len(), 3 | 6) => items.iter().enumerate().find(|(k, i)| if *k < 3 { scalar_length(i).is_err() } else { scalar_angle(i).is_err() }).map(|(_, i)| i),
+            _ => None,
+        };
+        bad.map(|i| i.span).unwrap_or(node.span)
+    }
+
     /// Lengths, angles and lists of them.
     fn takes_units(&self) -> bool {
         match self {

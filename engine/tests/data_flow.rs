@@ -86,7 +86,7 @@ async fn a_missing_value_in_a_cleanup_branch_fails_that_node_not_the_run() {
     let out = tree.run().await.expect("the run ends with a status, not an error");
     assert_eq!(out.status, Status::Failure);
     let notes = notes.0.lock().unwrap().clone();
-    assert!(notes.iter().any(|n| n.starts_with("t/act#2 missing_input t/act#2: input `id` is not set (key `arm` has no value)")), "{notes:?}");
+    assert!(notes.iter().any(|n| n.starts_with("t/act#2 missing_input input `id` is not set (key `arm` has no value)")), "{notes:?}");
 }
 
 #[test]
@@ -94,7 +94,7 @@ fn a_length_without_a_unit_is_an_error_naming_the_port_and_the_value() {
     let reg = registry_with_lengths(&Log::default());
     let report = check_text("trees:\n  t:\n    nudge: {offset: [0, 0, 15]}\n", &reg);
     assert!(report.contains("error: port `offset` of `nudge`: length `15` needs a unit: `15mm`, `15cm` or `15m` (only 0 may be written without one)"), "{report}");
-    assert!(report.contains("tree.yaml:3:21"), "{report}");
+    assert!(report.contains("tree.yaml:3:28"), "the caret is under the value: {report}");
     assert!(!check_text("trees:\n  t:\n    nudge: {offset: [0, 0, 15mm]}\n", &reg).contains("error"));
     // A port that declares its unit takes bare numbers in it.
     assert!(!check_text("trees:\n  t:\n    nudge_mm: {offset: [0, 0, 15]}\n", &reg).contains("error"));

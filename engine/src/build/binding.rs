@@ -108,7 +108,7 @@ impl Builder<'_> {
                             match spec.ty.parse_literal_in(v, spec.unit) {
                                 Ok(val) => Binding::Literal(val),
                                 Err(e) => {
-                                    self.err(file, v.span, format!("port `{}` of `{ty}`: {e}", spec.name));
+                                    self.err(file, spec.ty.error_span(v, spec.unit), format!("port `{}` of `{ty}`: {e}", spec.name));
                                     Binding::Unbound
                                 }
                             }

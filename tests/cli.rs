@@ -17,15 +17,15 @@ fn check_reports_errors_with_positions_and_suggestions() {
     assert!(err.contains("      - retyr:"), "the source line is shown: {err}");
 }
 
-/// Every tree file under trees/ (idioms and libraries included, substitution rules in `rules/`
-/// folders left out).
+/// Every tree file under trees/ (idioms and libraries included; substitution rules in `rules/`
+/// and test files and mock scripts in `tests/` folders left out).
 fn shipped_trees() -> Vec<std::path::PathBuf> {
     fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
         let mut entries: Vec<_> = std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok().map(|e| e.path())).collect();
         entries.sort();
         for p in entries {
             if p.is_dir() {
-                if p.file_name().is_some_and(|n| n != "rules") {
+                if p.file_name().is_some_and(|n| n != "rules" && n != "tests") {
                     walk(&p, out);
                 }
             } else if p.extension().is_some_and(|x| x == "yaml") {
@@ -93,7 +93,9 @@ fn run_with_substitutions_recovers_and_traces() {
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("finished: success"), "{out}");
     let text = std::fs::read_to_string(&trace).unwrap();
-    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).expect("JSON line")).collect();
+    let all: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).expect("JSON line")).collect();
+    // Status lines (the others have an `event`: the header, writes, backend events, the end).
+    let lines: Vec<&serde_json::Value> = all.iter().filter(|l| l.get("event").is_none()).collect();
     let grasp_failures = lines.iter().filter(|l| l["node"].as_str().unwrap().ends_with("grasp_thread") && l["status"] == "failure").count();
     assert_eq!(grasp_failures, 2, "{text}");
     let attempts: Vec<u64> = lines
@@ -146,7 +148,9 @@ fn ctrl_c_halts_the_tree_and_runs_cleanup_before_exit() {
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.jsonl");
     let child = Command::new(env!("CARGO_BIN_EXE_reel"))
-        .args(["run", "tests/data/long_with_cleanup.yaml", "--trace", trace.to_str().unwrap()])
+        // No robot: the wall clock, so the 30 s wait really takes 30 s (on the simulator's clock
+        // it would be over in a moment).
+        .args(["run", "tests/data/long_with_cleanup.yaml", "--backend", "none", "--trace", trace.to_str().unwrap()])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -227,4 +231,49 @@ fn eval_reconstruct_sim_rejects_bad_input_by_name() {
     let (code, _, err) = reel(&["eval", "reconstruct-sim", "--scene", "tests/data/no-such-scene.yaml"]);
     assert_eq!(code, 2);
     assert!(err.contains("no-such-scene.yaml") && err.contains("No such file"), "{err}");
+}
+
+#[test]
+fn a_library_subtree_runs_alone_with_inputs_given_on_the_command_line() {
+    let base = ["run", "trees/idioms/lib/arm_moves.yaml", "--tree", "nudge", "--mock", "examples/tests/mocks/arms.yaml", "--set", "arm=psm1", "--set", "back=[-5mm,0,0]"];
+    let mut args = base.to_vec();
+    args.extend(["--set", "offset=[5mm,0,0]"]);
+    let (code, out, err) = reel(&args);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(out.contains("tree `nudge` finished: success"), "{out}");
+    assert!(out.contains("reached") && out.contains("xyz [-0.005, 0.0, 0.1]"), "the blackboard at the end: {out}");
+    // An input without its unit is refused, pointing into the flag.
+    let mut args = base.to_vec();
+    args.extend(["--set", "offset=[5,0,0]"]);
+    let (code, out, err) = reel(&args);
+    assert_eq!(code, 2, "{out}");
+    assert!(err.contains("input `offset`: length `5` needs a unit") && err.contains("--> --set:1:8"), "{err}");
+    // A library names no tree to run.
+    let (code, _, err) = reel(&["run", "trees/idioms/lib/arm_moves.yaml", "--backend", "none"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("this file is a library (`library: true`): it has no tree to run; choose one with --tree (nudge)"), "{err}");
+}
+
+#[test]
+fn check_reports_the_data_flow_holes() {
+    let dir = tempfile::tempdir().unwrap();
+    let two = dir.path().join("two.yaml");
+    std::fs::write(&two, "trees:\n  a: always_success\n  b: always_failure\n").unwrap();
+    let (code, _, err) = reel(&["check", two.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(err.contains("the file defines 2 trees (a, b) and no `main:`"), "{err}");
+    let flow = dir.path().join("flow.yaml");
+    std::fs::write(
+        &flow,
+        "blackboard:\n  offset: [5mm, 0, 0]\ntrees:\n  t:\n    try_catch:\n      - capture_stereo: {frame: \"{frame}\"}\n      - reconstruct: {frame: \"{frame}\", thread: \"{thread}\", tissue: \"{tissue}\"}\n      - select_grasp: {thread: \"{thread}\", tissue: \"{tissue}\", grasp: \"{grasp}\", pre_grasp: \"{pre}\"}\n      - move_arm: {arm: psm1, goal: \"{grasp}\"}\n      - sequence:\n          - move_arm_by: {arm: psm1, offset: \"{offset}\"}\n          - move_arm: {name: back, arm: psm1, goal: \"{pre}\"}\n          - move_arm_by: {name: up, arm: psm1, offset: [0, 0, -15mm]}\n",
+    )
+    .unwrap();
+    let (code, _, err) = reel(&["check", flow.to_str().unwrap()]);
+    assert_eq!(code, 0, "a warning, not an error: {err}");
+    assert!(err.contains("warning: key `pre` may be read before it is written: `t/sequence/back` (port `goal`) reads it when `t/capture_stereo` fails and `t` runs its catch, before `t/select_grasp` writes it"), "{err}");
+    let unitless = dir.path().join("unitless.yaml");
+    std::fs::write(&unitless, "trees:\n  t:\n    move_arm_by: {arm: psm1, offset: [0, 0, -15]}\n").unwrap();
+    let (code, _, err) = reel(&["check", unitless.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(err.contains("error: port `offset` of `move_arm_by`: length `-15` needs a unit") && err.contains("unitless.yaml:3:45"), "{err}");
 }

@@ -106,7 +106,7 @@ fn reconstruct_sim(scenes: &[PathBuf], noise: &[f64], blur: u32, seed: u64, conf
     if let Some(bad) = noise.iter().find(|n| !(n.is_finite() && **n >= 0.0)) {
         return Err(CliError::msg(format!("--noise: each level must be a non-negative number of grey levels, got {bad}")));
     }
-    let cfg = load_config(config.unwrap_or(&PathBuf::from(super::run::SIM_PERCEPTION)))?;
+    let cfg = load_config(config.unwrap_or(&PathBuf::from(super::backends::SIM_PERCEPTION)))?;
     let rec = reel_perception::Reconstructor::new(cfg).map_err(|e| CliError::Other(Box::new(e)))?;
     // every scene is read (and rejected with its file:line:col) before any work starts
     let mut loaded = Vec::new();

@@ -1,12 +1,36 @@
 //! Command-line front end: argument parsing, dispatch and error rendering.
 
+/// Prints a line to stdout, ignoring a closed pipe (`reel … | head`).
+macro_rules! outln {
+    () => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout());
+    }};
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// Prints to stdout without a newline, ignoring a closed pipe.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
+pub mod backends;
 pub mod check;
 pub mod eval;
+pub mod events;
 pub mod graph;
 pub mod run;
 pub mod scene;
 pub mod schema;
 pub mod sim;
+pub mod test;
+pub mod trace;
 pub mod watch;
 
 use std::error::Error as StdError;
@@ -44,6 +68,12 @@ pub enum Command {
     /// Evaluations against datasets.
     #[command(subcommand)]
     Eval(eval::EvalCommand),
+    /// Run test files: trees and skills on the mock or the simulator, checked against
+    /// expectations (docs/testing.md).
+    Test(test::TestArgs),
+    /// Read a trace written by `reel run --trace`.
+    #[command(subcommand)]
+    Trace(trace::TraceCommand),
 }
 
 /// What a subcommand returns.
@@ -85,8 +115,9 @@ pub fn render_error(err: &CliError) -> String {
     out
 }
 
-pub fn init_logging(verbose: u8) {
+pub fn init_logging(verbose: u8, quiet_tree_logs: bool) {
     let level = match verbose {
+        0 if quiet_tree_logs => "warn",
         0 => "warn,reel::log=info",
         1 => "info",
         2 => "debug",
@@ -106,6 +137,8 @@ pub fn dispatch(cmd: Command) -> CmdResult {
         Command::Scene(c) => scene::run(c),
         Command::Sim(c) => sim::run(c),
         Command::Eval(c) => eval::run(c),
+        Command::Test(a) => test::run(a),
+        Command::Trace(c) => trace::run(c),
     }
 }
 

@@ -1,7 +1,10 @@
 //! `reel run FILE`: run a tree, printing what happens (or a live view with `--watch`),
 //! with an optional JSON-lines trace, substitution rules, a picture of every reconstruction
-//! attempt (`--record DIR`), and per-node statistics at the end.
+//! attempt (`--record DIR`), and per-node statistics and the blackboard at the end.
 //! Ctrl-C halts the tree cleanly (running actions halted, cleanups run) before exiting.
+//!
+//! The tree runs on the backend's clock: simulated time on the simulator (`--time-scale` only
+//! paces the run against wall time), virtual time on the mock, wall time with no robot.
 
 use std::fs::File;
 use std::io::LineWriter;
@@ -12,6 +15,8 @@ use reel_engine::diagnostic::render_all;
 use reel_engine::observe::format_stats;
 use reel_engine::{BuildOptions, Library, RunOptions, Status, Substitution, TraceWriter};
 
+use super::backends::{self, Started};
+use super::events::{MockCommands, MockLog, SimEvents};
 use super::watch::{EventLines, LiveTree};
 use super::{CliError, CmdResult};
 
@@ -19,9 +24,14 @@ use super::{CliError, CmdResult};
 pub struct RunArgs {
     /// Tree file.
     pub file: PathBuf,
-    /// Tree to run (default: the file's `main:`).
+    /// Tree to run (default: the file's `main:`): any tree of the file or its includes, given
+    /// its inputs with `--set`.
     #[arg(long)]
     pub tree: Option<String>,
+    /// Give a key a value before the run: `--set arm=psm2 --set offset=[5mm,0,0]` (YAML,
+    /// typed by the ports that use the key; overrides the file's `blackboard:`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Write every status transition as JSON lines to this file.
     #[arg(long)]
     pub trace: Option<PathBuf>,
@@ -37,16 +47,24 @@ pub struct RunArgs {
     /// Don't print events or statistics.
     #[arg(long, short)]
     pub quiet: bool,
-    /// Robot backend: the simulated dVRK, or none (trees without robot skills).
+    /// Robot backend: the simulated dVRK, the scriptable mock (`--mock FILE`), or none (trees
+    /// without robot skills).
     #[arg(long, value_enum, default_value_t = Backend::Sim)]
     pub backend: Backend,
+    /// The mock robot's script (YAML, see docs/testing.md); implies `--backend mock`.
+    #[arg(long, value_name = "FILE")]
+    pub mock: Option<PathBuf>,
+    /// Write every command the mock received as JSON lines to this file.
+    #[arg(long, value_name = "FILE")]
+    pub mock_log: Option<PathBuf>,
     /// Simulated scene (YAML); default: scenes/default.yaml.
     #[arg(long)]
     pub scene: Option<PathBuf>,
     /// Seed of the simulation (same seed, same trial).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Run the simulation at this multiple of real time (e.g. 1 to watch it); default: as fast as possible.
+    /// Pace the simulation at this multiple of real time (e.g. 1 to watch it); default: as
+    /// fast as possible. Only the pace changes: the simulated run is the same.
     #[arg(long)]
     pub time_scale: Option<f64>,
     /// Perception settings (YAML, see docs/perception.md); default for the simulator:
@@ -58,65 +76,76 @@ pub struct RunArgs {
     pub record: Option<PathBuf>,
 }
 
-/// The perception settings shipped for the simulator's renders.
-pub(super) const SIM_PERCEPTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/reconstruct-sim.yaml");
-
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {
     /// The built-in simulated dVRK.
     Sim,
+    /// The scriptable mock robot (`--mock FILE`), on virtual time.
+    Mock,
     /// No robot: robot skills fail if run.
     None,
 }
 
-/// Starts the chosen backend and returns the skill context for it.
-fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String, Option<reel_sim::SimRobot>), CliError> {
-    use std::sync::Arc;
-    use reel_robot::SafeRobot;
-    use reel_sim::{SimRobot, default_scene_path};
+/// Starts the chosen backend.
+fn backend(args: &RunArgs) -> Result<Started, CliError> {
+    let perception = args.perception.as_deref();
     match args.backend {
-        Backend::None => {
-            let mut ctx = reel_skills::nodes::SkillContext::default();
-            if let Some(p) = &args.perception {
-                ctx = ctx.with_perception(reel_perception::ReconstructConfig::from_file(p).map_err(|e| CliError::msg(e.to_string()))?);
-            }
-            Ok((ctx, "no robot".into(), None))
-        }
+        Backend::None => backends::none(perception),
+        Backend::Mock => match &args.mock {
+            Some(script) => backends::mock(script, perception),
+            None => Err(CliError::msg("--backend mock needs its script: --mock FILE (see docs/testing.md)")),
+        },
         Backend::Sim => {
-            if let Some(t) = args.time_scale {
-                if !(t.is_finite() && t > 0.0) {
-                    return Err(CliError::msg(format!("--time-scale must be a positive number, got {t}")));
-                }
-            }
-            let scene = args.scene.clone().unwrap_or_else(default_scene_path);
-            let sim = SimRobot::from_scene_file(&scene, args.seed).map_err(|e| CliError::Rendered(format!("error: {e}")))?;
-            sim.set_time_scale(args.time_scale);
-            let robot = SafeRobot::new(Arc::new(sim.clone()));
-            let perception_file = args.perception.clone().unwrap_or_else(|| PathBuf::from(SIM_PERCEPTION));
-            let perception = reel_perception::ReconstructConfig::from_file(&perception_file).map_err(|e| CliError::msg(e.to_string()))?;
-            let ctx = reel_skills::nodes::SkillContext::new(robot).with_perception(perception);
-            Ok((ctx, format!("simulated dVRK, scene {} seed {}", scene.display(), args.seed), Some(sim)))
+            let scene = args.scene.clone().unwrap_or_else(reel_sim::default_scene_path);
+            backends::sim(&scene, args.seed, perception)
         }
     }
 }
 
-pub fn run(args: RunArgs) -> CmdResult {
+pub fn run(mut args: RunArgs) -> CmdResult {
     if let Some(r) = args.max_rate {
         if !(r.is_finite() && r > 0.0) {
             return Err(CliError::msg(format!("--max-rate must be a positive number of ticks per second, got {r}")));
         }
     }
-    let lib = Library::load_files(&[&args.file]);
+    if let Some(t) = args.time_scale {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(CliError::msg(format!("--time-scale must be a positive number, got {t}")));
+        }
+    }
+    if args.mock.is_some() {
+        args.backend = Backend::Mock;
+    }
+    if args.backend == Backend::Mock && args.time_scale.is_some() {
+        return Err(CliError::msg("--time-scale paces the simulator; the mock robot runs on virtual time (a scripted 2 s move takes no wall time)"));
+    }
+    if args.mock_log.is_some() && args.backend != Backend::Mock {
+        return Err(CliError::msg("--mock-log writes the mock robot's commands: use it with --mock FILE"));
+    }
+    let mut lib = Library::load_files(&[&args.file]);
+    for s in &args.set {
+        lib.add_input("--set", s);
+    }
     let mut opts = BuildOptions { tree: args.tree.clone(), ..Default::default() };
     if let Some(rules) = &args.substitute {
-        opts.substitutions = Substitution::load_file(rules).map_err(|e| CliError::Rendered(e.to_string()))?;
+        opts.substitutions = Substitution::load_into(&mut lib.sources, rules).map_err(|d| CliError::Rendered(render_all(&d, &lib.sources).trim_end().to_string()))?;
     }
     // Check the tree before starting a backend, so a typo costs nothing.
     if lib.has_errors() {
         let diags = reel_engine::check(&lib, &super::registry(), &opts);
         return Err(CliError::Rendered(render_all(&diags, &lib.sources).trim_end().to_string()));
     }
-    let (mut ctx, backend_name, sim) = backend(&args)?;
+    // The mock runs on tokio's clock, paused: virtual time, advanced whenever all waits.
+    // Everything (the robot included) is made inside the runtime, so it starts on that clock.
+    let rt = if args.backend == Backend::Mock {
+        tokio::runtime::Builder::new_current_thread().enable_all().start_paused(true).build()
+    } else {
+        tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()
+    }
+    .map_err(|e| CliError::msg(format!("cannot start the async runtime: {e}")))?;
+    let _in_runtime = rt.enter();
+    let started = backend(&args)?;
+    let mut ctx = started.ctx.clone();
     if let Some(dir) = &args.record {
         std::fs::create_dir_all(dir).map_err(|source| CliError::Write { path: dir.display().to_string(), source })?;
         ctx = ctx.with_recording(dir);
@@ -126,20 +155,38 @@ pub fn run(args: RunArgs) -> CmdResult {
     if !warnings.is_empty() && !args.quiet {
         eprint!("{}", render_all(&warnings, &lib.sources));
     }
+    let time_scale = args.time_scale.or(started.scene_time_scale);
     if let Some(p) = &args.trace {
         let f = File::create(p).map_err(|source| CliError::Write { path: p.display().to_string(), source })?;
-        tree.add_observer(Box::new(TraceWriter::new(LineWriter::new(f))));
+        let mut w = TraceWriter::new(LineWriter::new(f));
+        let mut extra = serde_json::Map::new();
+        extra.insert("time_scale".into(), time_scale.map(Into::into).unwrap_or(serde_json::Value::Null));
+        extra.insert("inputs".into(), args.set.clone().into());
+        if let Some(r) = &args.substitute {
+            extra.insert("substitute".into(), r.display().to_string().into());
+        }
+        w.header(backends::header(&tree, &args.file, &started, extra));
+        tree.add_observer(Box::new(w));
+    }
+    if let Some(p) = &args.mock_log {
+        let f = File::create(p).map_err(|source| CliError::Write { path: p.display().to_string(), source })?;
+        tree.add_observer(Box::new(MockLog::new(LineWriter::new(f))));
     }
     if args.watch {
         let paths = tree.structure().into_iter().map(|(i, _)| i.path.to_string()).collect();
-        let mut live = LiveTree::new(&tree.view(), paths);
+        let mut live = LiveTree::new(&tree.view(), paths, tree.clock().name());
         live.draw();
         tree.add_observer(Box::new(live));
     } else if !args.quiet {
-        println!("running tree `{}` ({} nodes) from {} on the {backend_name}", tree.name(), tree.node_count(), args.file.display());
+        outln!("running tree `{}` ({} nodes) from {} on the {}, {} clock", tree.name(), tree.node_count(), args.file.display(), started.description, tree.clock().name());
         tree.add_observer(Box::new(EventLines));
     }
-    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().map_err(|e| CliError::msg(format!("cannot start the async runtime: {e}")))?;
+    if let Some(sim) = &started.sim {
+        tree.add_event_source(Box::new(SimEvents::new(sim.clone())));
+    }
+    if let Some(mock) = &started.mock {
+        tree.add_event_source(Box::new(MockCommands::new(mock.clone())));
+    }
     let result = rt.block_on(async {
         let ctrl_c = async {
             if tokio::signal::ctrl_c().await.is_err() {
@@ -153,24 +200,48 @@ pub fn run(args: RunArgs) -> CmdResult {
                 }
             });
         };
-        tree.run_with(RunOptions { max_rate_hz: args.max_rate, ..Default::default() }, ctrl_c).await
+        tree.run_with(RunOptions { max_rate_hz: args.max_rate, time_scale, ..Default::default() }, ctrl_c).await
     });
     if !args.quiet {
-        println!("\n{}", format_stats(&tree.stats()));
+        outln!("\n{}", format_stats(&tree.stats()));
+        outln!("{}", blackboard_report(&tree));
     }
-    if let (Some(sim), false) = (&sim, args.quiet) {
-        println!("{}", sim_report(sim));
+    if let (Some(sim), false) = (&started.sim, args.quiet) {
+        outln!("{}", sim_report(sim));
+    }
+    if let (Some(mock), false) = (&started.mock, args.quiet) {
+        let written = args.mock_log.as_ref().map(|p| format!(", written to {}", p.display())).unwrap_or_default();
+        outln!("mock robot: {} command(s) received{written}", mock.log().len());
     }
     if let (Some(r), false) = (&recording, args.quiet) {
-        println!("perception: {} picture(s) of reconstruction attempts in {}", r.count(), r.dir.display());
+        outln!("perception: {} picture(s) of reconstruction attempts in {}", r.count(), r.dir.display());
     }
     let outcome = result.map_err(|e| CliError::msg(format!("tree `{}` stopped: {e}", tree.name())))?;
     if outcome.interrupted {
-        println!("interrupted after {} ticks", outcome.ticks);
+        outln!("interrupted after {} ticks", outcome.ticks);
         return Ok(ExitCode::from(130));
     }
-    println!("tree `{}` finished: {} ({} ticks)", tree.name(), outcome.status, outcome.ticks);
+    outln!("tree `{}` finished: {} ({} ticks, {:.3} s on the {} clock)", tree.name(), outcome.status, outcome.ticks, tree.elapsed_s(), tree.clock().name());
     Ok(if outcome.status == Status::Success { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+/// The blackboard at the end: every key with a value, private keys of subtree calls included.
+fn blackboard_report(tree: &reel_engine::Tree) -> String {
+    let snap = tree.blackboard().snapshot();
+    if snap.is_empty() {
+        return "blackboard: empty".into();
+    }
+    let w = snap.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
+    let mut out = String::from("blackboard at the end:\n");
+    for (k, v) in snap {
+        let text = v.display();
+        let text = match text.char_indices().nth(100) {
+            Some((i, _)) => format!("{}…", &text[..i]),
+            None => text,
+        };
+        out.push_str(&format!("  {k:<w$}  {text}\n"));
+    }
+    out.trim_end().to_string()
 }
 
 /// What happened in the simulated world: grasps, pinches, needle dragging.

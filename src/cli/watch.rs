@@ -1,12 +1,13 @@
-//! Terminal views of a running tree: a live tree with statuses (`--watch`) and a line per
-//! event (the default).
+//! Terminal views of a running tree: a live tree with statuses, the time on both clocks, the
+//! latest blackboard values and the current failure reason (`--watch`), and a line per event
+//! (the default).
 
 use std::collections::HashMap;
 use std::io::Write;
 use std::time::{Duration, Instant};
 
 use reel_engine::runner::NodeView;
-use reel_engine::{Observer, Status, Transition};
+use reel_engine::{BackendEvent, Observer, RunEnd, Status, Transition, Write as BbWrite};
 
 fn colour(s: Status) -> &'static str {
     if !tty() {
@@ -30,27 +31,71 @@ fn reset() -> &'static str {
     if tty() { "\x1b[0m" } else { "" }
 }
 
-/// Redraws the whole tree, at most 10 times a second.
+/// Values shown under the tree.
+const SHOWN_VALUES: usize = 10;
+/// Characters of a value shown.
+const VALUE_CHARS: usize = 70;
+
+/// Redraws the whole tree, at most 10 times a second, with the time, the latest values and the
+/// current failure reason.
 pub struct LiveTree {
     rows: Vec<(usize, String, String)>,
     status: HashMap<String, Status>,
     notes: HashMap<String, String>,
+    /// The tree's clock (name) and the latest times seen on it and on the wall.
+    clock: String,
+    time_s: f64,
+    wall_s: Option<f64>,
+    /// (key, value) by most recent write.
+    values: Vec<(String, String)>,
+    reason: Option<String>,
+    /// The latest simulator events.
+    events: Vec<String>,
     last_draw: Option<Instant>,
     dirty: bool,
 }
 
+fn cut(s: &str, n: usize) -> String {
+    match s.char_indices().nth(n) {
+        Some((i, _)) => format!("{}…", &s[..i]),
+        None => s.to_string(),
+    }
+}
+
 impl LiveTree {
-    pub fn new(view: &[NodeView], paths: Vec<String>) -> Self {
+    pub fn new(view: &[NodeView], paths: Vec<String>, clock: &str) -> Self {
         let rows = view.iter().zip(paths).map(|(v, p)| (v.depth, v.label.clone(), p)).collect();
-        LiveTree { rows, status: HashMap::new(), notes: HashMap::new(), last_draw: None, dirty: true }
+        LiveTree { rows, status: HashMap::new(), notes: HashMap::new(), clock: clock.to_string(), time_s: 0.0, wall_s: None, values: Vec::new(), reason: None, events: Vec::new(), last_draw: None, dirty: true }
+    }
+
+    fn at(&mut self, time_s: f64, wall_s: Option<f64>) {
+        self.time_s = self.time_s.max(time_s);
+        if wall_s.is_some() {
+            self.wall_s = wall_s;
+        }
+        self.dirty = true;
     }
 
     pub fn draw(&mut self) {
         let mut out = String::from("\x1b[H\x1b[2J");
+        let wall = self.wall_s.map(|w| format!("   wall {w:.2} s")).unwrap_or_default();
+        out.push_str(&format!("t {:.3} s ({}){wall}\n\n", self.time_s, self.clock));
         for (depth, label, path) in &self.rows {
             let st = self.status.get(path).copied().unwrap_or(Status::Idle);
             let note = self.notes.get(path).map(|n| format!("  \x1b[2m{n}\x1b[0m")).unwrap_or_default();
             out.push_str(&format!("{}{}{:<8}\x1b[0m {}{}\n", "  ".repeat(*depth), colour(st), st.as_str(), label, note));
+        }
+        if !self.values.is_empty() {
+            out.push_str("\nvalues:\n");
+            for (k, v) in self.values.iter().rev().take(SHOWN_VALUES) {
+                out.push_str(&format!("  {k} = {}\n", cut(v, VALUE_CHARS)));
+            }
+        }
+        if !self.events.is_empty() {
+            out.push_str(&format!("\nworld: {}\n", self.events.join(";  ")));
+        }
+        if let Some(r) = &self.reason {
+            out.push_str(&format!("\nreason: {}{r}{}\n", colour(Status::Failure), reset()));
         }
         let mut so = std::io::stdout();
         let _ = so.write_all(out.as_bytes());
@@ -62,18 +107,41 @@ impl LiveTree {
 
 impl Observer for LiveTree {
     fn on_transition(&mut self, t: &Transition<'_>) {
+        self.at(t.time_s, t.wall_s);
         self.status.insert(t.node.path.to_string(), t.to);
         if let Some(n) = t.note {
             self.notes.insert(t.node.path.to_string(), n.to_string());
         }
-        self.dirty = true;
+        if t.to == Status::Failure
+            && let Some(n) = t.note {
+                let code = t.code.map(|c| format!(" [{c}]")).unwrap_or_default();
+                self.reason = Some(format!("{}: {n}{code}", t.node.path));
+            }
+    }
+    fn on_write(&mut self, w: &BbWrite<'_>) {
+        self.at(w.time_s, w.wall_s);
+        self.values.retain(|(k, _)| k != w.key);
+        self.values.push((w.key.to_string(), w.value.display()));
+    }
+    fn on_event(&mut self, e: &BackendEvent) {
+        self.at(e.time_s, e.wall_s);
+        if e.source == "sim" {
+            let arm = e.data.get("arm").and_then(|a| a.as_str()).unwrap_or("");
+            self.events.push(format!("{:.3} s {} {arm}", e.time_s, e.kind));
+            let n = self.events.len();
+            self.events.drain(..n.saturating_sub(3));
+        }
     }
     fn on_cycle(&mut self) {
         if self.dirty && self.last_draw.is_none_or(|d| d.elapsed() >= Duration::from_millis(100)) {
             self.draw();
         }
     }
-    fn on_finish(&mut self) {
+    fn on_finish(&mut self, end: &RunEnd<'_>) {
+        self.at(end.time_s, end.wall_s);
+        if let Some(e) = end.error {
+            self.reason = Some(format!("stopped: {e}"));
+        }
         self.draw();
     }
 }
@@ -101,6 +169,15 @@ impl Observer for EventLines {
         };
         let attempt = if t.attempt > 1 { format!(" (attempt {})", t.attempt) } else { String::new() };
         let note = t.note.map(|n| format!(" — {n}")).unwrap_or_default();
-        println!("{:>9.3}s  {:<8} {}{attempt}{note}", t.time_s, what, t.node.path);
+        let code = t.code.map(|c| format!(" [{c}]")).unwrap_or_default();
+        outln!("{:>9.3}s  {:<8} {}{attempt}{note}{code}", t.time_s, what, t.node.path);
+    }
+    fn on_event(&mut self, e: &BackendEvent) {
+        // The simulator's events say what happened in the world; the mock's are the commands.
+        if e.source != "sim" {
+            return;
+        }
+        let arm = e.data.get("arm").and_then(|a| a.as_str()).unwrap_or("");
+        outln!("{:>9.3}s  {:<8} {} {arm}", e.time_s, e.source, e.kind);
     }
 }

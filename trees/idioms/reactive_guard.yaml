@@ -3,7 +3,7 @@
 # halted — the arm holds where it is — and the sequence fails. Here a parallel branch stands
 # for an operator's stop button, pressed 0.3 s into a 2 s move.
 #
-# run: --scene scenes/default.yaml --time-scale 1
+# run: --scene scenes/default.yaml
 # expect: success
 main: reactive_guard
 blackboard:

@@ -2,7 +2,7 @@
 # `duration`: the move's cleanup holds the arm, and the timeout fails, so a fallback can take
 # another way (here a shorter move).
 #
-# run: --scene scenes/default.yaml --time-scale 1
+# run: --scene scenes/default.yaml
 # expect: success
 main: timeout
 trees:

@@ -89,3 +89,30 @@ fn two_arms_moving_together_give_the_same_trace_at_any_pace() {
     }
     assert_eq!(comparable(&fast), comparable(&paced));
 }
+
+#[test]
+fn a_timeout_measures_simulated_time_at_any_pace() {
+    // The idiom's 300 ms timeout around an 80 mm move fires at 0.3 s of simulated time, paced or
+    // not (it used to need `--time-scale 1` to mean simulated time at all).
+    let dir = tempfile::tempdir().unwrap();
+    let (fast, paced) = (dir.path().join("fast.jsonl"), dir.path().join("paced.jsonl"));
+    run("trees/idioms/timeout.yaml", "scenes/default.yaml", &fast, &[]);
+    run("trees/idioms/timeout.yaml", "scenes/default.yaml", &paced, &["--time-scale", "2"]);
+    let a = comparable(&fast);
+    assert_eq!(a, comparable(&paced));
+    let timed_out = a.iter().find(|l| l["node"] == "timeout/fallback/timeout" && l["status"] == "failure").expect("the timeout fired");
+    assert_eq!(timed_out["code"], "timeout");
+    assert!((timed_out["t"].as_f64().unwrap() - 0.3).abs() < 0.015, "{timed_out}");
+}
+
+#[test]
+fn a_wait_advances_the_simulation_by_its_duration() {
+    let dir = tempfile::tempdir().unwrap();
+    let tree = dir.path().join("wait.yaml");
+    std::fs::write(&tree, "trees:\n  t:\n    wait: {duration: 2s}\n").unwrap();
+    let (code, out, err) = reel(&["run", tree.to_str().unwrap(), "--scene", "scenes/default.yaml"]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(out.contains("finished: success (") && out.contains("2.000 s on the sim clock"), "{out}");
+    // The scene settles for 1 s before the tree starts: the world is 2 s further on.
+    assert!(out.contains("simulation: 3.00 s simulated"), "{out}");
+}

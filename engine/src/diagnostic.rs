@@ -81,6 +81,14 @@ impl Diagnostic {
             None => self,
         }
     }
+    /// "unknown field `name` of WHAT", with "did you mean" or else the fields it has.
+    pub fn unknown_field(file: FileId, span: Span, name: &str, what: &str, known: &[&str]) -> Self {
+        let help = match crate::registry::suggest(name, known.iter().copied()) {
+            Some(s) => format!("did you mean `{s}`?"),
+            None => format!("fields of {what}: {}", known.join(", ")),
+        };
+        Diagnostic::error(file, span, format!("unknown field `{name}` of {what}")).with_help(help)
+    }
     pub fn with_related(mut self, file: FileId, span: Span, note: impl Into<String>) -> Self {
         self.related = Some((file, span, note.into()));
         self

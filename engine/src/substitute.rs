@@ -169,12 +169,7 @@ fn parse_rule(id: FileId, rule: &Node, diags: &mut Vec<Diagnostic>) -> Option<Su
     };
     for (k, _) in entries {
         if !FIELDS.contains(&k.name.as_str()) {
-            diags.push(
-                Diagnostic::error(id, k.span, format!("unknown field `{}` of a substitution rule", k.name)).with_help(match crate::registry::suggest(&k.name, FIELDS.into_iter()) {
-                    Some(s) => format!("did you mean `{s}`?"),
-                    None => format!("fields of a rule: {}", FIELDS.join(", ")),
-                }),
-            );
+            diags.push(Diagnostic::unknown_field(id, k.span, &k.name, "a substitution rule", &FIELDS));
         }
     }
     let Some(m) = rule.get("match") else {

@@ -45,7 +45,7 @@ async fn timeout_halts_a_stuck_move_and_the_arm_holds() {
 async fn safety_refusal_fails_the_node_and_nothing_reaches_the_arm() {
     let (mock, reg) = setup();
     // 1 m to the side: outside the workspace box.
-    let mut tree = tree_from_str("trees:\n  t:\n    move_arm: {arm: psm2, goal: [1.0, 0, 0.1]}\n", &reg).unwrap();
+    let mut tree = tree_from_str("trees:\n  t:\n    move_arm: {arm: psm2, goal: [1m, 0, 100mm]}\n", &reg).unwrap();
     assert_eq!(tree.run().await.unwrap().status, Status::Failure);
     assert!(commands(&mock, ArmId::Psm2).iter().all(|c| !matches!(c, Command::MoveCp { .. })), "{:?}", mock.log());
 }
@@ -79,7 +79,7 @@ async fn two_moves_of_one_arm_in_a_parallel_are_serialised() {
 fn trees_with_skills_check_without_a_robot() {
     let mut reg = Registry::default();
     register(&mut reg, SkillContext::default());
-    let lib = reel_engine::Library::load_str("t.yaml", "trees:\n  t:\n    move_arm: {arm: psm3, goal: [0, 0, 0.1]}\n");
+    let lib = reel_engine::Library::load_str("t.yaml", "trees:\n  t:\n    move_arm: {arm: psm3, goal: [0, 0, 100mm]}\n");
     let diags = reel_engine::check(&lib, &reg, &Default::default());
     let text = reel_engine::diagnostic::render_all(&diags, &lib.sources);
     assert!(text.contains("expected one of psm1, psm2, found `psm3`"), "{text}");

@@ -124,11 +124,7 @@ impl Parser {
         };
         for (k, _) in entries {
             if !known.contains(&k.name.as_str()) {
-                let help = match suggest(&k.name, known.iter().copied()) {
-                    Some(s) => format!("did you mean `{s}`?"),
-                    None => format!("fields of {what}: {}", known.join(", ")),
-                };
-                self.diags.push(Diagnostic::error(self.id, k.span, format!("unknown field `{}` of {what}", k.name)).with_help(help));
+                self.diags.push(Diagnostic::unknown_field(self.id, k.span, &k.name, what, known));
             }
         }
         true

@@ -8,7 +8,9 @@
 //!   future and awaiting a bounded cleanup) or synchronous [`Condition`]s, registered by name
 //!   in a [`Registry`] with typed [`PortSpec`]s.
 //! - Actions declare resources; two running actions never hold the same one ([`resources`]).
-//! - Observability: [`observe::TraceWriter`] (JSON lines), per-node statistics, live views.
+//! - Time is the backend's ([`Clock`]): timers and traces mean the same at any simulation speed.
+//! - Observability: [`observe::TraceWriter`] (JSON lines: status changes, blackboard writes,
+//!   backend events, halt causes, the end of the run), per-node statistics, live views.
 //!
 //! ```no_run
 //! # async fn demo() -> Result<(), Box<dyn std::error::Error>> {
@@ -28,16 +30,17 @@
 //! |---|---|
 //! | [`yaml`] | a YAML document tree that keeps the position of every value |
 //! | [`loader`] | tree files: the top-level format, `include:`, the [`Library`] of named trees |
-//! | [`registry`] | every node type a tree may use ([`NodeSpec`]: ports, docs, factory) |
+//! | [`registry`] | every node type a tree may use ([`NodeSpec`]: ports, docs, factory) and the clock trees built with it run on |
+//! | [`clock`] | the [`Clock`] every timer and trace stamp reads: the backend's time, [`WallClock`] by default |
 //! | `builtins.rs` | the one list of built-in nodes, in catalogue order |
-//! | [`build`](mod@build) | the builder: library → node arena (node syntax, port binding and scopes, subtrees, type check) |
+//! | [`build`](mod@build) | the builder: library → node arena (node syntax, port binding and scopes, subtrees, substitutions, initial values, type check, data flow) |
 //! | `kind.rs` | `Kind`, each node's per-execution state, and the tick/halt/reset dispatch to node files |
 //! | `tree_core.rs` | `TreeCore`: the arena, ticking and halting, registered actions and their cleanups |
 //! | [`tree`] | the public [`Tree`]: the run loop, statistics, live view, structure |
 //! | [`ports`], [`value`], [`blackboard`] | declared and bound ports, typed values and literals, the blackboard |
 //! | [`action`], [`resources`] | the leaf traits, and resources held by running actions |
 //! | [`observe`], [`graph`], [`schema`] | traces and statistics, Graphviz output, the JSON Schema for editors |
-//! | [`diagnostic`], [`error`], [`status`], [`substitute`] | load-time diagnostics, run-time errors, tick results, substitution rules |
+//! | [`diagnostic`], [`error`], [`reason`], [`status`], [`substitute`] | load-time diagnostics, run-time errors, reason codes, tick results, substitution rules |
 //!
 //! Each built-in node is one file, named for it, holding its spec (name, category, doc, ports
 //! with defaults, graph style), its state, its tick and any special halt; its module doc

@@ -76,6 +76,7 @@ pub fn json_schema(reg: &Registry) -> J {
         "type": "object",
         "properties": {
             "main": {"type": "string", "description": "the tree to run"},
+            "library": {"type": "boolean", "description": "a file only for `include:`, with no tree to run"},
             "include": {"anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]},
             "blackboard": {"type": "object", "description": "initial values of the main tree's keys"},
             "trees": {"type": "object", "additionalProperties": {"$ref": "#/$defs/node"}}

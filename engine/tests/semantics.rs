@@ -279,3 +279,30 @@ async fn reactive_restart_and_halt_does_not_busy_loop() {
     assert_eq!(out.status, Status::Success);
     assert!(out.ticks <= 3, "{} ticks", out.ticks);
 }
+
+/// The trace tells the whole run: blackboard writes before the status of the node that made
+/// them (initial values first, with no node), halts with their cause, and how the run ended.
+#[tokio::test(start_paused = true)]
+async fn trace_records_writes_halt_causes_and_the_end() {
+    let log = Log::default();
+    let reg = registry(&log);
+    let src = "blackboard: {limit: 2}\n".to_string()
+        + &file("sequence:\n  - act: {name: count, id: c, out: \"{n}\"}\n  - timeout: {duration: 50ms, child: {act: {name: slow, id: s, after: 1s}}}");
+    let lib = reel_engine::Library::load_str("t.yaml", &src);
+    let (mut tree, _) = reel_engine::build(&lib, &reg, &Default::default()).unwrap();
+    let (status, text, lines) = run_traced(&mut tree).await;
+    assert_eq!(status, Status::Failure);
+    let kinds: Vec<String> = lines.iter().map(|l| l["event"].as_str().map(str::to_string).unwrap_or_else(|| format!("{} {}", l["node"].as_str().unwrap(), l["status"].as_str().unwrap()))).collect();
+    assert_eq!(kinds.first().map(String::as_str), Some("write"), "the initial value first: {text}");
+    assert!(lines[0]["key"] == "limit" && lines[0]["node"].is_null() && lines[0]["value"] == 2, "{text}");
+    let n = lines.iter().position(|l| l["event"] == "write" && l["key"] == "n").expect("the write of `n`");
+    let done = lines.iter().position(|l| l["node"] == "t/count" && l["status"] == "success").unwrap();
+    assert!(n < done, "the value before the status of the node that wrote it: {text}");
+    assert_eq!(lines[n]["node"], "t/count");
+    let halt = lines.iter().find(|l| l["node"] == "t/timeout/slow" && l["status"] == "idle").expect("the halt");
+    assert_eq!(halt["note"], "`t/timeout` timed out after 50ms", "{text}");
+    let fail = lines.iter().find(|l| l["node"] == "t/timeout" && l["status"] == "failure").unwrap();
+    assert_eq!((fail["code"].as_str(), fail["note"].as_str()), (Some("timeout"), Some("timed out after 50ms")));
+    let end = lines.last().unwrap();
+    assert_eq!((end["event"].as_str(), end["status"].as_str(), end["interrupted"].as_bool()), (Some("end"), Some("failure"), Some(false)), "{text}");
+}

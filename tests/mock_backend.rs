@@ -52,6 +52,9 @@ fn mock_flags_are_explained() {
     let (code, _, err) = reel(&["run", "trees/idioms/parallel_arms.yaml", "--mock", "examples/tests/mocks/arms.yaml", "--time-scale", "1"]);
     assert_eq!(code, 2);
     assert!(err.contains("the mock robot runs on virtual time"), "{err}");
+    let (code, _, err) = reel(&["run", "trees/idioms/parallel_arms.yaml", "--mock", "examples/tests/mocks/arms.yaml", "--scene", "scenes/easy-7.yaml"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--scene is for the simulator"), "{err}");
     let (code, _, err) = reel(&["run", "trees/demo.yaml", "--backend", "none", "--mock-log", "/tmp/x.jsonl"]);
     assert_eq!(code, 2);
     assert!(err.contains("--mock-log writes the mock robot's commands"), "{err}");

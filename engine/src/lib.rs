@@ -41,6 +41,7 @@
 //! | [`action`], [`resources`] | the leaf traits, and resources held by running actions |
 //! | [`observe`], [`graph`], [`schema`] | traces and statistics, Graphviz output, the JSON Schema for editors |
 //! | [`diagnostic`], [`error`], [`reason`], [`status`], [`substitute`] | load-time diagnostics, run-time errors, reason codes, tick results, substitution rules |
+//! | [`fields`] | reading the fields of other YAML formats (mock scripts, test files) with positions |
 //!
 //! Each built-in node is one file, named for it, holding its spec (name, category, doc, ports
 //! with defaults, graph style), its state, its tick and any special halt; its module doc
@@ -87,6 +88,7 @@ mod controls;
 mod decorators;
 pub mod diagnostic;
 pub mod error;
+pub mod fields;
 pub mod graph;
 mod kind;
 mod leaves;

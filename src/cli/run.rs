@@ -119,6 +119,9 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     if args.backend == Backend::Mock && args.time_scale.is_some() {
         return Err(CliError::msg("--time-scale paces the simulator; the mock robot runs on virtual time (a scripted 2 s move takes no wall time)"));
     }
+    if args.scene.is_some() && args.backend != Backend::Sim {
+        return Err(CliError::msg("--scene is for the simulator (a mock script renders a scene with `camera: {scene: FILE}`)"));
+    }
     if args.mock_log.is_some() && args.backend != Backend::Mock {
         return Err(CliError::msg("--mock-log writes the mock robot's commands: use it with --mock FILE"));
     }

@@ -19,9 +19,10 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
-use reel_engine::diagnostic::{Diagnostic, FileId, Sources, render_all};
+use reel_engine::diagnostic::{Diagnostic, Sources, render_all};
 use reel_engine::registry::suggest;
-use reel_engine::value::{PortType, Value, parse_duration, parse_length_m};
+use reel_engine::fields::Fields;
+use reel_engine::value::{PortType, Value, parse_length_m};
 use reel_engine::yaml::{self, Node};
 use reel_geometry::frames::{Pose, Registration};
 
@@ -90,7 +91,7 @@ impl MockScript {
     pub fn parse(path: &Path, text: &str) -> Result<MockScript, MockScriptError> {
         let mut sources = Sources::default();
         let id = sources.add(path.to_path_buf(), text.to_string());
-        let mut p = Parser { id, diags: Vec::new(), dir: path.parent().map(Path::to_path_buf).unwrap_or_default() };
+        let mut p = Parser(Fields::new(id, path));
         let mut script = MockScript { path: path.to_path_buf(), ..Default::default() };
         match yaml::parse(text) {
             Ok(doc) if doc.is_null() => {}
@@ -132,33 +133,25 @@ impl MockScript {
     }
 }
 
-struct Parser {
-    id: FileId,
-    diags: Vec<Diagnostic>,
-    dir: PathBuf,
+/// The script's fields (`Fields` gives `error`, `known`, `file`, `duration`).
+struct Parser(Fields);
+
+impl std::ops::Deref for Parser {
+    type Target = Fields;
+    fn deref(&self) -> &Fields {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Parser {
+    fn deref_mut(&mut self) -> &mut Fields {
+        &mut self.0
+    }
 }
 
 impl Parser {
-    fn error(&mut self, span: yaml::Span, msg: impl Into<String>) {
-        self.diags.push(Diagnostic::error(self.id, span, msg));
-    }
-
-    /// Unknown keys of a mapping, with "did you mean".
-    fn fields(&mut self, node: &Node, what: &str, known: &[&str]) -> bool {
-        let Some(entries) = node.as_map() else {
-            self.error(node.span, format!("{what} must be a mapping, found {}", node.shape()));
-            return false;
-        };
-        for (k, _) in entries {
-            if !known.contains(&k.name.as_str()) {
-                self.diags.push(Diagnostic::unknown_field(self.id, k.span, &k.name, what, known));
-            }
-        }
-        true
-    }
-
     fn script(&mut self, doc: &Node, out: &mut MockScript) {
-        if !self.fields(doc, "a mock script", &TOP) {
+        if !self.known(doc, "a mock script", &TOP) {
             return;
         }
         if let Some(arms) = doc.get("arms") {
@@ -183,7 +176,7 @@ impl Parser {
     }
 
     fn arm(&mut self, node: &Node, name: &str, out: &mut ArmScript) {
-        if !self.fields(node, &format!("arm `{name}`"), &ARM_FIELDS) {
+        if !self.known(node, &format!("arm `{name}`"), &ARM_FIELDS) {
             return;
         }
         let mut state = OperatingState { state: ArmState::Enabled, is_homed: true, is_busy: false };
@@ -251,17 +244,7 @@ impl Parser {
     }
 
     fn duration_ms(&mut self, node: &Node, field: &str) -> Option<u64> {
-        match node.as_str().map(parse_duration) {
-            Some(Ok(d)) => Some(d.as_millis() as u64),
-            Some(Err(e)) => {
-                self.error(node.span, format!("`{field}`: {e}"));
-                None
-            }
-            None => {
-                self.error(node.span, format!("`{field}`: expected a duration like `250ms`, found {}", node.shape()));
-                None
-            }
-        }
+        self.duration(node, field).map(|d| d.as_millis() as u64)
     }
 
     /// `succeed`, `{succeed: 250ms}`, `{fail: reason}`, `{fail: {reason: …, after: 50ms}}`, …
@@ -291,7 +274,7 @@ impl Parser {
             None => {}
             Some(a) if a.as_map().is_some() => {
                 let known: &[&str] = if kind == "slip" { &["after", "slip_after"] } else { &["reason", "after"] };
-                self.fields(a, &format!("`{field}` ({kind})"), known);
+                self.known(a, &format!("`{field}` ({kind})"), known);
                 if let Some(t) = a.get("after") {
                     after = self.duration_ms(t, &format!("{field}.after"))?;
                 }
@@ -316,7 +299,7 @@ impl Parser {
     }
 
     fn camera(&mut self, node: &Node, out: &mut CameraScript) {
-        if !self.fields(node, "`camera`", &CAMERA_FIELDS) {
+        if !self.known(node, "`camera`", &CAMERA_FIELDS) {
             return;
         }
         if let Some(c) = node.get("calibration") {
@@ -348,7 +331,7 @@ impl Parser {
             };
             for (i, item) in items.iter().enumerate() {
                 let what = format!("`camera.frames[{i}]`");
-                if !self.fields(item, &what, &["left", "right"]) {
+                if !self.known(item, &what, &["left", "right"]) {
                     continue;
                 }
                 let (Some(l), Some(r)) = (item.get("left"), item.get("right")) else {
@@ -373,7 +356,7 @@ impl Parser {
     }
 
     fn calibration(&mut self, node: &Node) -> Option<StereoCalibration> {
-        if !self.fields(node, "`camera.calibration`", &CALIBRATION_FIELDS) {
+        if !self.known(node, "`camera.calibration`", &CALIBRATION_FIELDS) {
             return None;
         }
         let mut c = super::camera::DEFAULT_CALIBRATION;
@@ -410,20 +393,6 @@ impl Parser {
         c.cy_px = num(self, "cy_px").unwrap_or(c.cy_px);
         c.baseline_m = num(self, "baseline").unwrap_or(c.baseline_m);
         Some(c)
-    }
-
-    /// A file named in the script, relative to it; it must exist.
-    fn file(&mut self, node: &Node, field: &str) -> Option<PathBuf> {
-        let Some(name) = node.as_str() else {
-            self.error(node.span, format!("`{field}`: expected a file name, found {}", node.shape()));
-            return None;
-        };
-        let path = self.dir.join(name);
-        if !path.is_file() {
-            self.error(node.span, format!("`{field}`: no file `{}`", path.display()));
-            return None;
-        }
-        Some(path)
     }
 
     fn image(&mut self, node: &Node, field: &str) -> Option<Image> {

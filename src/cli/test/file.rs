@@ -6,9 +6,9 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use reel_engine::diagnostic::{Diagnostic, FileId, Sources};
+use reel_engine::diagnostic::{Diagnostic, Sources};
+use reel_engine::fields::Fields;
 use reel_engine::registry::suggest;
-use reel_engine::value::parse_duration;
 use reel_engine::yaml::{self, Node, Span};
 
 /// A test file, checked.
@@ -90,7 +90,7 @@ impl TestFile {
             Err(e) => return Err(Problems { sources, diagnostics: vec![Diagnostic::global(format!("cannot read `{}`: {e}", path.display()))] }),
         };
         let id = sources.add(path.to_path_buf(), text.clone());
-        let mut p = Parser { id, diags: Vec::new(), dir: path.parent().map(Path::to_path_buf).unwrap_or_default() };
+        let mut p = Parser(Fields::new(id, path));
         let cases = match yaml::parse(&text) {
             Ok(doc) => p.top(&doc),
             Err(e) => {
@@ -98,7 +98,7 @@ impl TestFile {
                 Vec::new()
             }
         };
-        let problems = Problems { sources, diagnostics: p.diags };
+        let problems = Problems { sources, diagnostics: p.0.diags };
         if problems.diagnostics.iter().any(|d| d.severity == reel_engine::Severity::Error) {
             return Err(problems);
         }
@@ -106,51 +106,23 @@ impl TestFile {
     }
 }
 
-struct Parser {
-    id: FileId,
-    diags: Vec<Diagnostic>,
-    dir: PathBuf,
+/// The test file's fields (`Fields` gives `error`, `known`, `text`, `file`, `duration`).
+struct Parser(Fields);
+
+impl std::ops::Deref for Parser {
+    type Target = Fields;
+    fn deref(&self) -> &Fields {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Parser {
+    fn deref_mut(&mut self) -> &mut Fields {
+        &mut self.0
+    }
 }
 
 impl Parser {
-    fn error(&mut self, span: Span, msg: impl Into<String>) {
-        self.diags.push(Diagnostic::error(self.id, span, msg));
-    }
-
-    fn fields(&mut self, node: &Node, what: &str, known: &[&str]) -> bool {
-        let Some(entries) = node.as_map() else {
-            self.error(node.span, format!("{what} must be a mapping, found {}", node.shape()));
-            return false;
-        };
-        for (k, _) in entries {
-            if !known.contains(&k.name.as_str()) {
-                self.diags.push(Diagnostic::unknown_field(self.id, k.span, &k.name, what, known));
-            }
-        }
-        true
-    }
-
-    fn text(&mut self, node: &Node, field: &str) -> Option<String> {
-        match node.as_str() {
-            Some(s) if !node.is_null() => Some(s.to_string()),
-            _ => {
-                self.error(node.span, format!("`{field}` must be text, found {}", if node.is_null() { "nothing" } else { node.shape() }));
-                None
-            }
-        }
-    }
-
-    /// A file named relative to the test file; it must exist.
-    fn file(&mut self, node: &Node, field: &str) -> Option<PathBuf> {
-        let name = self.text(node, field)?;
-        let path = self.dir.join(&name);
-        if !path.is_file() {
-            self.error(node.span, format!("`{field}`: no file `{}`", path.display()));
-            return None;
-        }
-        Some(path)
-    }
-
     fn file_cases(&mut self, doc: &Node) -> Vec<Case> {
         let mut out = Vec::new();
         let default_tree = doc.get("tree").and_then(|t| self.file(t, "tree")).map(TreeSource::File);
@@ -181,7 +153,7 @@ impl Parser {
     }
 
     fn top(&mut self, doc: &Node) -> Vec<Case> {
-        if !self.fields(doc, "a test file", &TOP) {
+        if !self.known(doc, "a test file", &TOP) {
             return Vec::new();
         }
         self.file_cases(doc)
@@ -191,7 +163,7 @@ impl Parser {
         if node.as_str() == Some("none") {
             return Some(BackendSpec::None);
         }
-        if !self.fields(node, "`backend`", &["mock", "scene", "seed"]) {
+        if !self.known(node, "`backend`", &["mock", "scene", "seed"]) {
             return None;
         }
         match (node.get("mock"), node.get("scene")) {
@@ -217,7 +189,7 @@ impl Parser {
     }
 
     fn case(&mut self, node: &Node, default_tree: Option<TreeSource>, default_backend: BackendSpec) -> Option<Case> {
-        if !self.fields(node, "a case", &CASE) {
+        if !self.known(node, "a case", &CASE) {
             return None;
         }
         let Some(name_node) = node.get("name") else {
@@ -261,20 +233,12 @@ impl Parser {
         };
         let max_time = match node.get("max_time") {
             None => Duration::from_secs(600),
-            Some(m) => match m.as_str().map(parse_duration) {
-                Some(Ok(d)) if !d.is_zero() => d,
-                Some(Ok(_)) => {
+            Some(m) => match self.duration(m, "max_time")? {
+                d if d.is_zero() => {
                     self.error(m.span, "`max_time` must be more than 0");
                     return None;
                 }
-                Some(Err(e)) => {
-                    self.error(m.span, format!("`max_time`: {e}"));
-                    return None;
-                }
-                None => {
-                    self.error(m.span, "`max_time` must be a duration like `30s`");
-                    return None;
-                }
+                d => d,
             },
         };
         let expect = match node.get("expect") {
@@ -288,7 +252,7 @@ impl Parser {
     }
 
     fn expect(&mut self, node: &Node, backend: &BackendSpec) -> Option<Expect> {
-        if !self.fields(node, "`expect`", &EXPECT) {
+        if !self.known(node, "`expect`", &EXPECT) {
             return None;
         }
         let mut e = Expect::default();
@@ -339,7 +303,8 @@ impl Parser {
                                 Some(s) => format!("did you mean `{s}`?"),
                                 None => format!("kinds this version knows: {}", KNOWN_EVENTS.join(", ")),
                             };
-                            self.diags.push(Diagnostic::warning(self.id, k.span, format!("`{}` is not a simulator event kind this version knows; it is counted by its `type` all the same", k.name)).with_help(help));
+                            let id = self.id;
+                            self.diags.push(Diagnostic::warning(id, k.span, format!("`{}` is not a simulator event kind this version knows; it is counted by its `type` all the same", k.name)).with_help(help));
                         }
                         e.events.push((k.name.clone(), k.span, v.clone()));
                     }

@@ -90,15 +90,15 @@ impl TestFile {
             Err(e) => return Err(Problems { sources, diagnostics: vec![Diagnostic::global(format!("cannot read `{}`: {e}", path.display()))] }),
         };
         let id = sources.add(path.to_path_buf(), text.clone());
-        let mut p = Parser(Fields::new(id, path));
+        let mut p = Fields::new(id, path);
         let cases = match yaml::parse(&text) {
-            Ok(doc) => p.top(&doc),
+            Ok(doc) => top(&mut p, &doc),
             Err(e) => {
                 p.diags.push(Diagnostic::error(id, e.span, format!("invalid YAML: {}", e.message)));
                 Vec::new()
             }
         };
-        let problems = Problems { sources, diagnostics: p.0.diags };
+        let problems = Problems { sources, diagnostics: p.diags };
         if problems.diagnostics.iter().any(|d| d.severity == reel_engine::Severity::Error) {
             return Err(problems);
         }
@@ -106,218 +106,201 @@ impl TestFile {
     }
 }
 
-/// The test file's fields (`Fields` gives `error`, `known`, `text`, `file`, `duration`).
-struct Parser(Fields);
+// The readers of a test file's parts; `Fields` gives `error`, `known`, `text`, `file`, `duration`.
+fn file_cases(p: &mut Fields, doc: &Node) -> Vec<Case> {
+    let mut out = Vec::new();
+    let default_tree = doc.get("tree").and_then(|t| p.file(t, "tree")).map(TreeSource::File);
+    let default_backend = match doc.get("backend") {
+        Some(b) => backend(p, b),
+        None => Some(BackendSpec::None),
+    };
+    let Some(cases) = doc.get("cases") else {
+        p.error(doc.span, "a test file needs `cases:` (a list of cases)");
+        return out;
+    };
+    let Some(items) = cases.as_seq() else {
+        p.error(cases.span, format!("`cases` must be a list of cases, found {}", cases.shape()));
+        return out;
+    };
+    let mut names: Vec<(String, Span)> = Vec::new();
+    for item in items {
+        if let Some(c) = case(p, item, default_tree.clone(), default_backend.clone().unwrap_or(BackendSpec::None)) {
+            if let Some((_, first)) = names.iter().find(|(n, _)| *n == c.name) {
+                let d = Diagnostic::error(p.id, c.span, format!("two cases are named `{}`", c.name)).with_related(p.id, *first, "first here");
+                p.diags.push(d);
+            }
+            names.push((c.name.clone(), c.span));
+            out.push(c);
+        }
+    }
+    out
+}
 
-impl std::ops::Deref for Parser {
-    type Target = Fields;
-    fn deref(&self) -> &Fields {
-        &self.0
+fn top(p: &mut Fields, doc: &Node) -> Vec<Case> {
+    if !p.known(doc, "a test file", &TOP) {
+        return Vec::new();
+    }
+    file_cases(p, doc)
+}
+
+fn backend(p: &mut Fields, node: &Node) -> Option<BackendSpec> {
+    if node.as_str() == Some("none") {
+        return Some(BackendSpec::None);
+    }
+    if !p.known(node, "`backend`", &["mock", "scene", "seed"]) {
+        return None;
+    }
+    match (node.get("mock"), node.get("scene")) {
+        (Some(m), None) => p.file(m, "backend.mock").map(BackendSpec::Mock),
+        (None, Some(s)) => {
+            let seed = match node.get("seed") {
+                None => 0,
+                Some(n) => match n.as_str().and_then(|t| t.parse::<u64>().ok()) {
+                    Some(v) => v,
+                    None => {
+                        p.error(n.span, format!("`backend.seed`: expected a whole number, found `{}`", n.as_str().unwrap_or(n.shape())));
+                        return None;
+                    }
+                },
+            };
+            p.file(s, "backend.scene").map(|p| BackendSpec::Scene(p, seed))
+        }
+        _ => {
+            p.error(node.span, "`backend` is `none`, `{mock: FILE}` (a mock script) or `{scene: FILE, seed: N}` (the simulator)");
+            None
+        }
     }
 }
 
-impl std::ops::DerefMut for Parser {
-    fn deref_mut(&mut self) -> &mut Fields {
-        &mut self.0
+fn case(p: &mut Fields, node: &Node, default_tree: Option<TreeSource>, default_backend: BackendSpec) -> Option<Case> {
+    if !p.known(node, "a case", &CASE) {
+        return None;
     }
-}
-
-impl Parser {
-    fn file_cases(&mut self, doc: &Node) -> Vec<Case> {
-        let mut out = Vec::new();
-        let default_tree = doc.get("tree").and_then(|t| self.file(t, "tree")).map(TreeSource::File);
-        let default_backend = match doc.get("backend") {
-            Some(b) => self.backend(b),
-            None => Some(BackendSpec::None),
-        };
-        let Some(cases) = doc.get("cases") else {
-            self.error(doc.span, "a test file needs `cases:` (a list of cases)");
-            return out;
-        };
-        let Some(items) = cases.as_seq() else {
-            self.error(cases.span, format!("`cases` must be a list of cases, found {}", cases.shape()));
-            return out;
-        };
-        let mut names: Vec<(String, Span)> = Vec::new();
-        for item in items {
-            if let Some(c) = self.case(item, default_tree.clone(), default_backend.clone().unwrap_or(BackendSpec::None)) {
-                if let Some((_, first)) = names.iter().find(|(n, _)| *n == c.name) {
-                    let d = Diagnostic::error(self.id, c.span, format!("two cases are named `{}`", c.name)).with_related(self.id, *first, "first here");
-                    self.diags.push(d);
-                }
-                names.push((c.name.clone(), c.span));
-                out.push(c);
-            }
-        }
-        out
-    }
-
-    fn top(&mut self, doc: &Node) -> Vec<Case> {
-        if !self.known(doc, "a test file", &TOP) {
-            return Vec::new();
-        }
-        self.file_cases(doc)
-    }
-
-    fn backend(&mut self, node: &Node) -> Option<BackendSpec> {
-        if node.as_str() == Some("none") {
-            return Some(BackendSpec::None);
-        }
-        if !self.known(node, "`backend`", &["mock", "scene", "seed"]) {
+    let Some(name_node) = node.get("name") else {
+        p.error(node.span, "a case needs a `name:`");
+        return None;
+    };
+    let name = p.text(name_node, "name")?;
+    let span = name_node.span;
+    let tree = match (node.get("tree"), node.get("node")) {
+        (Some(_), Some(n)) => {
+            p.error(n.span, format!("case `{name}`: `tree:` (a file) or `node:` (one node written here), not both"));
             return None;
         }
-        match (node.get("mock"), node.get("scene")) {
-            (Some(m), None) => self.file(m, "backend.mock").map(BackendSpec::Mock),
-            (None, Some(s)) => {
-                let seed = match node.get("seed") {
-                    None => 0,
-                    Some(n) => match n.as_str().and_then(|t| t.parse::<u64>().ok()) {
-                        Some(v) => v,
-                        None => {
-                            self.error(n.span, format!("`backend.seed`: expected a whole number, found `{}`", n.as_str().unwrap_or(n.shape())));
-                            return None;
-                        }
-                    },
-                };
-                self.file(s, "backend.scene").map(|p| BackendSpec::Scene(p, seed))
-            }
-            _ => {
-                self.error(node.span, "`backend` is `none`, `{mock: FILE}` (a mock script) or `{scene: FILE, seed: N}` (the simulator)");
-                None
-            }
-        }
-    }
-
-    fn case(&mut self, node: &Node, default_tree: Option<TreeSource>, default_backend: BackendSpec) -> Option<Case> {
-        if !self.known(node, "a case", &CASE) {
-            return None;
-        }
-        let Some(name_node) = node.get("name") else {
-            self.error(node.span, "a case needs a `name:`");
-            return None;
-        };
-        let name = self.text(name_node, "name")?;
-        let span = name_node.span;
-        let tree = match (node.get("tree"), node.get("node")) {
-            (Some(_), Some(n)) => {
-                self.error(n.span, format!("case `{name}`: `tree:` (a file) or `node:` (one node written here), not both"));
-                return None;
-            }
-            (Some(t), None) => TreeSource::File(self.file(t, "tree")?),
-            (None, Some(n)) => TreeSource::Node(n.clone()),
-            (None, None) => match default_tree {
-                Some(t) => t,
-                None => {
-                    self.error(span, format!("case `{name}` has no tree: give `tree:` (a file) or `node:`, here or at the top of the file"));
-                    return None;
-                }
-            },
-        };
-        let run = match node.get("run") {
-            Some(r) => Some(self.text(r, "run")?),
-            None => None,
-        };
-        let inputs = match node.get("inputs") {
-            None => Vec::new(),
-            Some(i) => match i.as_map() {
-                Some(entries) => entries.iter().map(|(k, v)| (k.name.clone(), v.clone())).collect(),
-                None => {
-                    self.error(i.span, format!("`inputs` maps keys to values, found {}", i.shape()));
-                    return None;
-                }
-            },
-        };
-        let backend = match node.get("backend") {
-            Some(b) => self.backend(b)?,
-            None => default_backend,
-        };
-        let max_time = match node.get("max_time") {
-            None => Duration::from_secs(600),
-            Some(m) => match self.duration(m, "max_time")? {
-                d if d.is_zero() => {
-                    self.error(m.span, "`max_time` must be more than 0");
-                    return None;
-                }
-                d => d,
-            },
-        };
-        let expect = match node.get("expect") {
-            Some(e) => self.expect(e, &backend)?,
+        (Some(t), None) => TreeSource::File(p.file(t, "tree")?),
+        (None, Some(n)) => TreeSource::Node(n.clone()),
+        (None, None) => match default_tree {
+            Some(t) => t,
             None => {
-                self.error(span, format!("case `{name}` expects nothing: give `expect:` (status, reason, blackboard, commands, events, time)"));
+                p.error(span, format!("case `{name}` has no tree: give `tree:` (a file) or `node:`, here or at the top of the file"));
                 return None;
             }
-        };
-        Some(Case { name, span, tree, run, inputs, backend, substitute: node.get("substitute").cloned(), expect, max_time })
-    }
-
-    fn expect(&mut self, node: &Node, backend: &BackendSpec) -> Option<Expect> {
-        if !self.known(node, "`expect`", &EXPECT) {
+        },
+    };
+    let run = match node.get("run") {
+        Some(r) => Some(p.text(r, "run")?),
+        None => None,
+    };
+    let inputs = match node.get("inputs") {
+        None => Vec::new(),
+        Some(i) => match i.as_map() {
+            Some(entries) => entries.iter().map(|(k, v)| (k.name.clone(), v.clone())).collect(),
+            None => {
+                p.error(i.span, format!("`inputs` maps keys to values, found {}", i.shape()));
+                return None;
+            }
+        },
+    };
+    let backend = match node.get("backend") {
+        Some(b) => backend(p, b)?,
+        None => default_backend,
+    };
+    let max_time = match node.get("max_time") {
+        None => Duration::from_secs(600),
+        Some(m) => match p.duration(m, "max_time")? {
+            d if d.is_zero() => {
+                p.error(m.span, "`max_time` must be more than 0");
+                return None;
+            }
+            d => d,
+        },
+    };
+    let expect = match node.get("expect") {
+        Some(e) => expect(p, e, &backend)?,
+        None => {
+            p.error(span, format!("case `{name}` expects nothing: give `expect:` (status, reason, blackboard, commands, events, time)"));
             return None;
         }
-        let mut e = Expect::default();
-        if let Some(s) = node.get("status") {
-            let v = self.text(s, "expect.status")?;
-            if !["success", "failure", "error"].contains(&v.as_str()) {
-                let d = Diagnostic::error(self.id, s.span, format!("`expect.status`: expected success, failure or error, found `{v}`")).with_suggestion(suggest(&v, ["success", "failure", "error"].into_iter()));
-                self.diags.push(d);
-                return None;
-            }
-            e.status = Some((v, s.span));
-        }
-        if let Some(r) = node.get("reason") {
-            e.reason = Some((self.text(r, "expect.reason")?, r.span));
-        }
-        if let Some(b) = node.get("blackboard") {
-            match b.as_map() {
-                Some(entries) => e.blackboard = entries.iter().map(|(k, v)| (k.name.clone(), k.span, v.clone())).collect(),
-                None => self.error(b.span, format!("`expect.blackboard` maps keys to values, found {}", b.shape())),
-            }
-        }
-        if let Some(c) = node.get("commands") {
-            if !matches!(backend, BackendSpec::Mock(_)) {
-                self.error(c.span, "`expect.commands` checks the commands the mock received: the case needs `backend: {mock: FILE}`");
-            }
-            match c.as_seq() {
-                Some(items) => {
-                    for (i, item) in items.iter().enumerate() {
-                        super::expect::check_command_syntax(item).unwrap_or_else(|(span, msg)| self.error(span, format!("`expect.commands[{i}]`: {msg}")));
-                    }
-                    e.commands = items.to_vec();
-                }
-                None => self.error(c.span, format!("`expect.commands` is a list of commands, found {}", c.shape())),
-            }
-        }
-        if let Some(ev) = node.get("events") {
-            if !matches!(backend, BackendSpec::Scene(..)) {
-                self.error(ev.span, "`expect.events` checks the simulator's events: the case needs `backend: {scene: FILE}`");
-            }
-            match ev.as_map() {
-                Some(entries) => {
-                    for (k, v) in entries {
-                        if let Err(msg) = super::expect::parse_count(v) {
-                            self.error(v.span, format!("`expect.events.{}`: {msg}", k.name));
-                        }
-                        if !KNOWN_EVENTS.contains(&k.name.as_str()) {
-                            let help = match suggest(&k.name, KNOWN_EVENTS.into_iter()) {
-                                Some(s) => format!("did you mean `{s}`?"),
-                                None => format!("kinds this version knows: {}", KNOWN_EVENTS.join(", ")),
-                            };
-                            let id = self.id;
-                            self.diags.push(Diagnostic::warning(id, k.span, format!("`{}` is not a simulator event kind this version knows; it is counted by its `type` all the same", k.name)).with_help(help));
-                        }
-                        e.events.push((k.name.clone(), k.span, v.clone()));
-                    }
-                }
-                None => self.error(ev.span, format!("`expect.events` maps event kinds to counts, found {}", ev.shape())),
-            }
-        }
-        if let Some(t) = node.get("time") {
-            if let Err(msg) = super::expect::parse_time(t) {
-                self.error(t.span, format!("`expect.time`: {msg}"));
-            }
-            e.time = Some(t.clone());
-        }
-        Some(e)
+    };
+    Some(Case { name, span, tree, run, inputs, backend, substitute: node.get("substitute").cloned(), expect, max_time })
+}
+
+fn expect(p: &mut Fields, node: &Node, backend: &BackendSpec) -> Option<Expect> {
+    if !p.known(node, "`expect`", &EXPECT) {
+        return None;
     }
+    let mut e = Expect::default();
+    if let Some(s) = node.get("status") {
+        let v = p.text(s, "expect.status")?;
+        if !["success", "failure", "error"].contains(&v.as_str()) {
+            let d = Diagnostic::error(p.id, s.span, format!("`expect.status`: expected success, failure or error, found `{v}`")).with_suggestion(suggest(&v, ["success", "failure", "error"].into_iter()));
+            p.diags.push(d);
+            return None;
+        }
+        e.status = Some((v, s.span));
+    }
+    if let Some(r) = node.get("reason") {
+        e.reason = Some((p.text(r, "expect.reason")?, r.span));
+    }
+    if let Some(b) = node.get("blackboard") {
+        match b.as_map() {
+            Some(entries) => e.blackboard = entries.iter().map(|(k, v)| (k.name.clone(), k.span, v.clone())).collect(),
+            None => p.error(b.span, format!("`expect.blackboard` maps keys to values, found {}", b.shape())),
+        }
+    }
+    if let Some(c) = node.get("commands") {
+        if !matches!(backend, BackendSpec::Mock(_)) {
+            p.error(c.span, "`expect.commands` checks the commands the mock received: the case needs `backend: {mock: FILE}`");
+        }
+        match c.as_seq() {
+            Some(items) => {
+                for (i, item) in items.iter().enumerate() {
+                    super::expect::check_command_syntax(item).unwrap_or_else(|(span, msg)| p.error(span, format!("`expect.commands[{i}]`: {msg}")));
+                }
+                e.commands = items.to_vec();
+            }
+            None => p.error(c.span, format!("`expect.commands` is a list of commands, found {}", c.shape())),
+        }
+    }
+    if let Some(ev) = node.get("events") {
+        if !matches!(backend, BackendSpec::Scene(..)) {
+            p.error(ev.span, "`expect.events` checks the simulator's events: the case needs `backend: {scene: FILE}`");
+        }
+        match ev.as_map() {
+            Some(entries) => {
+                for (k, v) in entries {
+                    if let Err(msg) = super::expect::parse_count(v) {
+                        p.error(v.span, format!("`expect.events.{}`: {msg}", k.name));
+                    }
+                    if !KNOWN_EVENTS.contains(&k.name.as_str()) {
+                        let help = match suggest(&k.name, KNOWN_EVENTS.into_iter()) {
+                            Some(s) => format!("did you mean `{s}`?"),
+                            None => format!("kinds this version knows: {}", KNOWN_EVENTS.join(", ")),
+                        };
+                        let id = p.id;
+                        p.diags.push(Diagnostic::warning(id, k.span, format!("`{}` is not a simulator event kind this version knows; it is counted by its `type` all the same", k.name)).with_help(help));
+                    }
+                    e.events.push((k.name.clone(), k.span, v.clone()));
+                }
+            }
+            None => p.error(ev.span, format!("`expect.events` maps event kinds to counts, found {}", ev.shape())),
+        }
+    }
+    if let Some(t) = node.get("time") {
+        if let Err(msg) = super::expect::parse_time(t) {
+            p.error(t.span, format!("`expect.time`: {msg}"));
+        }
+        e.time = Some(t.clone());
+    }
+    Some(e)
 }

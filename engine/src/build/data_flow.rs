@@ -160,7 +160,16 @@ impl Walk<'_> {
         for (slot, writer) in self.written_under(skipped) {
             let i = slot.0 as usize;
             if !st.written[i] && st.why[i].is_none() {
-                st.why[i] = Some(format!("{event}, before `{}` writes it", self.path(writer)).into());
+                // "when `x` fails, before `x` writes it" says it twice.
+                let w = self.path(writer);
+                let why = if event.contains(&format!("`{w}` fails")) {
+                    format!("{event}; `{w}` writes it only when it succeeds")
+                } else if event.contains(&format!("during `{w}`")) {
+                    format!("{event}; `{w}` writes it only when it finishes")
+                } else {
+                    format!("{event}, before `{w}` writes it")
+                };
+                st.why[i] = Some(why.into());
             }
         }
         st

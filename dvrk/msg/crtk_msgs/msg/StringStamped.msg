@@ -1,0 +1,3 @@
+# A string with a header (crtk_msgs 1.x), e.g. a state_command: enable, disable, home, ...
+Header header
+string string

@@ -92,6 +92,7 @@ fn ty<T: RosMessageType>() -> (&'static str, &'static str) {
 /// Checks every topic, subscribes and advertises; returns the connection.
 pub async fn connect(cfg: &DvrkConfig) -> Result<Connection, DvrkError> {
     let nh = node(cfg, &cfg.node_name).await?;
+    tracing::debug!("connected to the master");
     let mut checks: Vec<Check> = ArmId::ALL.iter().flat_map(|id| arm_checks(cfg, *id)).collect();
     if let Some(c) = &cfg.camera {
         let img = ty::<sensor_msgs::Image>();
@@ -108,6 +109,7 @@ pub async fn connect(cfg: &DvrkConfig) -> Result<Connection, DvrkError> {
         }
     }
     check_topics(cfg, &checks).await?;
+    tracing::debug!("topics checked");
 
     let mut tasks = Vec::new();
     let mut links = Vec::new();

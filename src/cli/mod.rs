@@ -1,6 +1,7 @@
 //! Command-line front end: argument parsing, dispatch and error rendering.
 
 pub mod check;
+pub mod dvrk;
 pub mod eval;
 pub mod graph;
 pub mod run;

@@ -7,6 +7,7 @@ use std::fs::File;
 use std::io::LineWriter;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use reel_engine::diagnostic::render_all;
 use reel_engine::observe::format_stats;
@@ -37,9 +38,12 @@ pub struct RunArgs {
     /// Don't print events or statistics.
     #[arg(long, short)]
     pub quiet: bool,
-    /// Robot backend: the simulated dVRK, or none (trees without robot skills).
+    /// Robot backend: the simulated dVRK, a dVRK over ROS 1 (with --robot), or none (trees without robot skills).
     #[arg(long, value_enum, default_value_t = Backend::Sim)]
     pub backend: Backend,
+    /// dVRK configuration (YAML, see examples/dvrk.yaml) for --backend dvrk.
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
     /// Simulated scene (YAML); default: scenes/default.yaml.
     #[arg(long)]
     pub scene: Option<PathBuf>,
@@ -65,13 +69,14 @@ pub(super) const SIM_PERCEPTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/co
 pub enum Backend {
     /// The built-in simulated dVRK.
     Sim,
+    /// A dVRK (or `reel sim serve-ros`) over its CRTK ROS 1 topics, configured by --robot.
+    Dvrk,
     /// No robot: robot skills fail if run.
     None,
 }
 
 /// Starts the chosen backend and returns the skill context for it.
-fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String, Option<reel_sim::SimRobot>), CliError> {
-    use std::sync::Arc;
+fn backend(args: &RunArgs, rt: &tokio::runtime::Runtime) -> Result<(reel_skills::nodes::SkillContext, String, Option<reel_sim::SimRobot>, Option<Arc<reel_dvrk::DvrkRobot>>), CliError> {
     use reel_robot::SafeRobot;
     use reel_sim::{SimRobot, default_scene_path};
     match args.backend {
@@ -80,7 +85,7 @@ fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String, 
             if let Some(p) = &args.perception {
                 ctx = ctx.with_perception(reel_perception::ReconstructConfig::from_file(p).map_err(|e| CliError::msg(e.to_string()))?);
             }
-            Ok((ctx, "no robot".into(), None))
+            Ok((ctx, "no robot".into(), None, None))
         }
         Backend::Sim => {
             if let Some(t) = args.time_scale {
@@ -95,7 +100,14 @@ fn backend(args: &RunArgs) -> Result<(reel_skills::nodes::SkillContext, String, 
             let perception_file = args.perception.clone().unwrap_or_else(|| PathBuf::from(SIM_PERCEPTION));
             let perception = reel_perception::ReconstructConfig::from_file(&perception_file).map_err(|e| CliError::msg(e.to_string()))?;
             let ctx = reel_skills::nodes::SkillContext::new(robot).with_perception(perception);
-            Ok((ctx, format!("simulated dVRK, scene {} seed {}", scene.display(), args.seed), Some(sim)))
+            Ok((ctx, format!("simulated dVRK, scene {} seed {}", scene.display(), args.seed), Some(sim), None))
+        }
+        Backend::Dvrk => {
+            let (robot, name) = rt.block_on(super::dvrk::connect(&args.robot))?;
+            let perception_file = args.perception.clone().unwrap_or_else(|| PathBuf::from(SIM_PERCEPTION));
+            let perception = reel_perception::ReconstructConfig::from_file(&perception_file).map_err(|e| CliError::msg(e.to_string()))?;
+            let ctx = reel_skills::nodes::SkillContext::new(SafeRobot::new(robot.clone())).with_perception(perception);
+            Ok((ctx, name, None, Some(robot)))
         }
     }
 }
@@ -116,7 +128,8 @@ pub fn run(args: RunArgs) -> CmdResult {
         let diags = reel_engine::check(&lib, &super::registry(), &opts);
         return Err(CliError::Rendered(render_all(&diags, &lib.sources).trim_end().to_string()));
     }
-    let (mut ctx, backend_name, sim) = backend(&args)?;
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().map_err(|e| CliError::msg(format!("cannot start the async runtime: {e}")))?;
+    let (mut ctx, backend_name, sim, dvrk) = backend(&args, &rt)?;
     if let Some(dir) = &args.record {
         std::fs::create_dir_all(dir).map_err(|source| CliError::Write { path: dir.display().to_string(), source })?;
         ctx = ctx.with_recording(dir);
@@ -139,7 +152,6 @@ pub fn run(args: RunArgs) -> CmdResult {
         println!("running tree `{}` ({} nodes) from {} on the {backend_name}", tree.name(), tree.node_count(), args.file.display());
         tree.add_observer(Box::new(EventLines));
     }
-    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().map_err(|e| CliError::msg(format!("cannot start the async runtime: {e}")))?;
     let result = rt.block_on(async {
         let ctrl_c = async {
             if tokio::signal::ctrl_c().await.is_err() {
@@ -155,6 +167,10 @@ pub fn run(args: RunArgs) -> CmdResult {
         };
         tree.run_with(RunOptions { max_rate_hz: args.max_rate, ..Default::default() }, ctrl_c).await
     });
+    if let Some(d) = &dvrk {
+        // However the run ended (success, failure, Ctrl-C): every reachable arm holds.
+        d.hold_all();
+    }
     if !args.quiet {
         println!("\n{}", format_stats(&tree.stats()));
     }
@@ -174,7 +190,7 @@ pub fn run(args: RunArgs) -> CmdResult {
 }
 
 /// What happened in the simulated world: grasps, pinches, needle dragging.
-fn sim_report(sim: &reel_sim::SimRobot) -> String {
+pub(super) fn sim_report(sim: &reel_sim::SimRobot) -> String {
     use reel_sim::EventKind;
     let events = sim.events();
     let count = |f: fn(&EventKind) -> bool| events.iter().filter(|e| f(&e.kind)).count();

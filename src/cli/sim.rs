@@ -50,6 +50,9 @@ pub enum SimCommand {
         #[arg(long)]
         time_scale: Option<f64>,
     },
+    /// Publish the simulated dVRK as the dVRK's CRTK topics and stereo images over ROS 1
+    /// (docs/dvrk.md), until Ctrl-C.
+    ServeRos(super::dvrk::ServeRosArgs),
 }
 
 fn write_frame(dir: &Path, frame: &StereoFrame, truth: &GroundTruth) -> Result<(), CliError> {
@@ -75,6 +78,7 @@ fn sim_err(e: RobotError) -> CliError {
 
 pub fn run(cmd: SimCommand) -> CmdResult {
     match cmd {
+        SimCommand::ServeRos(a) => super::dvrk::serve_ros(a),
         SimCommand::Render { scene, out, seed } => {
             let robot = load(&scene, seed)?;
             let (frame, truth) = robot.render().map_err(sim_err)?;

@@ -2,7 +2,11 @@
 # Installs every system package reel needs on Debian (run as root). Idempotent and quick when
 # everything is already there.
 set -euo pipefail
-PKGS=(build-essential pkg-config libopencv-dev libclang-dev clang graphviz procps)
+PKGS=(build-essential pkg-config libopencv-dev libclang-dev clang graphviz procps
+  # ROS 1 for the dVRK backend's tests (a real roscore, the rospy fake PSM, genpy for the
+  # crtk_msgs Python the tests generate); the backend itself builds without them.
+  ros-core python3-rospy python3-genpy ros-std-msgs ros-geometry-msgs ros-sensor-msgs
+  python3-std-msgs python3-geometry-msgs python3-sensor-msgs)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -14,8 +14,10 @@ use std::time::{Duration, Instant};
 /// Debian's python, which sees rospy (a pyenv one may not).
 pub const PYTHON: &str = "/usr/bin/python3";
 
+/// The dvrk crate's folder (these helpers are also used by the workspace's end-to-end tests).
 fn manifest() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    if here.join("msg").is_dir() { here } else { here.join("dvrk") }
 }
 
 /// Panics with a clear message when ROS 1 is missing: these tests must not pass silently.

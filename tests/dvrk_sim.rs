@@ -1,0 +1,73 @@
+//! The whole grasp over a real ROS master: `reel sim serve-ros` publishes the simulated dVRK
+//! as CRTK topics and `reel run trees/grasp_thread.yaml --backend dvrk` drives it through
+//! the dvrk backend; the outcome (success, and what the jaw closed on) is the in-process
+//! simulator's for the same scene and seed. Needs ROS 1 (scripts/setup.sh) and fails
+//! loudly without it.
+
+#[path = "../dvrk/tests/support/mod.rs"]
+mod support;
+
+use std::io::Read;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const REEL: &str = env!("CARGO_BIN_EXE_reel");
+
+fn root() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The "jaw closes on thread N (M on two strands), on nothing K; tissue pinched P" part.
+fn jaw_events(report: &str) -> String {
+    let line = report.lines().find(|l| l.starts_with("simulation:")).unwrap_or_else(|| panic!("no simulation report in:\n{report}"));
+    let start = line.find("jaw closes").expect("jaw events");
+    let end = line.find("; needle dragged").unwrap_or(line.len());
+    line[start..end].to_string()
+}
+
+#[test]
+fn grasp_thread_over_ros_matches_the_in_process_simulator() {
+    let in_process = Command::new(REEL)
+        .current_dir(root())
+        .args(["run", "trees/grasp_thread.yaml", "--scene", "scenes/easy-7.yaml", "--seed", "0"])
+        .output()
+        .expect("run reel");
+    let local = String::from_utf8_lossy(&in_process.stdout).to_string();
+    assert!(local.contains("finished: success"), "in-process run:\n{local}");
+
+    let master = support::Master::start();
+    let mut server = Command::new(REEL)
+        .current_dir(root())
+        .args(["sim", "serve-ros", "scenes/easy-7.yaml", "--seed", "0", "--master", &master.uri])
+        .envs(master.env())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("start serve-ros");
+    std::thread::sleep(Duration::from_secs(2));
+    let t = Instant::now();
+    let over_ros = Command::new(REEL)
+        .current_dir(root())
+        .args(["run", "trees/grasp_thread.yaml", "--backend", "dvrk", "--robot", "examples/dvrk-sim.yaml"])
+        .envs(master.env())
+        .output()
+        .expect("run reel over ROS");
+    let took = t.elapsed();
+    let _ = Command::new("kill").args(["-TERM", &server.id().to_string()]).status();
+    let end = Instant::now() + Duration::from_secs(10);
+    while server.try_wait().ok().flatten().is_none() {
+        if Instant::now() > end {
+            let _ = server.kill();
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let mut served = String::new();
+    if let Some(mut out) = server.stdout.take() {
+        let _ = out.read_to_string(&mut served);
+    }
+    let remote = String::from_utf8_lossy(&over_ros.stdout).to_string();
+    let remote_err = String::from_utf8_lossy(&over_ros.stderr).to_string();
+    assert!(remote.contains("finished: success"), "over ROS ({took:?}):\n{remote}\n{remote_err}\nserver:\n{served}");
+    assert_eq!(jaw_events(&served), jaw_events(&local), "the simulated world saw another grasp over ROS:\nserver: {served}\nin-process: {local}");
+}

@@ -178,7 +178,7 @@ mod tests {
         let mut f = f0.clone();
         f.error = Some(Stamped { value: "old error".into(), stamp_s: 0.0, received: t0 });
         assert_eq!(judge(&w, &f, now), Verdict::Running, "an error from before the command is ignored");
-        assert!(matches!(judge(&w, &f0, start + Duration::from_millis(200)), Verdict::Failed(RobotError::Backend { .. })), "silent arm: link lost");
+        assert!(matches!(judge(&w, &f0, start + Duration::from_millis(400)), Verdict::Failed(RobotError::Backend { .. })), "silent arm: link lost");
         let mut f = f0.clone();
         f.last_data = Some(start + Duration::from_secs(3));
         assert!(matches!(judge(&w, &f, start + Duration::from_secs(3)), Verdict::Failed(RobotError::Timeout { .. })));

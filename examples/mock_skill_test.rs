@@ -8,8 +8,8 @@
 
 use std::sync::Arc;
 
-use reel_engine::{Registry, Status, tree_from_str};
-use reel_robot::mock::{Command, MockRobot, Outcome};
+use reel_engine::{Registry, tree_from_str};
+use reel_robot::mock::{MockRobot, Outcome};
 use reel_robot::{ArmId, SafeRobot};
 use reel_skills::nodes::{SkillContext, register};
 
@@ -19,11 +19,6 @@ fn setup() -> (Arc<MockRobot>, Registry) {
     let mut registry = Registry::default();
     register(&mut registry, SkillContext::new(SafeRobot::new(mock.clone())));
     (mock, registry)
-}
-
-/// The commands one arm received, in order.
-fn commands(mock: &MockRobot, arm: ArmId) -> Vec<Command> {
-    mock.log().into_iter().filter(|r| r.arm == arm).map(|r| r.command).collect()
 }
 
 /// A move that faults once, retried: the tree recovers and the arm got two move commands.
@@ -52,6 +47,13 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use reel_engine::Status;
+    use reel_robot::mock::Command;
+
+    /// The commands one arm received, in order.
+    fn commands(mock: &MockRobot, arm: ArmId) -> Vec<Command> {
+        mock.log().into_iter().filter(|r| r.arm == arm).map(|r| r.command).collect()
+    }
 
     #[tokio::test(start_paused = true)]
     async fn a_faulted_arm_fails_the_move_and_the_retry_does_not_hide_it() {

@@ -23,6 +23,8 @@ pub struct Started {
     pub description: String,
     pub sim: Option<SimRobot>,
     pub mock: Option<Arc<MockRobot>>,
+    /// The dVRK over ROS 1, held when the run ends however it ends.
+    pub dvrk: Option<Arc<reel_dvrk::DvrkRobot>>,
     /// `backend`, `scene`, `seed`, `mock` for the trace header.
     pub header: Map<String, J>,
     /// The wall-time pace the scene asks for (`sim.time_scale`), when `--time-scale` is not given.
@@ -46,7 +48,7 @@ pub fn none(perception_file: Option<&Path>) -> Result<Started, CliError> {
     }
     let mut header = Map::new();
     header.insert("backend".into(), "none".into());
-    Ok(Started { ctx, description: "no robot".into(), sim: None, mock: None, header, scene_time_scale: None })
+    Ok(Started { ctx, description: "no robot".into(), sim: None, mock: None, dvrk: None, header, scene_time_scale: None })
 }
 
 /// The simulated dVRK on `scene` with `seed`. The simulation never paces itself against wall
@@ -63,7 +65,7 @@ pub fn sim(scene: &Path, seed: u64, perception_file: Option<&Path>) -> Result<St
     header.insert("backend".into(), "sim".into());
     header.insert("scene".into(), scene.display().to_string().into());
     header.insert("seed".into(), seed.into());
-    Ok(Started { ctx, description: format!("simulated dVRK, scene {} seed {seed}", scene.display()), sim: Some(sim), mock: None, header, scene_time_scale })
+    Ok(Started { ctx, description: format!("simulated dVRK, scene {} seed {seed}", scene.display()), sim: Some(sim), mock: None, dvrk: None, header, scene_time_scale })
 }
 
 /// The mock robot set up by its script (a `camera.scene` is rendered once, with the scene's
@@ -105,7 +107,21 @@ pub fn mock(script_path: &Path, perception_file: Option<&Path>) -> Result<Starte
     let mock = Arc::new(mock);
     let p = perception(perception_file, default_perception)?.unwrap_or_default();
     let ctx = SkillContext::new(SafeRobot::new(mock.clone())).with_perception(p);
-    Ok(Started { ctx, description: format!("mock robot from {}", script_path.display()), sim: None, mock: Some(mock), header, scene_time_scale: None })
+    Ok(Started { ctx, description: format!("mock robot from {}", script_path.display()), sim: None, mock: Some(mock), dvrk: None, header, scene_time_scale: None })
+}
+
+/// A dVRK (or `reel sim serve-ros`) over its CRTK ROS 1 topics, described by `--robot FILE`
+/// (docs/dvrk.md); connected on `rt`.
+pub fn dvrk(robot_file: &Option<PathBuf>, rt: &tokio::runtime::Runtime, perception_file: Option<&Path>) -> Result<Started, CliError> {
+    let (robot, description) = rt.block_on(super::dvrk::connect(robot_file))?;
+    let p = perception(perception_file, Some(SIM_PERCEPTION))?.unwrap_or_default();
+    let ctx = SkillContext::new(SafeRobot::new(robot.clone())).with_perception(p);
+    let mut header = Map::new();
+    header.insert("backend".into(), "dvrk".into());
+    if let Some(f) = robot_file {
+        header.insert("robot".into(), f.display().to_string().into());
+    }
+    Ok(Started { ctx, description, sim: None, mock: None, dvrk: Some(robot), header, scene_time_scale: None })
 }
 
 /// The trace header of a run: the tree, its file, the backend, versions and the clock.

@@ -22,6 +22,7 @@ macro_rules! out {
 
 pub mod backends;
 pub mod check;
+pub mod dvrk;
 pub mod eval;
 pub mod events;
 pub mod graph;

@@ -47,8 +47,8 @@ pub struct RunArgs {
     /// Don't print events or statistics.
     #[arg(long, short)]
     pub quiet: bool,
-    /// Robot backend: the simulated dVRK, the scriptable mock (`--mock FILE`), or none (trees
-    /// without robot skills).
+    /// Robot backend: the simulated dVRK, the scriptable mock (`--mock FILE`), a dVRK over ROS 1
+    /// (`--robot FILE`), or none (trees without robot skills).
     #[arg(long, value_enum, default_value_t = Backend::Sim)]
     pub backend: Backend,
     /// The mock robot's script (YAML, see docs/testing.md); implies `--backend mock`.
@@ -57,6 +57,9 @@ pub struct RunArgs {
     /// Write every command the mock received as JSON lines to this file.
     #[arg(long, value_name = "FILE")]
     pub mock_log: Option<PathBuf>,
+    /// dVRK configuration (YAML, see examples/dvrk.yaml) for --backend dvrk.
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
     /// Simulated scene (YAML); default: scenes/default.yaml.
     #[arg(long)]
     pub scene: Option<PathBuf>,
@@ -82,12 +85,14 @@ pub enum Backend {
     Sim,
     /// The scriptable mock robot (`--mock FILE`), on virtual time.
     Mock,
+    /// A dVRK (or `reel sim serve-ros`) over its CRTK ROS 1 topics, configured by --robot.
+    Dvrk,
     /// No robot: robot skills fail if run.
     None,
 }
 
 /// Starts the chosen backend.
-fn backend(args: &RunArgs) -> Result<Started, CliError> {
+fn backend(args: &RunArgs, rt: &tokio::runtime::Runtime) -> Result<Started, CliError> {
     let perception = args.perception.as_deref();
     match args.backend {
         Backend::None => backends::none(perception),
@@ -95,6 +100,7 @@ fn backend(args: &RunArgs) -> Result<Started, CliError> {
             Some(script) => backends::mock(script, perception),
             None => Err(CliError::msg("--backend mock needs its script: --mock FILE (see docs/testing.md)")),
         },
+        Backend::Dvrk => backends::dvrk(&args.robot, rt, perception),
         Backend::Sim => {
             let scene = args.scene.clone().unwrap_or_else(reel_sim::default_scene_path);
             backends::sim(&scene, args.seed, perception)
@@ -122,6 +128,12 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     if args.scene.is_some() && args.backend != Backend::Sim {
         return Err(CliError::msg("--scene is for the simulator (a mock script renders a scene with `camera: {scene: FILE}`)"));
     }
+    if args.robot.is_some() && args.backend != Backend::Dvrk {
+        return Err(CliError::msg("--robot FILE configures a dVRK: use it with --backend dvrk"));
+    }
+    if args.backend == Backend::Dvrk && args.time_scale.is_some() {
+        return Err(CliError::msg("--time-scale paces the simulator; a dVRK runs in real time"));
+    }
     if args.mock_log.is_some() && args.backend != Backend::Mock {
         return Err(CliError::msg("--mock-log writes the mock robot's commands: use it with --mock FILE"));
     }
@@ -147,7 +159,7 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     }
     .map_err(|e| CliError::msg(format!("cannot start the async runtime: {e}")))?;
     let _in_runtime = rt.enter();
-    let started = backend(&args)?;
+    let started = backend(&args, &rt)?;
     let mut ctx = started.ctx.clone();
     if let Some(dir) = &args.record {
         std::fs::create_dir_all(dir).map_err(|source| CliError::Write { path: dir.display().to_string(), source })?;
@@ -205,6 +217,10 @@ pub fn run(mut args: RunArgs) -> CmdResult {
         };
         tree.run_with(RunOptions { max_rate_hz: args.max_rate, time_scale, ..Default::default() }, ctrl_c).await
     });
+    if let Some(d) = &started.dvrk {
+        // However the run ended (success, failure, Ctrl-C): every reachable arm holds.
+        d.hold_all();
+    }
     if !args.quiet {
         outln!("\n{}", format_stats(&tree.stats()));
         outln!("{}", blackboard_report(&tree));
@@ -248,7 +264,7 @@ fn blackboard_report(tree: &reel_engine::Tree) -> String {
 }
 
 /// What happened in the simulated world: grasps, pinches, needle dragging.
-fn sim_report(sim: &reel_sim::SimRobot) -> String {
+pub(super) fn sim_report(sim: &reel_sim::SimRobot) -> String {
     use reel_sim::EventKind;
     let events = sim.events();
     let count = |f: fn(&EventKind) -> bool| events.iter().filter(|e| f(&e.kind)).count();

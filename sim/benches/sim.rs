@@ -1,16 +1,17 @@
 //! Benchmarks of the simulated dVRK: physics of a 45 cm thread with contacts (resting and
-//! dragged), and one rendered stereo pair.
+//! dragged), one rendered stereo pair, and a camera's blur and noise on one view.
 //!
 //! `cargo bench -p reel-sim --bench sim`. Each physics sample advances 0.1 s of simulated
-//! time, so the real-time factor is 0.1 s divided by the reported time.
+//! time, so the real-time factor is 0.1 s divided by the reported time. The render lines
+//! ending in `_before` time the former renderer, kept as `render::reference`, in the same run.
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use nalgebra::Vector3;
 use reel_sim::arm::downward_gripper;
 use reel_sim::generate::{Setup, generate};
-use reel_sim::render::Renderer;
+use reel_sim::render::{Renderer, degrade, reference};
 use reel_sim::world::World;
 
 fn hard_world() -> World {
@@ -62,6 +63,11 @@ fn render(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim_render");
     g.sample_size(30);
     g.bench_function("stereo_pair_640x480", |b| b.iter(|| black_box(r.render_stereo(&w, &[]))));
+    g.bench_function("stereo_pair_640x480_before", |b| b.iter(|| black_box(reference::render_stereo(&r, &w, &[]))));
+    // A 4 px box blur and noise of std 3 (0–255 units) on one 640 × 480 view.
+    let (view, _) = r.render_stereo(&w, &[]);
+    g.bench_function("degrade_blur4_noise3", |b| b.iter_batched_ref(|| view.clone(), |v| degrade(v, 4, 3.0, 1), BatchSize::LargeInput));
+    g.bench_function("degrade_blur4_noise3_before", |b| b.iter_batched_ref(|| view.clone(), |v| reference::degrade(v, 4, 3.0, 1), BatchSize::LargeInput));
     g.finish();
 }
 

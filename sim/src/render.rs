@@ -6,6 +6,9 @@
 //! from which the ground truth's visible thread segments are derived. Optional Gaussian noise
 //! and box blur are applied after shading, seeded for determinism.
 
+#[doc(hidden)]
+pub mod reference;
+
 use nalgebra::{Isometry3, Point3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -6,16 +6,17 @@
 //! from which the ground truth's visible thread segments are derived. Optional Gaussian noise
 //! and box blur are applied after shading, seeded for determinism.
 
+mod post;
 #[doc(hidden)]
 pub mod reference;
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
 use reel_robot::interface::{Image, StereoCalibration};
 use crate::tissue::Texture;
 use crate::world::World;
+
+pub use post::degrade;
 
 /// Pixel owner ids.
 pub const ID_NONE: u32 = 0;
@@ -369,45 +370,6 @@ impl Renderer {
         let left_t_world = world.world_t_camera.inverse();
         let right_t_world = Isometry3::translation(-cal.baseline_m, 0.0, 0.0) * left_t_world;
         (self.render_view(world, &cal, left_t_world, extra), self.render_view(world, &cal, right_t_world, extra))
-    }
-}
-
-/// Applies box blur of `radius` px and Gaussian noise of `std` (0–255 units), seeded.
-pub fn degrade(view: &mut View, blur_px: u32, noise_std: f64, seed: u64) {
-    if blur_px > 0 {
-        let r = blur_px as i64;
-        let (w, h) = (view.width as i64, view.height as i64);
-        let src = view.color.clone();
-        for y in 0..h {
-            for x in 0..w {
-                let mut acc = [0.0f32; 3];
-                let mut n = 0.0f32;
-                for dy in -r..=r {
-                    for dx in -r..=r {
-                        let (xx, yy) = ((x + dx).clamp(0, w - 1), (y + dy).clamp(0, h - 1));
-                        let c = src[(yy * w + xx) as usize];
-                        acc[0] += c[0];
-                        acc[1] += c[1];
-                        acc[2] += c[2];
-                        n += 1.0;
-                    }
-                }
-                view.color[(y * w + x) as usize] = [acc[0] / n, acc[1] / n, acc[2] / n];
-            }
-        }
-    }
-    if noise_std > 0.0 {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let s = (noise_std / 255.0) as f32;
-        for c in view.color.iter_mut() {
-            for ch in c.iter_mut() {
-                // Box–Muller.
-                let u1: f32 = rng.random_range(f32::EPSILON..1.0);
-                let u2: f32 = rng.random();
-                let g = (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos();
-                *ch += g * s;
-            }
-        }
     }
 }
 

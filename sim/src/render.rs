@@ -6,11 +6,12 @@
 //! from which the ground truth's visible thread segments are derived. Optional Gaussian noise
 //! and box blur are applied after shading, seeded for determinism.
 //!
-//! The parts: [`raster`] fills textured triangles, [`grid`] turns the tissue and the gauze
-//! sheets into triangles, [`capsule`] draws the tubes, [`post`] blurs and adds noise,
-//! [`encode`] writes PNG. [`reference`] keeps the former renderer, for the benchmark and the
-//! tests that compare the two. A render runs on one core: trials run several simulations side
-//! by side, so threads inside one render would not add throughput.
+//! The parts: `raster` fills textured triangles, `grid` turns the tissue and the gauze sheets
+//! into triangles, `capsule` draws the tubes, `post` blurs and adds noise, `encode` writes
+//! PNG; `reference` keeps the former renderer, for the benchmark and the tests that compare
+//! the two. A render runs on one core: trials run several simulations side by side, so threads
+//! inside one render would not add throughput. A view dropped on a thread leaves its buffers
+//! to the next views drawn there.
 
 mod capsule;
 mod encode;
@@ -19,6 +20,8 @@ mod post;
 mod raster;
 #[doc(hidden)]
 pub mod reference;
+
+use std::cell::RefCell;
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
@@ -63,9 +66,31 @@ pub struct View {
     pub id: Vec<u32>,
 }
 
+/// A view's buffers: colour, depth, id.
+type Buffers = (Vec<[f32; 3]>, Vec<f32>, Vec<u32>);
+
+/// How many dropped views' buffers a thread keeps for its next views (a stereo pair's).
+const SPARE_VIEWS: usize = 2;
+
+thread_local! {
+    /// Buffers of views dropped on this thread, for the next views. A fresh 640 × 480 view is
+    /// 6 MB of new pages; in the benchmark the kernel's work to provide them was about a fifth
+    /// of the time of a stereo pair. At most `SPARE_VIEWS` are kept (12 MB at 640 × 480).
+    static SPARE: RefCell<Vec<Buffers>> = const { RefCell::new(Vec::new()) };
+}
+
 impl View {
+    /// A view with nothing drawn, on the buffers of a view dropped before where there is one.
     fn new(width: usize, height: usize) -> Self {
-        View { width, height, color: vec![[0.02, 0.02, 0.03]; width * height], depth: vec![f32::INFINITY; width * height], id: vec![ID_NONE; width * height] }
+        let n = width * height;
+        let (mut color, mut depth, mut id) = SPARE.try_with(|s| s.borrow_mut().pop()).ok().flatten().unwrap_or_default();
+        color.clear();
+        color.resize(n, [0.02, 0.02, 0.03]);
+        depth.clear();
+        depth.resize(n, f32::INFINITY);
+        id.clear();
+        id.resize(n, ID_NONE);
+        View { width, height, color, depth, id }
     }
 
     /// Converts to 8-bit RGB.
@@ -77,6 +102,18 @@ impl View {
             }
         }
         Image { width: self.width as u32, height: self.height as u32, rgb }
+    }
+}
+
+impl Drop for View {
+    fn drop(&mut self) {
+        let bufs = (std::mem::take(&mut self.color), std::mem::take(&mut self.depth), std::mem::take(&mut self.id));
+        let _ = SPARE.try_with(|s| {
+            let mut s = s.borrow_mut();
+            if s.len() < SPARE_VIEWS && bufs.0.capacity() > 0 {
+                s.push(bufs);
+            }
+        });
     }
 }
 

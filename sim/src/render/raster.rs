@@ -10,14 +10,22 @@
 use super::View;
 use crate::tissue::Texture;
 
+/// The weight a pixel may fall short of 0 by and still be drawn.
+const EPS: f64 = -1e-9;
+
 /// A texture's texels, row-major, for nearest-texel lookups in texel units.
 #[derive(Debug, Clone)]
 pub(super) struct Texels {
     size: usize,
+    /// log2 of the size where it is a power of two (up to 2^11): wrapping is then a mask.
+    pow2: Option<u32>,
     /// Texels per metre of the tile.
     pub(super) per_m: f64,
     rgb: Vec<[f32; 3]>,
 }
+
+/// 1.5·2^23: an f32 in [2^23, 2^24) holds an integer in its low mantissa bits.
+const MAGIC: f32 = 12_582_912.0;
 
 impl Texels {
     /// The texels of a texture (read back at the texel centres).
@@ -25,18 +33,33 @@ impl Texels {
         let n = t.size;
         let step = t.tile_m / n as f64;
         let rgb = (0..n * n).map(|k| t.sample(((k % n) as f64 + 0.5) * step, ((k / n) as f64 + 0.5) * step)).collect();
-        Texels { size: n, per_m: n as f64 / t.tile_m, rgb }
+        let pow2 = (n.is_power_of_two() && n <= 1 << 11).then_some(n.trailing_zeros());
+        Texels { size: n, pow2, per_m: n as f64 / t.tile_m, rgb }
     }
 
-    /// The texel at non-negative texel coordinates (u, v), wrapping, times `scale`.
+    /// Fills triangle `t` with this texture, through a lookup made for the texture's size.
     #[inline(always)]
-    fn at(&self, u: f32, v: f32, scale: f32) -> [f32; 3] {
-        let n = self.size;
-        // Truncation is floor for u, v ≥ 0 (a rounding error below 0 gives texel 0).
-        let (i, j) = ((u as i32).max(0) as usize, (v as i32).max(0) as usize);
-        let i = if i < n { i } else { i % n };
-        let j = if j < n { j } else { j % n };
-        self.rgb[j * n + i].map(|c| c * scale)
+    fn fill(&self, view: &mut View, t: &Setup) {
+        match self.pow2 {
+            Some(log2) => {
+                // floor(u) mod n from the bits of u − ½ + 1.5·2^23 (rounded to an integer by the
+                // addition), cheaper than a saturating conversion; u, v ≥ 0 and below 2^21. A
+                // rounding error below 0 wraps to the last texel as floor would.
+                let m = (1u32 << log2) - 1;
+                t.rows(view, |u, v| {
+                    let (i, j) = ((u - 0.5 + MAGIC).to_bits() & m, (v - 0.5 + MAGIC).to_bits() & m);
+                    self.rgb[((j << log2) | i) as usize]
+                })
+            }
+            None => {
+                let n = self.size;
+                t.rows(view, |u, v| {
+                    let (i, j) = ((u as i32).max(0) as usize, (v as i32).max(0) as usize);
+                    let (i, j) = (if i < n { i } else { i % n }, if j < n { j } else { j % n });
+                    self.rgb[j * n + i]
+                })
+            }
+        }
     }
 }
 
@@ -71,8 +94,30 @@ pub(super) fn triangle(view: &mut View, v: [Vert; 3], id: u32, tex: &Texels) {
     // Barycentric weights as affine functions of (x, y): w_i = a_i x + b_i y + c_i.
     let e = |p: &Vert, q: &Vert| [(p.y - q.y) * ia, (q.x - p.x) * ia, (p.x * q.y - q.x * p.y) * ia];
     let edges = [e(&v[1], &v[2]), e(&v[2], &v[0]), e(&v[0], &v[1])];
-    // Per edge, with 1/a: w ≥ EPS ⇔ x ≥ (EPS − b y − c)/a for a > 0, x ≤ … for a < 0.
-    let bounds = edges.map(|[a, b, c]| [a, if a != 0.0 { 1.0 / a } else { 0.0 }, b, c]);
+    // w ≥ EPS bounds x from below where a > 0 and from above where a < 0: x ≷ p + q y. A
+    // triangle has one or two of each (the a sum to 0; a row is inside for a = 0 edges, or
+    // not, by y). Unused bounds stay at ∓∞.
+    let (mut left, mut right) = ([(f64::NEG_INFINITY, 0.0); 2], [(f64::INFINITY, 0.0); 2]);
+    let (mut nl, mut nr) = (0, 0);
+    let (mut miny, mut maxy) = (miny, maxy);
+    for [a, b, c] in edges {
+        if a > 0.0 {
+            left[nl.min(1)] = ((EPS - c) / a, -b / a);
+            nl += 1;
+        } else if a < 0.0 {
+            right[nr.min(1)] = ((EPS - c) / a, -b / a);
+            nr += 1;
+        } else if b > 0.0 {
+            miny = miny.max(ceil((EPS - c) / b));
+        } else if b < 0.0 {
+            maxy = maxy.min(floor((EPS - c) / b));
+        } else if c < EPS {
+            return;
+        }
+    }
+    if miny > maxy {
+        return;
+    }
     // Texture coordinates moved by whole tiles to be non-negative over the triangle (so that
     // truncation is floor) and small (so that f32 keeps them to a small fraction of a texel).
     let n = tex.size as f64;
@@ -85,41 +130,74 @@ pub(super) fn triangle(view: &mut View, v: [Vert; 3], id: u32, tex: &Texels) {
         [iz, (p.u + su) * iz, (p.v + sv) * iz, p.shade * iz]
     });
     let plane: [[f64; 3]; 4] = std::array::from_fn(|c| std::array::from_fn(|k| (0..3).map(|i| edges[i][k] * per_vertex[i][c]).sum()));
-    let step = plane.map(|p| p[0] as f32);
-    const EPS: f64 = -1e-9;
-    for py in miny as usize..=maxy as usize {
-        let y = py as f64;
-        // The run of pixels where every weight is ≥ EPS.
-        let (mut lo, mut hi) = (minx, maxx);
-        for [a, ia, b, c] in bounds {
-            let k = b * y + c;
-            if a > 0.0 {
-                lo = lo.max(ceil((EPS - k) * ia));
-            } else if a < 0.0 {
-                hi = hi.min(floor((EPS - k) * ia));
-            } else if k < EPS {
-                hi = -1.0;
+    tex.fill(view, &Setup { id, rows: (miny as usize, maxy as usize), cols: (minx as i32, maxx as i32), left, right, plane });
+}
+
+/// A triangle ready to fill: its rows and columns on screen, the bounds of its runs, and the
+/// planes of 1/z and the attributes over z.
+struct Setup {
+    id: u32,
+    rows: (usize, usize),
+    cols: (i32, i32),
+    /// x ≥ p + q·y for both (p, q) of `left`, x ≤ p + q·y for both of `right`.
+    left: [(f64, f64); 2],
+    right: [(f64, f64); 2],
+    /// 1/z, u/z, v/z, shade/z as (∂/∂x, ∂/∂y, value at the origin).
+    plane: [[f64; 3]; 4],
+}
+
+impl Setup {
+    /// Fills every row's run, `texel(u, v)` giving the texture at texel coordinates.
+    #[inline(always)]
+    fn rows(&self, view: &mut View, texel: impl Fn(f32, f32) -> [f32; 3]) {
+        let (x0, x1) = self.cols;
+        let (l, r) = (self.left, self.right);
+        let step = self.plane.map(|p| p[0] as f32);
+        for py in self.rows.0..=self.rows.1 {
+            let y = py as f64;
+            // The run of pixels where every weight is ≥ EPS (comparisons, not f64::max: the
+            // bounds are not NaN, and the run is clamped to the triangle's box).
+            let (la, lb) = (l[0].0 + l[0].1 * y, l[1].0 + l[1].1 * y);
+            let (ra, rb) = (r[0].0 + r[0].1 * y, r[1].0 + r[1].1 * y);
+            let lo = if la > lb { la } else { lb };
+            let hi = if ra < rb { ra } else { rb };
+            let lo = if lo > x0 as f64 { small_ceil(if lo < x1 as f64 + 1.0 { lo } else { x1 as f64 + 1.0 }) } else { x0 };
+            let hi = if hi < x1 as f64 { small_floor(if hi > x0 as f64 - 1.0 { hi } else { x0 as f64 - 1.0 }) } else { x1 };
+            if lo > hi {
+                continue;
             }
-        }
-        if lo > hi {
-            continue;
-        }
-        let [mut iz, mut uz, mut vz, mut sz] = plane.map(|p| (p[0] * lo + p[1] * y + p[2]) as f32);
-        let (a, b) = (py * view.width + lo as usize, py * view.width + hi as usize + 1);
-        let pixels = view.depth[a..b].iter_mut().zip(&mut view.color[a..b]).zip(&mut view.id[a..b]);
-        for ((depth, color), owner) in pixels {
-            let z = 1.0 / iz;
-            if z < *depth {
-                *depth = z;
-                *owner = id;
-                *color = tex.at(uz * z, vz * z, sz * z);
+            let [mut iz, mut uz, mut vz, mut sz] = self.plane.map(|p| (p[0] * lo as f64 + p[1] * y + p[2]) as f32);
+            let a = py * view.width + lo as usize;
+            let len = (hi - lo) as usize + 1;
+            let (depth, color, owner) = (&mut view.depth[a..a + len], &mut view.color[a..a + len], &mut view.id[a..a + len]);
+            for k in 0..len {
+                let z = 1.0 / iz;
+                if z < depth[k] {
+                    depth[k] = z;
+                    owner[k] = self.id;
+                    let s = sz * z;
+                    color[k] = texel(uz * z, vz * z).map(|c| c * s);
+                }
+                iz += step[0];
+                uz += step[1];
+                vz += step[2];
+                sz += step[3];
             }
-            iz += step[0];
-            uz += step[1];
-            vz += step[2];
-            sz += step[3];
         }
     }
+}
+/// `x.floor()` for |x| < 2^31.
+#[inline(always)]
+fn small_floor(x: f64) -> i32 {
+    let t = x as i32;
+    if t as f64 > x { t - 1 } else { t }
+}
+
+/// `x.ceil()` for |x| < 2^31.
+#[inline(always)]
+fn small_ceil(x: f64) -> i32 {
+    let t = x as i32;
+    if (t as f64) < x { t + 1 } else { t }
 }
 
 /// `x.floor()`, without the library call the baseline x86-64 target makes of it.

@@ -95,12 +95,8 @@ impl View {
 
     /// Converts to 8-bit RGB.
     pub fn to_image(&self) -> Image {
-        let mut rgb = Vec::with_capacity(self.width * self.height * 3);
-        for c in &self.color {
-            for ch in c {
-                rgb.push((ch.clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
-            }
-        }
+        // The cast saturates (NaN gives 0), as clamping to [0, 1] first did.
+        let rgb = self.color.as_flattened().iter().map(|ch| (ch * 255.0 + 0.5) as u8).collect();
         Image { width: self.width as u32, height: self.height as u32, rgb }
     }
 }

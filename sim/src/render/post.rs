@@ -70,7 +70,7 @@ struct Normal {
 }
 
 /// Right edge of the base layer and the area of every layer of the 256-layer ziggurat.
-const ZIG_R: f64 = 3.654_152_885_361_008_8;
+const ZIG_R: f64 = 3.654_152_885_361_009;
 const ZIG_V: f64 = 0.004_928_673_233_99;
 
 /// Layer edges x_i (x_0 the base layer's equivalent width, x_256 = 0) and the density there.

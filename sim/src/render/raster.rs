@@ -204,7 +204,7 @@ fn small_ceil(x: f64) -> i32 {
 #[inline(always)]
 pub(super) fn floor(x: f64) -> f64 {
     // Beyond 2^52 every f64 is whole; NaN and infinities go to the library too.
-    if !(x.abs() < 4.5e15) {
+    if x.is_nan() || x.abs() >= 4.5e15 {
         return x.floor();
     }
     let t = x as i64 as f64;

@@ -324,19 +324,22 @@ mod tests {
     use crate::SimRobot;
     use crate::scene::SceneConfig;
 
-    /// Per channel, the mean absolute difference of two views' 8-bit images, and the fraction
-    /// of pixels whose owner differs.
-    fn compare(new: &View, old: &View) -> ([f64; 3], f64) {
+    /// Per channel, the mean absolute difference of two views' 8-bit images; the largest
+    /// difference; the fraction of pixels whose 8-bit colour differs, and of those whose
+    /// owner differs.
+    fn compare(new: &View, old: &View) -> ([f64; 3], u8, f64, f64) {
         let (a, b) = (new.to_image(), old.to_image());
-        let mut mad = [0.0; 3];
+        let (mut mad, mut worst, mut recoloured) = ([0.0; 3], 0u8, 0usize);
         for (p, q) in a.rgb.chunks_exact(3).zip(b.rgb.chunks_exact(3)) {
             for c in 0..3 {
-                mad[c] += (p[c] as f64 - q[c] as f64).abs();
+                mad[c] += p[c].abs_diff(q[c]) as f64;
+                worst = worst.max(p[c].abs_diff(q[c]));
             }
+            recoloured += usize::from(p != q);
         }
         let n = new.id.len() as f64;
         let moved = new.id.iter().zip(&old.id).filter(|(p, q)| p != q).count() as f64;
-        (mad.map(|m| m / n), moved / n)
+        (mad.map(|m| m / n), worst, recoloured as f64 / n, moved / n)
     }
 
     /// The renderer draws the scenes of `scenes/` as the former one did, but for anti-aliased
@@ -352,8 +355,15 @@ mod tests {
             let new = r.render_stereo(&world, &[]);
             let old = render_stereo(&r, &world, &[]);
             for (eye, n, o) in [("left", &new.0, &old.0), ("right", &new.1, &old.1)] {
-                let (mad, moved) = compare(n, o);
-                println!("{name} {eye}: mean |Δ| per channel (0–255) {:.4} {:.4} {:.4}, owner changed {:.4} %", mad[0], mad[1], mad[2], 100.0 * moved);
+                let (mad, worst, recoloured, moved) = compare(n, o);
+                println!(
+                    "{name} {eye}: mean |Δ| per channel (0–255) {:.4} {:.4} {:.4}, largest {worst}, colour changed {:.3} %, owner changed {:.4} % of the pixels",
+                    mad[0],
+                    mad[1],
+                    mad[2],
+                    100.0 * recoloured,
+                    100.0 * moved
+                );
                 assert!(mad.iter().all(|&m| m < 0.5), "{name} {eye}: mean |Δ| {mad:?}");
                 assert!(moved < 0.002, "{name} {eye}: owner changed for {:.3} % of the pixels", 100.0 * moved);
                 if let Some(out) = &out {

@@ -140,6 +140,10 @@ impl Cam<'_> {
     fn ray(&self, u: f64, v: f64) -> V3 {
         V3::new((u - self.cal.cx_px) / self.cal.fx_px, (v - self.cal.cy_px) / self.cal.fy_px, 1.0).normalize()
     }
+    /// The eye's position in the world.
+    fn eye_world(&self) -> V3 {
+        self.t.inverse().translation.vector
+    }
 }
 
 /// Nearest camera-frame z drawn (m).

@@ -11,9 +11,21 @@ use crate::world::World;
 /// Draws the part of the tissue height field around the view.
 pub(super) fn tissue(view: &mut View, cam: &Cam, world: &World, tex: &Texels, verts: &mut Vec<Option<Vert>>) {
     let hf = &world.env.tissue;
+    if let Some(((i0, i1), (j0, j1))) = tissue_cells(cam, world) {
+        let pos = |i: usize, j: usize| {
+            let v = hf.vertex(i0 + i, j0 + j);
+            (v, [v.x, v.y], hf.vertex_normal(i0 + i, j0 + j))
+        };
+        draw(view, cam, &cam.eye_world(), (i1 - i0 + 1, j1 - j0 + 1), pos, tex, ID_TISSUE, verts);
+    }
+}
+
+/// The tissue grid's vertices around the view, (i0, i1) and (j0, j1) inclusive: the view's
+/// footprint on the plane through the camera target, plus a margin for relief.
+pub(super) fn tissue_cells(cam: &Cam, world: &World) -> Option<((usize, usize), (usize, usize))> {
+    let hf = &world.env.tissue;
     let cal = cam.cal;
     let target = V3::from(world.scene.camera.target_m);
-    // Footprint of the view on the plane through the target (plus a margin for relief).
     let w_t_eye = cam.t.inverse();
     let eye_w = w_t_eye.translation.vector;
     let (mut lo, mut hi) = (V3::repeat(f64::INFINITY), V3::repeat(f64::NEG_INFINITY));
@@ -29,32 +41,45 @@ pub(super) fn tissue(view: &mut View, cam: &Cam, world: &World, tex: &Texels, ve
     let i1 = (((hi.x + margin - hf.x0) / hf.cell_m).ceil().max(0.0) as usize).min(hf.nx - 1);
     let j0 = (((lo.y - margin - hf.y0) / hf.cell_m).floor().max(0.0) as usize).min(hf.ny - 1);
     let j1 = (((hi.y + margin - hf.y0) / hf.cell_m).ceil().max(0.0) as usize).min(hf.ny - 1);
-    if i1 > i0 && j1 > j0 {
-        let pos = |i: usize, j: usize| {
-            let v = hf.vertex(i0 + i, j0 + j);
-            (v, [v.x, v.y], hf.vertex_normal(i0 + i, j0 + j))
-        };
-        draw(view, cam, &eye_w, (i1 - i0 + 1, j1 - j0 + 1), pos, tex, ID_TISSUE, verts);
-    }
+    (i1 > i0 && j1 > j0).then_some(((i0, i1), (j0, j1)))
 }
 
-/// Draws a gauze sheet: a soft, slightly wrinkled grid draped `lift_m` above the tissue.
+/// Draws a gauze sheet.
 pub(super) fn gauze(view: &mut View, cam: &Cam, hf: &HeightField, g: &GauzeConfig, tex: &Texels, verts: &mut Vec<Option<Vert>>) {
-    let eye_w = cam.t.inverse().translation.vector;
-    let (cx, cy) = (g.center_m[0], g.center_m[1]);
-    let (cs, sn) = (g.yaw_rad.cos(), g.yaw_rad.sin());
-    let cell = 0.001;
-    let nx = ((g.size_m[0] / cell).ceil() as usize).max(1) + 1;
-    let ny = ((g.size_m[1] / cell).ceil() as usize).max(1) + 1;
-    let pos = |i: usize, j: usize| {
-        let u = -g.size_m[0] / 2.0 + g.size_m[0] * i as f64 / (nx - 1) as f64;
-        let v = -g.size_m[1] / 2.0 + g.size_m[1] * j as f64 / (ny - 1) as f64;
-        let (x, y) = (cx + cs * u - sn * v, cy + sn * u + cs * v);
-        let (h, n) = hf.height_normal(x, y);
+    let sheet = Sheet::new(hf, g);
+    draw(view, cam, &cam.eye_world(), (sheet.nx, sheet.ny), |i, j| sheet.vertex(i, j), tex, ID_GAUZE, verts);
+}
+
+/// A gauze sheet's grid: a soft, slightly wrinkled sheet draped `lift_m` above the tissue,
+/// a vertex every millimetre.
+pub(super) struct Sheet<'a> {
+    hf: &'a HeightField,
+    g: &'a GauzeConfig,
+    /// cos and sin of the yaw.
+    cs: f64,
+    sn: f64,
+    pub(super) nx: usize,
+    pub(super) ny: usize,
+}
+
+impl<'a> Sheet<'a> {
+    pub(super) fn new(hf: &'a HeightField, g: &'a GauzeConfig) -> Self {
+        let cell = 0.001;
+        let nx = ((g.size_m[0] / cell).ceil() as usize).max(1) + 1;
+        let ny = ((g.size_m[1] / cell).ceil() as usize).max(1) + 1;
+        Sheet { hf, g, cs: g.yaw_rad.cos(), sn: g.yaw_rad.sin(), nx, ny }
+    }
+
+    /// Vertex (i, j): world position, texture coordinates (m on the sheet) and normal.
+    pub(super) fn vertex(&self, i: usize, j: usize) -> (V3, [f64; 2], V3) {
+        let g = self.g;
+        let u = -g.size_m[0] / 2.0 + g.size_m[0] * i as f64 / (self.nx - 1) as f64;
+        let v = -g.size_m[1] / 2.0 + g.size_m[1] * j as f64 / (self.ny - 1) as f64;
+        let (x, y) = (g.center_m[0] + self.cs * u - self.sn * v, g.center_m[1] + self.sn * u + self.cs * v);
+        let (h, n) = self.hf.height_normal(x, y);
         let wr = 0.0004 * ((u * 900.0).sin() * (v * 700.0).cos());
         (V3::new(x, y, h + g.lift_m + wr), [u, v], n)
-    };
-    draw(view, cam, &eye_w, (nx, ny), pos, tex, ID_GAUZE, verts);
+    }
 }
 
 /// Draws a regular grid mesh given per-vertex world positions, texture coordinates (m on the

@@ -1,10 +1,13 @@
-//! The renderer as it was before the per-row rasteriser, kept unchanged as a reference: the
-//! benchmark prints its time beside the current renderer's (`sim_render/*_before`), and the
-//! tests check that the current renderer draws the same images and pixel owners.
+//! The renderer as it was before the per-row rasteriser, kept as a reference: the benchmark
+//! prints its time beside the current renderer's (`sim_render/*_before`), and the tests check
+//! that the current renderer draws the same images and pixel owners. Its rasteriser, capsule
+//! drawing, buffers, blur and noise are the former ones, copied on purpose; it shares with the
+//! current renderer only what both do alike (the camera, which tissue vertices and which gauze
+//! vertices are drawn).
 //!
 //! Not part of the simulator's interface; nothing outside benchmarks and tests calls it.
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -12,29 +15,10 @@ use reel_robot::interface::StereoCalibration;
 use crate::tissue::Texture;
 use crate::world::World;
 
-use super::{Capsule, Renderer, View, ID_GAUZE, ID_NONE, ID_TISSUE, capsules};
+use super::grid::{Sheet, tissue_cells};
+use super::{Cam, Capsule, ID_GAUZE, ID_NONE, ID_TISSUE, NEAR, Renderer, View, capsules};
 
 type V3 = Vector3<f64>;
-
-struct Cam<'a> {
-    cal: &'a StereoCalibration,
-    /// eye_T_world.
-    t: Isometry3<f64>,
-}
-
-impl Cam<'_> {
-    fn to_cam(&self, p: &V3) -> V3 {
-        (self.t * Point3::from(*p)).coords
-    }
-    fn project(&self, p: &V3) -> (f64, f64) {
-        (self.cal.fx_px * p.x / p.z + self.cal.cx_px, self.cal.fy_px * p.y / p.z + self.cal.cy_px)
-    }
-    fn ray(&self, u: f64, v: f64) -> V3 {
-        V3::new((u - self.cal.cx_px) / self.cal.fx_px, (v - self.cal.cy_px) / self.cal.fy_px, 1.0).normalize()
-    }
-}
-
-const NEAR: f64 = 0.005;
 
 /// A vertex ready for rasterisation: screen position, 1/z and attributes (u, v, shade).
 #[derive(Clone, Copy)]
@@ -221,23 +205,7 @@ pub fn render_view(renderer: &Renderer, world: &World, cal: &StereoCalibration, 
     let eye_w = eye_t_world.inverse().translation.vector;
     // Tissue: only the part of the grid around the view.
     let hf = &world.env.tissue;
-    let target = V3::from(world.scene.camera.target_m);
-    // Footprint of the view on the plane through the target (plus a margin for relief).
-    let w_t_eye = eye_t_world.inverse();
-    let (mut lo, mut hi) = (V3::repeat(f64::INFINITY), V3::repeat(f64::NEG_INFINITY));
-    for (u, v) in [(0.0, 0.0), (cal.width_px as f64, 0.0), (0.0, cal.height_px as f64), (cal.width_px as f64, cal.height_px as f64)] {
-        let d = w_t_eye.rotation * cam.ray(u, v);
-        let t = if d.z < -1e-6 { ((eye_w.z - target.z) / -d.z).min(1.0) } else { 1.0 };
-        let p = eye_w + d * t;
-        lo = lo.inf(&p);
-        hi = hi.sup(&p);
-    }
-    let margin = 0.02;
-    let i0 = (((lo.x - margin - hf.x0) / hf.cell_m).floor().max(0.0) as usize).min(hf.nx - 1);
-    let i1 = (((hi.x + margin - hf.x0) / hf.cell_m).ceil().max(0.0) as usize).min(hf.nx - 1);
-    let j0 = (((lo.y - margin - hf.y0) / hf.cell_m).floor().max(0.0) as usize).min(hf.ny - 1);
-    let j1 = (((hi.y + margin - hf.y0) / hf.cell_m).ceil().max(0.0) as usize).min(hf.ny - 1);
-    if i1 > i0 && j1 > j0 {
+    if let Some(((i0, i1), (j0, j1))) = tissue_cells(&cam, world) {
         let pos = |i: usize, j: usize| {
             let v = hf.vertex(i0 + i, j0 + j);
             (v, [v.x, v.y], hf.vertex_normal(i0 + i, j0 + j))
@@ -249,21 +217,8 @@ pub fn render_view(renderer: &Renderer, world: &World, cal: &StereoCalibration, 
     }
     // Gauze sheets draped above the tissue.
     for g in &world.scene.gauze {
-        let (cx, cy) = (g.center_m[0], g.center_m[1]);
-        let (cs, sn) = (g.yaw_rad.cos(), g.yaw_rad.sin());
-        let cell = 0.001;
-        let nx = ((g.size_m[0] / cell).ceil() as usize).max(1) + 1;
-        let ny = ((g.size_m[1] / cell).ceil() as usize).max(1) + 1;
-        let pos = |i: usize, j: usize| {
-            let u = -g.size_m[0] / 2.0 + g.size_m[0] * i as f64 / (nx - 1) as f64;
-            let v = -g.size_m[1] / 2.0 + g.size_m[1] * j as f64 / (ny - 1) as f64;
-            let (x, y) = (cx + cs * u - sn * v, cy + sn * u + cs * v);
-            let (h, n) = hf.height_normal(x, y);
-            // A soft, slightly wrinkled sheet.
-            let wr = 0.0004 * ((u * 900.0).sin() * (v * 700.0).cos());
-            (V3::new(x, y, h + g.lift_m + wr), [u, v], n)
-        };
-        draw_grid(&mut view, &cam, &eye_w, nx, ny, &pos, &renderer.gauze_texture, ID_GAUZE, 1.0);
+        let sheet = Sheet::new(hf, g);
+        draw_grid(&mut view, &cam, &eye_w, sheet.nx, sheet.ny, &|i, j| sheet.vertex(i, j), &renderer.gauze_texture, ID_GAUZE, 1.0);
     }
     view
 }

@@ -1,16 +1,13 @@
 //! The renderer as it was before the per-row rasteriser, kept as a reference: the benchmark
 //! prints its time beside the current renderer's (`sim_render/*_before`), and the tests check
 //! that the current renderer draws the same images and pixel owners. Its rasteriser, capsule
-//! drawing, buffers, blur and noise are the former ones, copied on purpose; it shares with the
+//! drawing, buffers and blur are the former ones, copied on purpose; it shares with the
 //! current renderer only what both do alike (the camera, which tissue vertices and which gauze
-//! vertices are drawn).
+//! vertices are drawn, the noise).
 //!
 //! Not part of the simulator's interface; nothing outside benchmarks and tests calls it.
 
 use nalgebra::{Isometry3, Vector3};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-
 use reel_robot::interface::StereoCalibration;
 use crate::tissue::Texture;
 use crate::world::World;
@@ -257,17 +254,7 @@ pub fn degrade(view: &mut View, blur_px: u32, noise_std: f64, seed: u64) {
         }
     }
     if noise_std > 0.0 {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let s = (noise_std / 255.0) as f32;
-        for c in view.color.iter_mut() {
-            for ch in c.iter_mut() {
-                // Box–Muller.
-                let u1: f32 = rng.random_range(f32::EPSILON..1.0);
-                let u2: f32 = rng.random();
-                let g = (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos();
-                *ch += g * s;
-            }
-        }
+        super::post::add_noise(view, noise_std, seed);
     }
 }
 

@@ -62,9 +62,10 @@ fn running_sums(r: usize, len: usize, get: impl Fn(usize) -> [f64; 3], mut put: 
 /// stream seeded with `seed`, one pair of uniforms per channel.
 ///
 /// A ziggurat over SplitMix64 was 4× faster (3.7 instead of 15 ms a 640 × 480 view), but other
-/// noise values move the reconstruction's errors in the tests that hold them for seed 7
-/// (`skills/tests/reconstruct_sim.rs`: at σ = 10 the Hard scene's mean error passes the bound
-/// for this stream and seed, and fails it for 4 of 6 other seeds of either generator).
+/// noise values move the reconstruction's errors that `skills/tests/reconstruct_sim.rs` holds
+/// for this stream at seed 7: with the seed's low bits changed (7 ^ 1 … 7 ^ 5) this stream
+/// breaks one of its bounds in 4 of 5 runs, the ziggurat in 4 of 6 (7 ^ 0 … 7 ^ 5), mostly the
+/// Hard scene at σ = 10 losing part of the thread.
 pub(super) fn add_noise(view: &mut View, std: f64, seed: u64) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let s = (std / 255.0) as f32;

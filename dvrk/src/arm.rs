@@ -167,6 +167,18 @@ impl DvrkArm {
         })
     }
 
+    /// Answers the arm's request for its tool type with the configured one.
+    fn answer_tool_request(&self, command: &str) -> RobotResult<()> {
+        match &self.config.tool_type {
+            Some(t) => self.send(ArmCommand::SetToolType(t.clone())),
+            None => Err(RobotError::NotReady {
+                arm: self.name.clone(),
+                command: command.into(),
+                state: "the arm asks for its tool type: set `tool_type` for this arm in the configuration".into(),
+            }),
+        }
+    }
+
     /// Sends a state command and waits until `done` holds for a state received after it.
     async fn state_command(&self, command: &'static str, timeout_s: f64, done: impl Fn(&FeedState) -> bool) -> RobotResult<()> {
         let start = Instant::now();
@@ -192,16 +204,7 @@ impl DvrkArm {
                 Some(Ok(true)) => return Ok(()),
                 Some(Ok(false)) => {
                     tool_sent = true;
-                    match &self.config.tool_type {
-                        Some(t) => self.send(ArmCommand::SetToolType(t.clone()))?,
-                        None => {
-                            return Err(RobotError::NotReady {
-                                arm: self.name.clone(),
-                                command: command.into(),
-                                state: "the arm asks for its tool type: set `tool_type` for this arm in the configuration".into(),
-                            });
-                        }
-                    }
+                    self.answer_tool_request(command)?;
                 }
                 Some(Err(e)) => return Err(e),
                 None => return Err(RobotError::Timeout { arm: self.name.clone(), command: command.into(), timeout_s }),
@@ -242,12 +245,29 @@ impl Arm for DvrkArm {
                 self.state_command("home", self.timing.home_timeout_s, |f| f.operating.as_ref().is_some_and(|o| o.value.is_homed && !o.value.is_busy && o.value.state == "ENABLED"))
                     .await?;
             }
-            // A homed arm publishes measured_cp (after its tool type, in simulation).
-            let deadline = Instant::now() + Duration::from_secs_f64(self.timing.home_timeout_s);
+            // A homed arm publishes measured_cp — in simulation only after its tool type, which
+            // it asks for once homed (so the request can come after the homed state).
+            let start = Instant::now();
+            let deadline = start + Duration::from_secs_f64(self.timing.home_timeout_s);
             let live = self.liveness();
-            match self.wait_for(deadline, |f, now| (f.alive(now, live) && f.measured_cp.is_some()).then_some(())).await {
-                Some(()) => Ok(()),
-                None => Err(RobotError::Timeout { arm: self.name.clone(), command: "home (waiting for measured_cp)".into(), timeout_s: self.timing.home_timeout_s }),
+            let mut tool_sent = false;
+            loop {
+                let seen = self
+                    .wait_for(deadline, |f, now| {
+                        if f.alive(now, live) && f.measured_cp.is_some() {
+                            return Some(true);
+                        }
+                        (!tool_sent && f.tool_type_requested.is_some_and(|t| t > start)).then_some(false)
+                    })
+                    .await;
+                match seen {
+                    Some(true) => return Ok(()),
+                    Some(false) => {
+                        tool_sent = true;
+                        self.answer_tool_request("home")?;
+                    }
+                    None => return Err(RobotError::Timeout { arm: self.name.clone(), command: "home (waiting for measured_cp)".into(), timeout_s: self.timing.home_timeout_s }),
+                }
             }
         })
     }

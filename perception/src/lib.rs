@@ -45,5 +45,5 @@ pub use error::{CalibrationError, PerceptionError};
 pub use ordering::NeedleEnd;
 pub use pair::StereoPair;
 pub use reconstructor::{ReconstructConfig, Reconstructor, ThreadHints};
-pub use thread_estimate::{StageTimes, ThreadEstimate, ThreadSample};
+pub use thread_estimate::{Skipped, StageTimes, ThreadEstimate, ThreadSample};
 pub use tissue::{TissueConfig, TissueEstimate};

@@ -20,7 +20,7 @@ use super::samples;
 use super::segmentation::{Segmentation, SegmentationConfig, Segmenter, ThresholdSegmenter};
 use super::spline_fit::{self, SplineFitConfig};
 use super::stereo::{self, StereoMatchConfig};
-use super::thread_estimate::{StageTimes, ThreadEstimate};
+use super::thread_estimate::{Skipped, StageTimes, ThreadEstimate};
 use super::tissue::{self, TissueConfig, TissueEstimate};
 
 /// All parameters of the reconstruction (serde: every field optional, defaults documented
@@ -182,8 +182,20 @@ impl Reconstructor {
         let (skel, _) = ordering::skeletonize(&seg_l.mask)?;
         let mut path = match &hints.waypoints {
             Some(w) => ordering::order_from_waypoints(&skel, w, 5.0)?,
-            None => ordering::order_skeleton(&skel, seg_l.mask.cols(), seg_l.mask.rows(), hints.needle, &cfg.ordering, None)?,
+            None => {
+                let ink = ordering::StrandInk::of(&seg_l.weight, &skel)?;
+                ordering::order_skeleton(&skel, seg_l.mask.cols(), seg_l.mask.rows(), hints.needle, &cfg.ordering, None, Some(&ink))?
+            }
         };
+        let mut skipped = Vec::new();
+        if path.unwalked_px > 2 * cfg.ordering.spur_length {
+            skipped.push(Skipped::ThreadLeftOut { px: path.unwalked_px });
+        }
+        // gaps longer than the ordinary ones: nobody saw the thread there
+        let unseen: Vec<f64> = path.gaps.iter().filter(|&&g| g > 0 && g < path.pixels.len()).map(|&g| { let (a, b) = (path.pixels[g - 1], path.pixels[g]); ((a.0 - b.0) as f64).hypot((a.1 - b.1) as f64) }).filter(|&d| d > cfg.ordering.max_gap).collect();
+        if !unseen.is_empty() {
+            skipped.push(Skipped::UnseenBridged { gaps: unseen.len(), px: unseen.iter().sum::<f64>().round() as usize });
+        }
         // thread width = mask area / skeleton length
         let half_width = 0.5 * seg_l.count()? as f64 / skel.len().max(1) as f64;
         ordering::extend_ends(&mut path, &seg_l.mask, cfg.ordering.end_extension, cfg.ordering.direction_length, half_width)?;
@@ -222,6 +234,7 @@ impl Reconstructor {
             vertical_offset_px,
             vertical_offset_corrected_px: None,
             fit_status: fit.status,
+            skipped,
             times,
         })
     }

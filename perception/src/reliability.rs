@@ -220,7 +220,7 @@ mod tests {
             let mut d = c.disparity_from_depth(z);
             d += if i % 2 == 0 { 0.05 } else { -0.05 };
             let disparity = if i < 200 { Some(d) } else { None };
-            kps.push(Keypoint2 { u: 300.0, v: s, disparity, disparity_sigma: 0.14, path_pos: s, row_sine: 1.0 });
+            kps.push(Keypoint2 { u: 300.0, v: s, disparity, disparity_sigma: 0.14, path_pos: s, row_sine: 1.0, bridged: false });
         }
         let regs = regions(&kps, &c, &cfg).unwrap();
         let width = |r: &Region| r.z_upper - r.z_lower;
@@ -246,7 +246,7 @@ mod tests {
             .map(|i| {
                 let s = i as f64;
                 let disparity = if (100..=120).contains(&i) && i != 100 && i != 120 { None } else { Some(c.disparity_from_depth(truth(s))) };
-                Keypoint2 { u: 300.0, v: s, disparity, disparity_sigma: 0.05, path_pos: s, row_sine: 1.0 }
+                Keypoint2 { u: 300.0, v: s, disparity, disparity_sigma: 0.05, path_pos: s, row_sine: 1.0, bridged: false }
             })
             .collect();
         let at = |cfg: &ReliabilityConfig| regions(&kps, &c, cfg).unwrap()[110];
@@ -261,7 +261,7 @@ mod tests {
 
     #[test]
     fn too_few_measurements_is_an_error() {
-        let kps = vec![Keypoint2 { u: 1.0, v: 1.0, disparity: None, disparity_sigma: 1.0, path_pos: 0.0, row_sine: 0.0 }; 10];
+        let kps = vec![Keypoint2 { u: 1.0, v: 1.0, disparity: None, disparity_sigma: 1.0, path_pos: 0.0, row_sine: 0.0, bridged: false }; 10];
         assert!(matches!(regions(&kps, &cam(), &ReliabilityConfig::default()), Err(PerceptionError::TooFewCorrespondences { .. })));
     }
 }

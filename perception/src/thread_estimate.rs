@@ -74,5 +74,30 @@ pub struct ThreadEstimate {
     /// (`stereo.correct_vertical_offset_px`), if it was.
     pub vertical_offset_corrected_px: Option<f64>,
     pub fit_status: String,
+    /// What the reconstruction could not do in full on this pair, and what it did instead
+    /// (empty when every stage did its whole job).
+    pub skipped: Vec<Skipped>,
     pub times: StageTimes,
+}
+
+/// Something a stage could not do in full, and what the estimate is instead: the thread the
+/// images support, weaker where this says (docs/perception.md, Graceful degradation). A
+/// reconstruction fails only when there is no thread in the images.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Skipped {
+    /// Skeleton the walk could not run along (counted once per strand), left out of the curve.
+    ThreadLeftOut { px: usize },
+    /// Gaps longer than `ordering.max_gap` bridged where nobody saw the thread (under an
+    /// occluder, outside the view): the curve runs straight across them, unreliable.
+    UnseenBridged { gaps: usize, px: usize },
+}
+
+impl std::fmt::Display for Skipped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Skipped::ThreadLeftOut { px } => write!(f, "{px} px of the thread's skeleton left out of the walk"),
+            Skipped::UnseenBridged { gaps, px } => write!(f, "{gaps} gap(s) nobody saw bridged ({px} px, unreliable)"),
+        }
+    }
 }

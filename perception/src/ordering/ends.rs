@@ -126,6 +126,7 @@ pub fn extend_ends(path: &mut OrderedPath, mask: &Mat, max_len: usize, tangent_l
         path.crossing_distance = cd;
         path.gaps.iter_mut().for_each(|g| *g += added);
         path.folds.iter_mut().for_each(|r| *r = r.start + added..r.end + added);
+        path.bridged.iter_mut().for_each(|r| *r = r.start + added..r.end + added);
     }
     let rev: Vec<(i32, i32)> = path.pixels.iter().rev().copied().collect();
     if let Some(tail) = grow(&rev)? {

@@ -126,6 +126,9 @@ pub fn extend_folds(path: &mut OrderedPath, mask: &Mat, k: usize, max_len: usize
         for r in path.folds.iter_mut() {
             *r = r.start + m - removed..r.end + m - removed;
         }
+        for r in path.bridged.iter_mut().filter(|r| r.start >= a1) {
+            *r = r.start + m - removed..r.end + m - removed;
+        }
         path.folds.insert(0, a0 + 1..a0 + 1 + m);
     }
     Ok(folds)
@@ -142,7 +145,7 @@ mod tests {
 
     fn walked(m: &Mat, from: (f64, f64)) -> OrderedPath {
         let (skel, _) = skeletonize(m).unwrap();
-        order_skeleton(&skel, m.cols(), m.rows(), NeedleEnd::NearPixel(from.0, from.1), &OrderingConfig::default(), None).unwrap()
+        order_skeleton(&skel, m.cols(), m.rows(), NeedleEnd::NearPixel(from.0, from.1), &OrderingConfig::default(), None, None).unwrap()
     }
 
     fn nearest(path: &OrderedPath, p: (f64, f64)) -> f64 {

@@ -18,6 +18,7 @@ mod folds;
 mod manual;
 mod path;
 mod skeleton;
+mod strands;
 #[cfg(test)]
 pub(crate) mod test_masks;
 mod walk;
@@ -27,6 +28,7 @@ pub use folds::{extend_folds, Fold, FOLD_MIN_TURN_DEG};
 pub use manual::{order_from_waypoints, read_waypoints};
 pub use path::{NeedleEnd, OrderedPath, OrderingConfig};
 pub use skeleton::skeletonize;
+pub use strands::StrandInk;
 pub use walk::order_skeleton;
 
 #[cfg(test)]
@@ -65,22 +67,25 @@ mod tests {
         };
         let seg = ThresholdSegmenter::new(cfg.segmentation.clone()).segment(&pair.left).unwrap();
         let (skel, _) = skeletonize(&seg.mask).unwrap();
+        let ink = StrandInk::of(&seg.weight, &skel).unwrap();
         let mut g = Graph::build(&skel);
         g.simplify(&cfg.ordering);
+        g.count_strands(&ink);
         for (i, n) in g.nodes.iter().enumerate() {
             if g.degree(i) > 0 {
                 println!("node {i}: junction {} degree {} at {:?}", n.junction, g.degree(i), g.centroid(i));
             }
         }
         for (i, e) in g.edges.iter().enumerate().filter(|(_, e)| e.alive) {
-            println!("edge {i}: {} -> {} len {} tip {} from {:?} to {:?}", e.a, e.b, e.pixels.len(), e.tip, e.pixels.first(), e.pixels.last());
+            let mean_ink = e.pixels.iter().map(|p| ink.at(p.0, p.1)).sum::<f64>() / e.pixels.len() as f64;
+            println!("edge {i}: {} -> {} len {} tip {} strands {} ink {mean_ink:.0} from {:?} to {:?}", e.a, e.b, e.pixels.len(), e.tip, e.strands, e.pixels.first(), e.pixels.last());
         }
-        let mut path = order_skeleton(&skel, seg.mask.cols(), seg.mask.rows(), NeedleEnd::Auto, &cfg.ordering, None).unwrap();
+        let mut path = order_skeleton(&skel, seg.mask.cols(), seg.mask.rows(), NeedleEnd::Auto, &cfg.ordering, None, Some(&ink)).unwrap();
         let half_width = 0.5 * seg.count().unwrap() as f64 / skel.len().max(1) as f64;
         extend_ends(&mut path, &seg.mask, cfg.ordering.end_extension, cfg.ordering.direction_length, half_width).unwrap();
         let folds = extend_folds(&mut path, &seg.mask, cfg.ordering.direction_length, cfg.ordering.fold_extension, half_width).unwrap();
         println!("half width {half_width:.2}; folds {folds:?}");
-        println!("path {} px from {:?} to {:?}, gaps {:?}", path.pixels.len(), path.pixels.first(), path.pixels.last(), path.gaps);
+        println!("path {} px from {:?} to {:?}, gaps {:?}, unwalked {} px", path.pixels.len(), path.pixels.first(), path.pixels.last(), path.gaps, path.unwalked_px);
         // REEL_WINDOW=u0,u1,v0,v1: the skeleton and the path inside that pixel window
         if let Ok(w) = std::env::var("REEL_WINDOW") {
             let w: Vec<i32> = w.split(',').map(|x| x.parse().expect("REEL_WINDOW=u0,u1,v0,v1")).collect();

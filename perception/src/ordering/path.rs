@@ -38,11 +38,19 @@ pub struct OrderingConfig {
     /// Longest extension (pixels) of a sharp fold to its tip, where thinning cut the corner
     /// ([`super::extend_folds`]; 0 = off).
     pub fold_extension: usize,
+    /// Pieces of the skeleton no gap rule reaches (the thread left the view and came back, or
+    /// passed under a wide occluder) are joined to the walk, nearest first, when at least
+    /// 2 × `min_piece_length` long (false: left out, and the estimate says so).
+    pub join_left_pieces: bool,
+    /// Junctions where an odd number of strands arrive, within this much skeleton (pixels) of
+    /// each other, are where merged strands part (a shallow crossing, overlapping strands):
+    /// the walk runs along the branches between them twice (0 = never).
+    pub band_pair_length: f64,
 }
 
 impl Default for OrderingConfig {
     fn default() -> Self {
-        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, min_piece_length: 15, min_gap_cosine: 0.0, max_occluded_gap: 160.0, min_occluded_gap_cosine: 0.5, hairpin_arm_cosine: -0.25, end_extension: 20, fold_extension: 20 }
+        Self { spur_length: 10, crossing_merge_length: 10, direction_length: 10, max_gap: 40.0, depth_weight: 0.1, min_piece_length: 15, min_gap_cosine: 0.0, max_occluded_gap: 160.0, min_occluded_gap_cosine: 0.5, hairpin_arm_cosine: -0.25, end_extension: 20, fold_extension: 20, join_left_pieces: true, band_pair_length: 40.0 }
     }
 }
 
@@ -58,6 +66,13 @@ pub struct OrderedPath {
     /// Index ranges routed through the tip of a fold where two strands touch
     /// ([`super::extend_folds`]): straight lines on the modelled centre line.
     pub folds: Vec<std::ops::Range<usize>>,
+    /// Index ranges of the straight lines drawn across the joins of pieces no gap rule
+    /// reached (the thread left the view and came back, or passed under a wide occluder):
+    /// nobody saw the thread there, so they carry no depth; they keep the curve on the line
+    /// between the pieces, where a fit with nothing to follow could swing anywhere.
+    pub bridged: Vec<std::ops::Range<usize>>,
+    /// Skeleton pixels (counted once per strand) the walk did not run along: thread left out.
+    pub unwalked_px: usize,
 }
 
 /// Where the needle is, for choosing the start of the walk.

@@ -14,6 +14,7 @@ use opencv::core::{self, Mat, Rect};
 use opencv::prelude::*;
 
 use super::path::OrderingConfig;
+use super::strands::{StrandInk, STRAND_INK_RATIO};
 use crate::error::{CvContext, PerceptionError};
 
 /// A node of the skeleton graph: an end point, or a cluster of adjacent junction pixels.
@@ -34,6 +35,9 @@ pub(super) struct Edge {
     /// A short branch to the tip of a hairpin (see [`Graph::simplify`]): walked out to the
     /// tip, then the walk resumes at its junction.
     pub(super) tip: bool,
+    /// How many strands of thread the branch carries (2 where two strands touch and the mask
+    /// merged them; [`Graph::count_strands`]): how often the walk runs along it.
+    pub(super) strands: u8,
 }
 
 /// The skeleton graph; a removed branch stays in `edges` with `alive` false.
@@ -208,13 +212,13 @@ impl Graph {
                         if !seen_pairs.insert((p.min(q), p.max(q))) {
                             continue;
                         }
-                        edges.push(Edge { a: nid, b: other, pixels: vec![p, q], alive: true, tip: false });
+                        edges.push(Edge { a: nid, b: other, pixels: vec![p, q], alive: true, tip: false, strands: 1 });
                         continue;
                     }
                     let path = trace(p, q, &mut visited, &node_of);
                     let last = *path.last().unwrap_or(&p);
                     let b = node_of.get(&last).copied().unwrap_or(nid);
-                    edges.push(Edge { a: nid, b, pixels: path, alive: true, tip: false });
+                    edges.push(Edge { a: nid, b, pixels: path, alive: true, tip: false, strands: 1 });
                 }
             }
         }
@@ -226,7 +230,7 @@ impl Graph {
                 node_of.insert(p, id);
                 let q = adj[&p][0];
                 let path = trace(p, q, &mut visited, &node_of);
-                edges.push(Edge { a: id, b: id, pixels: path, alive: true, tip: false });
+                edges.push(Edge { a: id, b: id, pixels: path, alive: true, tip: false, strands: 1 });
             }
         }
         for (i, e) in edges.iter().enumerate() {
@@ -242,6 +246,148 @@ impl Graph {
 
     pub(super) fn degree(&self, n: usize) -> usize {
         self.nodes[n].edges.iter().filter(|&&e| self.edges[e].alive).count()
+    }
+
+    /// How many strands of thread arrive at node `n`: its branches counted by their strands
+    /// (a hairpin's stem twice: out to the fold and back). Odd at the thread's ends.
+    pub(super) fn strand_degree(&self, n: usize) -> usize {
+        self.nodes[n].edges.iter().filter(|&&e| self.edges[e].alive).map(|&e| if self.edges[e].tip { 2 } else { self.edges[e].strands as usize }).sum()
+    }
+
+    /// Mark the branches that carry two strands: where strands merge and part again there is a
+    /// junction of three or more branches, and a merged band holds the ink of the two strands
+    /// that leave it there. So a branch with such a junction at an end carries two strands when
+    /// its ink per pixel, away from its ends (where branches share ink), is at least
+    /// [`STRAND_INK_RATIO`] × the mean ink of the other branches there, next to the junction
+    /// (a thread's ink changes along it with its depth and lighting: compared locally).
+    pub(super) fn count_strands(&mut self, ink: &StrandInk) {
+        const END_PX: usize = 4;
+        const MIN_INTERIOR_PX: usize = 4;
+        const NEAR_PX: usize = 20;
+        let mean = |px: &[(i32, i32)]| -> Option<f64> { (!px.is_empty()).then(|| px.iter().map(|p| ink.at(p.0, p.1)).sum::<f64>() / px.len() as f64) };
+        let mut two = Vec::new();
+        for e in 0..self.edges.len() {
+            let ed = &self.edges[e];
+            let n = ed.pixels.len();
+            if !ed.alive || ed.tip || ed.a == ed.b || n < 2 * END_PX + MIN_INTERIOR_PX {
+                continue;
+            }
+            let Some(own) = mean(&ed.pixels[END_PX..n - END_PX]) else { continue };
+            // the other branches at this branch's junctions of three or more, next to them
+            let mut near = Vec::new();
+            for j in [ed.a, ed.b] {
+                if self.degree(j) < 3 {
+                    continue;
+                }
+                // the strands that leave the band here: branches long enough to have an interior
+                let parting: Vec<f64> = self.nodes[j]
+                    .edges
+                    .iter()
+                    .filter(|&&f| f != e && self.edges[f].alive && !self.edges[f].tip && self.edges[f].pixels.len() >= END_PX + MIN_INTERIOR_PX)
+                    .filter_map(|&f| {
+                        let px = oriented(self, f, j);
+                        mean(&px[END_PX..px.len().min(END_PX + NEAR_PX)])
+                    })
+                    .collect();
+                if parting.len() >= 2 {
+                    near.extend(parting);
+                }
+            }
+            if near.is_empty() {
+                continue;
+            }
+            let reference = near.iter().sum::<f64>() / near.len() as f64;
+            if reference > 0.0 && own >= STRAND_INK_RATIO * reference {
+                two.push(e);
+            }
+        }
+        for e in two {
+            self.edges[e].strands = 2;
+        }
+    }
+
+    /// Two branches between the same two junctions that never get more than `max_px` apart
+    /// are one strand around a hole in the mask, not a loop: the longer is dropped.
+    pub(super) fn drop_bubbles(&mut self, max_px: f64) {
+        let max2 = (max_px * max_px) as i32;
+        for e in 0..self.edges.len() {
+            for f in e + 1..self.edges.len() {
+                let (a, b) = (&self.edges[e], &self.edges[f]);
+                if !a.alive || !b.alive || a.tip || b.tip || a.a == a.b || !((a.a == b.a && a.b == b.b) || (a.a == b.b && a.b == b.a)) {
+                    continue;
+                }
+                let apart = |p: &[(i32, i32)], q: &[(i32, i32)]| p.iter().map(|x| q.iter().map(|y| (x.0 - y.0).pow(2) + (x.1 - y.1).pow(2)).min().unwrap_or(0)).max().unwrap_or(0);
+                if apart(&a.pixels, &b.pixels).max(apart(&b.pixels, &a.pixels)) <= max2 {
+                    let longer = if a.pixels.len() >= b.pixels.len() { e } else { f };
+                    self.edges[longer].alive = false;
+                }
+            }
+        }
+    }
+
+    /// Where a walk cannot cover every strand — more than two nodes where an odd number of
+    /// strands arrive — the junctions among them are where merged strands part without the
+    /// ink showing it (a shallow crossing spreads over two junctions and a band whose strands
+    /// overlap): pair them, nearest first, over the branches between them (at most
+    /// `max_px` of skeleton), and let one more strand run along each branch of the pair's
+    /// path. The thread's ends (end points of the skeleton) stay odd.
+    pub(super) fn pair_odd_junctions(&mut self, max_px: f64) {
+        let odd: Vec<usize> = (0..self.nodes.len()).filter(|&n| self.degree(n) >= 3 && self.strand_degree(n) % 2 == 1).collect();
+        if odd.len() < 2 {
+            return;
+        }
+        // shortest paths (pixels of skeleton) from each odd junction over alive branches
+        let dijkstra = |from: usize, g: &Graph| -> (Vec<f64>, Vec<Option<usize>>) {
+            let n = g.nodes.len();
+            let mut dist = vec![f64::INFINITY; n];
+            let mut via: Vec<Option<usize>> = vec![None; n];
+            let mut done = vec![false; n];
+            dist[from] = 0.0;
+            loop {
+                let Some(u) = (0..n).filter(|&i| !done[i] && dist[i] <= max_px).min_by(|&a, &b| dist[a].total_cmp(&dist[b])) else { break };
+                done[u] = true;
+                for &e in &g.nodes[u].edges {
+                    let ed = &g.edges[e];
+                    if !ed.alive || ed.tip || ed.a == ed.b {
+                        continue;
+                    }
+                    let v = if ed.a == u { ed.b } else { ed.a };
+                    let d = dist[u] + ed.pixels.len() as f64;
+                    if d < dist[v] {
+                        dist[v] = d;
+                        via[v] = Some(e);
+                    }
+                }
+            }
+            (dist, via)
+        };
+        let mut pairs: Vec<(f64, usize, usize, Vec<usize>)> = Vec::new();
+        for (i, &a) in odd.iter().enumerate() {
+            let (dist, via) = dijkstra(a, self);
+            for &b in &odd[i + 1..] {
+                if dist[b] <= max_px {
+                    let mut path = Vec::new();
+                    let mut c = b;
+                    while let Some(e) = via[c] {
+                        path.push(e);
+                        c = if self.edges[e].a == c { self.edges[e].b } else { self.edges[e].a };
+                    }
+                    pairs.push((dist[b], a, b, path));
+                }
+            }
+        }
+        pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut paired = vec![false; self.nodes.len()];
+        for (_, a, b, path) in pairs {
+            if paired[a] || paired[b] {
+                continue;
+            }
+            paired[a] = true;
+            paired[b] = true;
+            for e in path {
+                self.edges[e].strands = self.edges[e].strands.saturating_add(1);
+            }
+        }
     }
 
     pub(super) fn centroid(&self, n: usize) -> (f64, f64) {
@@ -271,6 +417,28 @@ impl Graph {
         long && cos(d1, d2) >= cfg.hairpin_arm_cosine && cos(ds, d1) <= -0.5 && cos(ds, d2) <= -0.5
     }
 
+    /// Prune short spurs at junctions (repeated: pruning can expose new spurs), except the
+    /// stems of hairpins.
+    fn prune_spurs(&mut self, cfg: &OrderingConfig) {
+        for _ in 0..3 {
+            let mut changed = false;
+            for e in 0..self.edges.len() {
+                if !self.edges[e].alive || self.edges[e].tip || self.edges[e].pixels.len() >= cfg.spur_length {
+                    continue;
+                }
+                let (a, b) = (self.edges[e].a, self.edges[e].b);
+                let (da, db) = (self.degree(a), self.degree(b));
+                if (da == 1 && db >= 3) || (db == 1 && da >= 3) {
+                    self.edges[e].alive = false;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+    }
+
     pub(super) fn simplify(&mut self, cfg: &OrderingConfig) {
         // 1. mark the stems of hairpins (also when longer than a spur: where the strands
         // merge over a longer stretch, a walk into the stem must come back out), up to twice
@@ -294,23 +462,7 @@ impl Graph {
         }
         // 2. prune short spurs at junctions (repeat: pruning can expose new spurs), except the
         // stems of hairpins
-        for _ in 0..3 {
-            let mut changed = false;
-            for e in 0..self.edges.len() {
-                if !self.edges[e].alive || self.edges[e].tip || self.edges[e].pixels.len() >= cfg.spur_length {
-                    continue;
-                }
-                let (a, b) = (self.edges[e].a, self.edges[e].b);
-                let (da, db) = (self.degree(a), self.degree(b));
-                if (da == 1 && db >= 3) || (db == 1 && da >= 3) {
-                    self.edges[e].alive = false;
-                    changed = true;
-                }
-            }
-            if !changed {
-                break;
-            }
-        }
+        self.prune_spurs(cfg);
         // 3. merge junctions joined by a short branch into one crossing node
         for e in 0..self.edges.len() {
             let ed = &self.edges[e];
@@ -336,6 +488,8 @@ impl Graph {
                 self.nodes[a].edges.push(m);
             }
         }
+        // 4. merging can leave a short spur at a junction that had only two branches before
+        self.prune_spurs(cfg);
     }
 }
 
@@ -358,6 +512,24 @@ pub(super) fn direction_out(px: &[(i32, i32)], k: usize) -> (f64, f64) {
         return (0.0, 0.0);
     }
     unit(((px[k].0 - px[0].0) as f64, (px[k].1 - px[0].1) as f64))
+}
+
+/// The connected piece (over alive branches) each node belongs to, as a representative node.
+pub(super) fn pieces(g: &Graph) -> Vec<usize> {
+    let n = g.nodes.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], x: usize) -> usize {
+        let mut r = x;
+        while p[r] != r {
+            r = p[r];
+        }
+        r
+    }
+    for e in g.edges.iter().filter(|e| e.alive) {
+        let (a, b) = (find(&mut parent, e.a), find(&mut parent, e.b));
+        parent[a] = b;
+    }
+    (0..n).map(|i| find(&mut parent, i)).collect()
 }
 
 /// The skeleton length (alive branch pixels) of the connected piece each node belongs to.

@@ -1,23 +1,35 @@
 //! The walk over the skeleton graph from the needle end (docs/method.md §1, step 3: the
 //! paper orders keypoints by hand; here they are ordered automatically).
 //!
+//! The thread is one curve through all of its visible pixels, so the walk covers every branch
+//! of the skeleton as often as strands run along it: once, or twice where two strands touch and
+//! the mask merged them into one band (`strands.rs`: a hairpin folded tighter than the thread
+//! is wide, a loop lying against the thread, a shallow crossing). The thread's ends are then
+//! the nodes where an odd number of strands arrive (a merged hairpin's fold is not an end).
 //! At every crossing the walk continues on the branch with the best direction continuity
 //! (largest cosine between the incoming and the outgoing tangent), with the depth of the
 //! branches (when known) as a tie-breaker, so that a loop is run through and a crossing is
-//! passed straight. Gaps (occlusions, broken masks) are bridged to the nearest unused end point
-//! in the walking direction; longer gaps only where the thread runs on across them on both
-//! sides (an occluder). The thread is one curve through all of its visible pixels, so two
-//! repairs follow the greedy walk: a loop that touches the thread instead of crossing it (its
-//! two strands merged into one band between two junctions) is spliced in (band, loop, band
-//! again), and when branches are left unused the walks taking another branch at one crossing
-//! are tried and the one covering clearly more of the skeleton wins.
+//! passed straight — among the branches after which the rest of the piece can still be
+//! walked (Fleury's rule; only when none is left is a branch that strands others taken).
+//! Gaps (occlusions, broken masks) are bridged to the nearest unused end point in the walking
+//! direction; longer gaps only where the thread runs on across them on both sides (an
+//! occluder); and pieces still left (the thread left the view and came back, or passed under an
+//! occluder wider than that) are joined last, nearest first: what nobody saw in between is
+//! bridged, and the reliability says so. Two repairs follow: a loop that touches the thread
+//! instead of crossing it whose band was not seen as two strands is spliced in (band, loop,
+//! band again), and when branches are left unused the walks taking another branch at one
+//! crossing are tried and the one covering clearly more of the skeleton wins.
 
+use super::ends::line_pixels;
 use super::path::{NeedleEnd, OrderedPath, OrderingConfig};
-use super::skeleton::{direction_out, oriented, piece_lengths, unit, Graph};
+use super::skeleton::{direction_out, oriented, piece_lengths, pieces, unit, Graph};
+use super::strands::StrandInk;
 use crate::error::PerceptionError;
 
 /// The automatic ordering of a mask's skeleton. `depth_at` optionally gives a disparity at
-/// a pixel (used as a tie-breaker at crossings).
+/// a pixel (used as a tie-breaker at crossings); `ink` the thread's ink along the skeleton
+/// ([`StrandInk::of`]), which says where two strands run merged (without it every branch
+/// carries one).
 pub fn order_skeleton(
     skel: &[(i32, i32)],
     width: i32,
@@ -25,13 +37,21 @@ pub fn order_skeleton(
     needle: NeedleEnd,
     cfg: &OrderingConfig,
     depth_at: Option<&dyn Fn(i32, i32) -> Option<f64>>,
+    ink: Option<&StrandInk>,
 ) -> Result<OrderedPath, PerceptionError> {
     if skel.len() < 2 {
         return Err(PerceptionError::NoThread { reason: "the thread mask has no skeleton".into() });
     }
     let mut g = Graph::build(skel);
     g.simplify(cfg);
-    let ends: Vec<usize> = (0..g.nodes.len()).filter(|&n| g.degree(n) == 1).collect();
+    g.drop_bubbles(BUBBLE_PX);
+    if let Some(ink) = ink {
+        g.count_strands(ink);
+    }
+    g.pair_odd_junctions(cfg.band_pair_length);
+    // the thread's ends: where an odd number of strands arrive (not the tip of a hairpin's
+    // stem, nor the fold of a merged hairpin: a fold in the middle of the thread)
+    let ends: Vec<usize> = (0..g.nodes.len()).filter(|&n| g.degree(n) > 0 && g.strand_degree(n) % 2 == 1).collect();
     let start_candidates: Vec<usize> = if ends.is_empty() { (0..g.nodes.len()).filter(|&n| g.degree(n) > 0).collect() } else { ends.clone() };
     if start_candidates.is_empty() {
         return Err(PerceptionError::NoThread { reason: "the skeleton has no branches".into() });
@@ -74,7 +94,7 @@ pub fn order_skeleton(
         let bf = border((first.0 as f64, first.1 as f64));
         let bl = border((last.0 as f64, last.1 as f64));
         if (bl > bf || (bl == bf && last.0 < first.0))
-            && let Some(end_node) = (0..g.nodes.len()).find(|&n| g.nodes[n].pixels.contains(&last) && g.degree(n) == 1)
+            && let Some(end_node) = ends.iter().copied().find(|&n| g.nodes[n].pixels.contains(&last))
         {
             return walk(&g, end_node, cfg, depth_at);
         }
@@ -85,17 +105,16 @@ pub fn order_skeleton(
 /// Most alternative walks tried when the greedy walk leaves thread unused.
 const MAX_ALTERNATIVE_WALKS: usize = 24;
 
-/// The walk from `start`: greedy (the most direction-continuous branch at each crossing), and,
-/// when that leaves skeleton branches unused, the greedy walks that take another branch at one
-/// of its crossings are tried too; the walk covering the most skeleton wins if it covers
-/// clearly more (by the larger of 2 × `spur_length` and 5 % of the skeleton), else the greedy
-/// one stays. A thread is one curve through all of its visible pixels, so a walk that strands
-/// a long branch took a wrong turn: where a strand meets a loop or a small hole in the mask at
-/// a shallow angle, direction continuity alone cannot tell.
+/// The walk from `start`: greedy (the most direction-continuous branch at each crossing that
+/// leaves the rest walkable), and, when that leaves skeleton branches unused, the greedy walks
+/// that take another branch at one of its crossings are tried too; the walk covering the most
+/// skeleton wins if it covers clearly more (by the larger of 2 × `spur_length` and 5 % of the
+/// skeleton), else the greedy one stays.
 fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(i32, i32) -> Option<f64>>) -> Result<OrderedPath, PerceptionError> {
-    let total: usize = g.edges.iter().filter(|e| e.alive).map(|e| e.pixels.len()).sum();
+    let total: usize = g.edges.iter().enumerate().filter(|(_, e)| e.alive).map(|(i, e)| e.pixels.len() * strands_of(g, i)).sum();
     let (mut best, decisions) = walk_greedy(g, start, cfg, depth_at, None)?;
     if best.covered >= total {
+        best.path.unwalked_px = 0;
         return Ok(best.path);
     }
     let margin = (2 * cfg.spur_length).max(total / 20);
@@ -115,10 +134,17 @@ fn walk(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(
             }
         }
     }
+    best.path.unwalked_px = total.saturating_sub(best.covered);
     Ok(best.path)
 }
 
-/// A finished walk and how much of the skeleton (alive branch pixels) it used.
+/// How often the walk runs along branch `e`: its strands (a hairpin's stem once: out and back
+/// is one traversal).
+fn strands_of(g: &Graph, e: usize) -> usize {
+    if g.edges[e].tip { 1 } else { g.edges[e].strands as usize }
+}
+
+/// A finished walk and how much of the skeleton (alive branch pixels, by strands) it used.
 struct Walk {
     path: OrderedPath,
     covered: usize,
@@ -129,11 +155,42 @@ struct Decision {
     others: Vec<usize>,
 }
 
+/// Strand traversals left (`left[e]` per branch) that can be reached from `node`.
+fn reachable_left(g: &Graph, node: usize, left: &[usize]) -> usize {
+    let mut seen = vec![false; g.nodes.len()];
+    let mut counted = vec![false; g.edges.len()];
+    let mut stack = vec![node];
+    seen[node] = true;
+    let mut sum = 0;
+    while let Some(n) = stack.pop() {
+        for &e in &g.nodes[n].edges {
+            if left[e] == 0 || !g.edges[e].alive {
+                continue;
+            }
+            if !counted[e] {
+                counted[e] = true;
+                sum += left[e];
+            }
+            let o = if g.edges[e].a == n { g.edges[e].b } else { g.edges[e].a };
+            if !seen[o] {
+                seen[o] = true;
+                stack.push(o);
+            }
+        }
+    }
+    sum
+}
+
 /// The greedy walk; `force` = (k, e): at the k-th crossing with a choice, take branch e.
 fn walk_greedy(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(i32, i32) -> Option<f64>>, force: Option<(usize, usize)>) -> Result<(Walk, Vec<Decision>), PerceptionError> {
     let piece_len = piece_lengths(g);
+    let piece_of = pieces(g);
+    let mut entered = vec![false; g.nodes.len()];
+    entered[piece_of[start]] = true;
     let mut decisions: Vec<Decision> = Vec::new();
-    let mut used = vec![false; g.edges.len()];
+    // strand traversals left per branch
+    let mut left: Vec<usize> = (0..g.edges.len()).map(|e| if g.edges[e].alive { strands_of(g, e) } else { 0 }).collect();
+    let mut covered = 0usize;
     let mut out = OrderedPath::default();
     let mut crossings: Vec<usize> = Vec::new();
     let mut node = start;
@@ -146,13 +203,28 @@ fn walk_greedy(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&
         if v.is_empty() { None } else { Some(v.iter().sum::<f64>() / v.len() as f64) }
     };
     loop {
-        let cands: Vec<usize> = g.nodes[node].edges.iter().copied().filter(|&e| g.edges[e].alive && !used[e]).collect();
+        let cands: Vec<usize> = g.nodes[node].edges.iter().copied().filter(|&e| g.edges[e].alive && left[e] > 0).collect();
         let cands: Vec<usize> = { let mut c = cands; c.sort(); c.dedup(); c };
-        let next = if cands.is_empty() {
+        // Fleury's rule: the branches after which everything left of this piece can still be
+        // walked (a tip's stem returns here; a branch run the last time leads on from its far end)
+        let here_left = reachable_left(g, node, &left);
+        let safe: Vec<usize> = cands
+            .iter()
+            .copied()
+            .filter(|&e| {
+                let ed = &g.edges[e];
+                let mut l2 = left.clone();
+                l2[e] -= 1;
+                let far = if ed.tip { node } else if ed.a == node { ed.b } else { ed.a };
+                reachable_left(g, far, &l2) == here_left - 1
+            })
+            .collect();
+        let pool: &[usize] = if safe.is_empty() { &cands } else { &safe };
+        let next = if pool.is_empty() {
             None
         } else if let Some(din) = incoming {
             let din_disp = disparity_near(&out.pixels.iter().rev().copied().collect::<Vec<_>>());
-            let greedy = cands
+            let greedy = pool
                 .iter()
                 .map(|&e| {
                     let px = oriented(g, e, node);
@@ -176,10 +248,11 @@ fn walk_greedy(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&
                 greedy
             }
         } else {
-            cands.first().copied()
+            pool.first().copied()
         };
         if let Some(e) = next {
-            used[e] = true;
+            left[e] -= 1;
+            covered += g.edges[e].pixels.len();
             if g.nodes[node].junction && !out.pixels.is_empty() {
                 crossings.push(out.pixels.len());
             }
@@ -196,7 +269,8 @@ fn walk_greedy(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&
             let (a, b) = (out.pixels[n - 1 - k], out.pixels[n - 1]);
             let heading = unit(((b.0 - a.0) as f64, (b.1 - a.1) as f64));
             last_px = out.pixels.last().copied();
-            if g.edges[e].tip && g.edges[e].a != g.edges[e].b {
+            let far_end = if g.edges[e].a == node { g.edges[e].b } else { g.edges[e].a };
+            if g.edges[e].tip && g.edges[e].a != g.edges[e].b && g.degree(far_end) == 1 {
                 // out to the fold and back: the walk resumes at the junction, heading away
                 // from the tip (the stem's pixels are not repeated: the spline bridges them)
                 incoming = Some((-heading.0, -heading.1));
@@ -204,31 +278,34 @@ fn walk_greedy(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&
                 continue;
             }
             incoming = Some(heading);
-            let ed = &g.edges[e];
-            node = if ed.a == node { ed.b } else { ed.a };
-            if ed.a == ed.b {
-                node = ed.a;
-            }
+            node = far_end;
             continue;
         }
-        // dead end: bridge a gap to the nearest unused end in the walking direction
+        // dead end: bridge a gap to the nearest unused end in the walking direction, or, when
+        // there is none, to the nearest end of a piece still left
         let here = match last_px {
             Some(p) => p,
             None => break,
         };
         let dir = incoming.unwrap_or((0.0, 0.0));
         let mut best: Option<(usize, f64)> = None;
+        let mut leftover: Option<(usize, f64)> = None;
         for n in 0..g.nodes.len() {
-            let free = g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive && !used[e]).count();
-            if free == 0 || n == node {
+            let free = g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive && left[e] > 0).count();
+            if free == 0 || n == node || piece_len[n] < cfg.min_piece_length {
                 continue;
             }
-            if g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).count() != 1 || piece_len[n] < cfg.min_piece_length {
+            // an end of a strand: one branch left there, or an odd number of strands
+            let left_here: usize = g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).map(|&e| left[e]).sum();
+            if left_here % 2 == 0 && g.degree(n) != 1 {
                 continue;
             }
             let c = g.centroid(n);
             let d = (c.0 - here.0 as f64, c.1 - here.1 as f64);
             let dist = (d.0 * d.0 + d.1 * d.1).sqrt();
+            if !entered[piece_of[n]] && leftover.is_none_or(|b| dist < b.1) {
+                leftover = Some((n, dist));
+            }
             if dist > cfg.max_gap.max(cfg.max_occluded_gap) {
                 continue;
             }
@@ -239,7 +316,7 @@ fn walk_greedy(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&
             }
             if dist > cfg.max_gap {
                 // under an occluder: the thread must run on across the gap on both sides
-                let Some(&e) = g.nodes[n].edges.iter().find(|&&e| g.edges[e].alive) else { continue };
+                let Some(&e) = g.nodes[n].edges.iter().find(|&&e| g.edges[e].alive && left[e] > 0) else { continue };
                 let onward = direction_out(&oriented(g, e, n), cfg.direction_length);
                 if cosv < cfg.min_occluded_gap_cosine || onward.0 * u.0 + onward.1 * u.1 < cfg.min_occluded_gap_cosine {
                     continue;
@@ -250,9 +327,23 @@ fn walk_greedy(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&
                 best = Some((n, cost));
             }
         }
-        match best {
+        // a piece not entered yet is thread too (the view or an occluder cut it off): joined
+        // last, when it is substantial (not a speck of noise); branches left in a piece
+        // already walked are not jumped to across nothing
+        let leftover = leftover.filter(|&(n, _)| cfg.join_left_pieces && piece_len[n] >= 2 * cfg.min_piece_length);
+        let joined = best.is_none() && leftover.is_some();
+        match best.or(leftover) {
             Some((n, _)) => {
                 out.gaps.push(out.pixels.len());
+                if joined {
+                    // nothing to follow across: a straight line to the piece (no depth there)
+                    let line = line_pixels(here, g.centroid(n));
+                    let line = &line[..line.len().saturating_sub(1)];
+                    let at = out.pixels.len();
+                    out.pixels.extend_from_slice(line);
+                    out.bridged.push(at..out.pixels.len());
+                }
+                entered[piece_of[n]] = true;
                 node = n;
                 last_px = None;
                 // keep the incoming direction across the gap
@@ -263,7 +354,8 @@ fn walk_greedy(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&
     if out.pixels.len() < 2 {
         return Err(PerceptionError::NoThread { reason: "the skeleton walk found no path".into() });
     }
-    splice_passed_loops(g, &mut used, &mut route, &mut out, &mut crossings);
+    let mut used: Vec<bool> = (0..g.edges.len()).map(|e| g.edges[e].alive && left[e] < strands_of(g, e)).collect();
+    covered += splice_passed_loops(g, &mut used, &mut route, &mut out, &mut crossings);
     // crossing distance along the path
     let n = out.pixels.len();
     out.crossing_distance = vec![f64::INFINITY; n];
@@ -275,7 +367,6 @@ fn walk_greedy(g: &Graph, start: usize, cfg: &OrderingConfig, depth_at: Option<&
             }
         }
     }
-    let covered = g.edges.iter().zip(&used).filter(|(e, u)| e.alive && **u).map(|(e, _)| e.pixels.len()).sum();
     Ok((Walk { path: out, covered }, decisions))
 }
 
@@ -304,7 +395,8 @@ const BUBBLE_PX: f64 = 6.0;
 /// by e, f back, e when e is the shorter. An unused branch from a visited junction back to
 /// itself is inserted where the walk passed that junction. Two branches that never get more
 /// than `BUBBLE_PX` apart are one strand around a hole in the mask: the walked one stays.
-fn splice_passed_loops(g: &Graph, used: &mut [bool], route: &mut [Traversal], out: &mut OrderedPath, crossings: &mut Vec<usize>) {
+fn splice_passed_loops(g: &Graph, used: &mut [bool], route: &mut [Traversal], out: &mut OrderedPath, crossings: &mut Vec<usize>) -> usize {
+    let mut added_px = 0;
     for (e, ed) in g.edges.iter().enumerate() {
         if used[e] || !ed.alive || ed.tip || !g.nodes[ed.a].junction || !g.nodes[ed.b].junction {
             continue;
@@ -322,12 +414,14 @@ fn splice_passed_loops(g: &Graph, used: &mut [bool], route: &mut [Traversal], ou
             let apart = ed.pixels.iter().map(|p| g.edges[f].pixels.iter().map(|q| (p.0 - q.0).pow(2) + (p.1 - q.1).pow(2)).min().unwrap_or(0)).max().unwrap_or(0);
             if (apart as f64).sqrt() <= BUBBLE_PX {
                 used[e] = true;
+                added_px += ed.pixels.len();
                 continue;
             }
             let (short, long) = if g.edges[f].pixels.len() <= ed.pixels.len() { (f, e) } else { (e, f) };
             (ti, true, vec![oriented(g, short, u), oriented(g, long, v), oriented(g, short, u)])
         };
         used[e] = true;
+        added_px += ed.pixels.len();
         let t = route[ti];
         let (at, old_len) = if replace { (t.start, t.end - t.start) } else { (t.end, 0) };
         let mut px: Vec<(i32, i32)> = Vec::new();
@@ -356,11 +450,18 @@ fn splice_passed_loops(g: &Graph, used: &mut [bool], route: &mut [Traversal], ou
         route[ti].end = if replace { at + new_len } else { route[ti].end };
         out.gaps.iter_mut().for_each(shift);
         crossings.iter_mut().for_each(shift);
+        for r in out.bridged.iter_mut() {
+            let (mut a, mut b) = (r.start, r.end);
+            shift(&mut a);
+            shift(&mut b);
+            *r = a..b;
+        }
         // the junctions passed inside the new stretch are crossings of the path too
         crossings.push(at);
         crossings.extend(joints);
         crossings.push(at + new_len);
     }
+    added_px
 }
 
 #[cfg(test)]
@@ -388,7 +489,7 @@ mod tests {
         let m = mask_of(&curve, 200, 220, 3);
         let (skel, _) = skeletonize(&m).unwrap();
         let start = curve[0];
-        let path = order_skeleton(&skel, 200, 220, NeedleEnd::NearPixel(start.0, start.1), &OrderingConfig::default(), None).unwrap();
+        let path = order_skeleton(&skel, 200, 220, NeedleEnd::NearPixel(start.0, start.1), &OrderingConfig::default(), None, None).unwrap();
         // every path pixel is near the curve, and the curve parameter of consecutive path
         // pixels increases monotonically (the crossing was passed straight, not turned at)
         let param = |p: (i32, i32)| -> (usize, f64) {
@@ -413,7 +514,7 @@ mod tests {
         assert!(path.crossing_distance.contains(&0.0), "crossing not recorded");
         // starting from the other end reverses the order
         let end = *curve.last().unwrap();
-        let rev = order_skeleton(&skel, 200, 220, NeedleEnd::NearPixel(end.0, end.1), &OrderingConfig::default(), None).unwrap();
+        let rev = order_skeleton(&skel, 200, 220, NeedleEnd::NearPixel(end.0, end.1), &OrderingConfig::default(), None, None).unwrap();
         let f = rev.pixels[0];
         assert!(((f.0 as f64 - end.0).powi(2) + (f.1 as f64 - end.1).powi(2)).sqrt() < 6.0);
     }
@@ -427,7 +528,7 @@ mod tests {
         let (skel, _) = skeletonize(&m).unwrap();
         let walk_with = |cosine: f64| {
             let cfg = OrderingConfig { hairpin_arm_cosine: cosine, ..Default::default() };
-            order_skeleton(&skel, 100, 80, NeedleEnd::NearPixel(42.0, 10.0), &cfg, None).unwrap()
+            order_skeleton(&skel, 100, 80, NeedleEnd::NearPixel(42.0, 10.0), &cfg, None, None).unwrap()
         };
         let deepest = |p: &OrderedPath| p.pixels.iter().map(|q| q.1).max().unwrap();
         let path = walk_with(OrderingConfig::default().hairpin_arm_cosine);
@@ -459,7 +560,7 @@ mod tests {
         let mut m = Mat::default();
         core::bitwise_or_def(&m1, &m2, &mut m).unwrap();
         let (skel, _) = skeletonize(&m).unwrap();
-        let path = order_skeleton(&skel, 200, 100, NeedleEnd::Auto, &OrderingConfig::default(), None).unwrap();
+        let path = order_skeleton(&skel, 200, 100, NeedleEnd::Auto, &OrderingConfig::default(), None, None).unwrap();
         assert!(path.pixels[0].0 < 25, "{:?}", path.pixels[0]);
         assert!(path.pixels.last().unwrap().0 > 190);
         assert_eq!(path.gaps.len(), 1);
@@ -475,13 +576,24 @@ mod tests {
             let mut m = Mat::default();
             core::bitwise_or_def(&m1, &m2, &mut m).unwrap();
             let (skel, _) = skeletonize(&m).unwrap();
-            order_skeleton(&skel, 320, 200, NeedleEnd::NearPixel(10.0, 50.0), &OrderingConfig::default(), None).unwrap()
+            order_skeleton(&skel, 320, 200, NeedleEnd::NearPixel(10.0, 50.0), &OrderingConfig::default(), None, None).unwrap()
         };
         let joined = walk(&[(190.0, 52.0), (300.0, 55.0)]);
         assert_eq!(joined.gaps.len(), 1);
         assert!(joined.pixels.last().unwrap().0 > 290, "{:?}", joined.pixels.last());
+        // a far piece leaving at a right angle is not bridged as an occlusion; it is thread
+        // too, so it is joined last by a line nobody saw (no depth), or, with that off, left out
         let apart = walk(&[(190.0, 52.0), (190.0, 190.0)]);
-        assert!(apart.gaps.is_empty() && apart.pixels.iter().all(|p| p.0 < 100), "{:?}", apart.pixels.last());
+        assert_eq!(apart.bridged.len(), 1, "{:?}", apart.pixels.last());
+        let apart_left = {
+            let (a, b) = (mask_of(&[(10.0, 50.0), (90.0, 50.0)], 320, 200, 3), mask_of(&[(190.0, 52.0), (190.0, 190.0)], 320, 200, 3));
+            let mut m = Mat::default();
+            core::bitwise_or_def(&a, &b, &mut m).unwrap();
+            let (skel, _) = skeletonize(&m).unwrap();
+            order_skeleton(&skel, 320, 200, NeedleEnd::NearPixel(10.0, 50.0), &OrderingConfig { join_left_pieces: false, ..Default::default() }, None, None).unwrap()
+        };
+        assert!(apart_left.gaps.is_empty() && apart_left.pixels.iter().all(|p| p.0 < 100) && apart_left.unwalked_px > 100, "{:?}", apart_left.pixels.last());
+        assert!(joined.bridged.is_empty(), "an occlusion gap is not a line nobody saw");
         // the same in-line pieces with long gaps switched off
         let m = {
             let (a, b) = (mask_of(&[(10.0, 50.0), (90.0, 50.0)], 320, 200, 3), mask_of(&[(190.0, 52.0), (300.0, 55.0)], 320, 200, 3));
@@ -490,13 +602,13 @@ mod tests {
             m
         };
         let (skel, _) = skeletonize(&m).unwrap();
-        let cfg = OrderingConfig { max_occluded_gap: 0.0, ..Default::default() };
-        assert!(order_skeleton(&skel, 320, 200, NeedleEnd::NearPixel(10.0, 50.0), &cfg, None).unwrap().gaps.is_empty());
+        let cfg = OrderingConfig { max_occluded_gap: 0.0, join_left_pieces: false, ..Default::default() };
+        assert!(order_skeleton(&skel, 320, 200, NeedleEnd::NearPixel(10.0, 50.0), &cfg, None, None).unwrap().gaps.is_empty());
     }
 
     #[test]
     fn empty_skeleton_is_no_thread() {
-        let e = order_skeleton(&[], 10, 10, NeedleEnd::Auto, &OrderingConfig::default(), None).unwrap_err();
+        let e = order_skeleton(&[], 10, 10, NeedleEnd::Auto, &OrderingConfig::default(), None, None).unwrap_err();
         assert!(e.to_string().contains("no thread found"));
     }
 
@@ -511,7 +623,7 @@ mod tests {
         let mut m = Mat::default();
         core::bitwise_or_def(&a, &b, &mut m).unwrap();
         let (skel, _) = skeletonize(&m).unwrap();
-        let path = order_skeleton(&skel, 240, 220, NeedleEnd::NearPixel(100.0, 10.0), &OrderingConfig::default(), None).unwrap();
+        let path = order_skeleton(&skel, 240, 220, NeedleEnd::NearPixel(100.0, 10.0), &OrderingConfig::default(), None, None).unwrap();
         let near = |p: (i32, i32), q: (f64, f64)| ((p.0 as f64 - q.0).powi(2) + (p.1 as f64 - q.1).powi(2)).sqrt() <= 2.5;
         assert!(path.pixels.iter().any(|&p| near(p, (160.0, 100.0))), "the loop's far side is in the path");
         assert!(near(path.pixels[0], (100.0, 11.0)) && near(*path.pixels.last().unwrap(), (100.0, 199.0)), "end to end: {:?} … {:?}", path.pixels[0], path.pixels.last());
@@ -527,7 +639,7 @@ mod tests {
         opencv::imgproc::line(&mut m, Point::new(10, 30), Point::new(190, 30), Scalar::all(255.0), 7, opencv::imgproc::LINE_8, 0).unwrap();
         opencv::imgproc::circle(&mut m, Point::new(100, 30), 1, Scalar::all(0.0), -1, opencv::imgproc::LINE_8, 0).unwrap();
         let (skel, _) = skeletonize(&m).unwrap();
-        let path = order_skeleton(&skel, 200, 60, NeedleEnd::NearPixel(10.0, 30.0), &OrderingConfig::default(), None).unwrap();
+        let path = order_skeleton(&skel, 200, 60, NeedleEnd::NearPixel(10.0, 30.0), &OrderingConfig::default(), None, None).unwrap();
         assert!(path.pixels.len() <= 200, "{} px for a 180-px strand", path.pixels.len());
         let xs: Vec<i32> = path.pixels.iter().map(|p| p.0).collect();
         assert!(xs.windows(2).all(|w| w[1] >= w[0]), "no going back");
@@ -549,7 +661,7 @@ mod tests {
             m = u;
         }
         let (skel, _) = skeletonize(&m).unwrap();
-        let path = order_skeleton(&skel, 320, 340, NeedleEnd::NearPixel(20.0, 100.0), &OrderingConfig::default(), None).unwrap();
+        let path = order_skeleton(&skel, 320, 340, NeedleEnd::NearPixel(20.0, 100.0), &OrderingConfig::default(), None, None).unwrap();
         let last = *path.pixels.last().unwrap();
         assert!(last.1 > 300, "the path ends at the long branch's end, not at {last:?}");
     }

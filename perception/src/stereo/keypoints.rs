@@ -21,6 +21,9 @@ pub struct Keypoint2 {
     pub path_pos: f64,
     /// |sin| of the angle between the thread and the image rows.
     pub row_sine: f64,
+    /// On a straight line the ordering drew across a join nobody saw
+    /// ([`crate::ordering::OrderedPath::bridged`]): no thread there, no disparity.
+    pub bridged: bool,
 }
 
 /// Weighted centroids of the vertical thread runs of every column of an image.

@@ -117,6 +117,13 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
         if x < 0 || y < 0 || x >= w || y >= h {
             continue;
         }
+        // on a line drawn across a join nobody saw: a 2D keypoint on the line, no depth
+        if path.bridged.iter().any(|r| r.contains(&i)) {
+            last_key = None;
+            last_col = None;
+            items.push(Cand { kp: Keypoint2 { u: x as f64, v: y as f64, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: 0.0, bridged: true }, cands: Vec::new() });
+            continue;
+        }
         // routed through a fold's tip, where the two strands touch: a column run there can
         // be both strands' cross-section, and its centroid lies between them
         let in_fold = path.folds.iter().any(|f| f.contains(&i));
@@ -145,7 +152,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
                 if last_col != Some(x) {
                     last_col = Some(x);
                     let vc = column_v(l.column_centroid(x, y)?);
-                    items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine }, cands: Vec::new() });
+                    items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine, bridged: false }, cands: Vec::new() });
                 }
                 continue;
             }
@@ -169,7 +176,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
                 }
             }
             let sigma = cfg.centroid_sigma * std::f64::consts::SQRT_2 / sine.max(1e-3);
-            items.push(Cand { kp: Keypoint2 { u: run.centroid, v: y as f64, disparity: None, disparity_sigma: sigma, path_pos: pos[i], row_sine: sine }, cands });
+            items.push(Cand { kp: Keypoint2 { u: run.centroid, v: y as f64, disparity: None, disparity_sigma: sigma, path_pos: pos[i], row_sine: sine, bridged: false }, cands });
         } else {
             // shallow: column centroid for the 2D position, no depth from this row
             let key = (false, x, y);
@@ -179,7 +186,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
             last_key = Some(key);
             last_col = Some(x);
             let vc = column_v(l.column_centroid(x, y)?);
-            items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine }, cands: Vec::new() });
+            items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine, bridged: false }, cands: Vec::new() });
         }
     }
     // DP over the keypoints that have candidates: choose one candidate for each or skip it;
@@ -324,7 +331,7 @@ mod tests {
         for x in 10..=40 {
             *right.at_2d_mut::<u8>(20, x).unwrap() = 255;
         }
-        let kps: Vec<Keypoint2> = (15..=55).map(|u| Keypoint2 { u: u as f64, v: 20.0, disparity: (u <= 40).then_some(5.0), disparity_sigma: 0.1, path_pos: (u - 15) as f64, row_sine: 1.0 }).collect();
+        let kps: Vec<Keypoint2> = (15..=55).map(|u| Keypoint2 { u: u as f64, v: 20.0, disparity: (u <= 40).then_some(5.0), disparity_sigma: 0.1, path_pos: (u - 15) as f64, row_sine: 1.0, bridged: false }).collect();
         let kept = trim_ends_to_right_view(kps.clone(), &right, 10.0).unwrap();
         assert_eq!(kept.first().unwrap().u, 15.0);
         assert_eq!(kept.last().unwrap().u, 46.0, "x = 46 − 5 = 41 is next to the right strand");
@@ -373,7 +380,7 @@ mod tests {
             kps.iter().filter(|k| (k.u - curve[1].0).hypot(k.v - curve[1].1) < 15.0).map(|k| polyline_distance((k.u, k.v), &curve)).fold(0.0, f64::max)
         };
         let (skel, _) = skeletonize(&m).unwrap();
-        let mut path = order_skeleton(&skel, m.cols(), m.rows(), NeedleEnd::NearPixel(curve[0].0, curve[0].1), &OrderingConfig::default(), None).unwrap();
+        let mut path = order_skeleton(&skel, m.cols(), m.rows(), NeedleEnd::NearPixel(curve[0].0, curve[0].1), &OrderingConfig::default(), None, None).unwrap();
         let cut = worst(&path);
         extend_folds(&mut path, &m, 10, 20, 2.0).unwrap();
         let routed = worst(&path);

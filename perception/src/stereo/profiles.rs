@@ -107,7 +107,7 @@ pub(super) fn fit_profile_disparities(kps: &mut [Keypoint2], prof: &ColumnProfil
     let start = d.clone();
     // profile keypoints: shallow (no row match), and their height v a centroid of the left
     // column's thread run (not a stray column centroid off the strand)
-    let profile: Vec<bool> = kps.iter().map(|k| k.disparity.is_none() && !k.disparity_sigma.is_finite() && left.near(k.u.round() as i32, k.v, 1.5).is_some()).collect();
+    let profile: Vec<bool> = kps.iter().map(|k| !k.bridged && k.disparity.is_none() && !k.disparity_sigma.is_finite() && left.near(k.u.round() as i32, k.v, 1.5).is_some()).collect();
     let sv = cfg.centroid_sigma * std::f64::consts::SQRT_2;
     let huber = HUBER_SIGMAS * sv;
     let s2 = cfg.disparity_step_sigma * cfg.disparity_step_sigma;
@@ -211,7 +211,7 @@ mod tests {
                 pos += (1.0 + (height(u) - height(u - 1.0)).powi(2)).sqrt();
             }
             let end = u == 20.0 || u == 180.0;
-            kps.push(Keypoint2 { u, v: height(u), disparity: end.then(|| truth(u)), disparity_sigma: if end { 0.1 } else { f64::INFINITY }, path_pos: pos, row_sine: 0.2 });
+            kps.push(Keypoint2 { u, v: height(u), disparity: end.then(|| truth(u)), disparity_sigma: if end { 0.1 } else { f64::INFINITY }, path_pos: pos, row_sine: 0.2, bridged: false });
         }
         // right column x holds the left point u with u − d(u) = x
         let cols = (0..640).map(|x| { let u = (x as f64 + 10.0) / 0.99; if (20.0..=180.0).contains(&u) { vec![height(u)] } else { Vec::new() } }).collect();

@@ -8,7 +8,13 @@
 //! [--config FILE] [--json OUT] [--pictures DIR]` reconstructs the thread from the simulated dVRK's renders at
 //! each noise level and prints the curve error against the simulator's visible ground truth (`reel_skills::eval::sim_eval`).
 //!
-//! `--pictures DIR` writes a picture of every attempt (`perception::overlay`).
+//! `reel eval reconstruct-stress --n N --seed S [--config FILE] [--json OUT] [--pictures DIR]`
+//! draws N synthetic stress pairs (seeds S, S+1, …; `reel_skills::eval::stress`), reconstructs
+//! them on one core and prints the failures (no curve, or one covering < 90 % of the visible
+//! thread) and the errors by feature.
+//!
+//! `--pictures DIR` writes a picture of every attempt (`perception::overlay`); for the stress
+//! suite, of the failed pairs and of the 20 with the largest max error.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -67,6 +73,108 @@ pub enum EvalCommand {
         #[arg(long)]
         quiet: bool,
     },
+    /// Thread reconstruction on synthetic stress pairs (folds, borders, thin and faint threads, crossings, occluders, misaligned views), by feature.
+    ReconstructStress {
+        /// Number of pairs.
+        #[arg(long, default_value_t = 1000)]
+        n: usize,
+        /// Seed of the first pair (pair k has seed S + k; a record's seed draws it again with --n 1).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// A YAML or JSON reconstruction configuration (defaults otherwise).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Write one JSON record per pair plus the summary to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write pictures of the failed pairs and of the 20 with the largest max error to this directory, as stress_SEED.png.
+        #[arg(long, value_name = "DIR")]
+        pictures: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn print_stress(r: &reel_skills::eval::stress::StressReport) {
+    use reel_skills::eval::stress::MIN_COVERAGE;
+    let s = &r.summary;
+    println!("stress pairs {}..{} (mm; errors over the pairs that did not fail)", r.seed, r.seed + r.n as u64 - 1);
+    println!("{:<18} {:>6} {:>7} {:>10} {:>9} {:>11} {:>10} {:>9} {:>8}", "feature", "pairs", "failed", "mean err", "max err", "depth mean", "depth max", "min cover", "unseen r");
+    for g in std::iter::once(&s.overall).chain(&s.by_feature) {
+        println!(
+            "{:<18} {:>6} {:>7} {} {} {} {} {} {:>8}",
+            g.feature,
+            g.pairs,
+            g.failures,
+            f(g.mean_curve_error_mm, 10, 3),
+            f(g.max_curve_error_mm, 9, 2),
+            f(g.mean_depth_error_mm, 11, 3),
+            f(g.max_depth_error_mm, 10, 2),
+            f(g.min_coverage, 9, 3),
+            g.unseen_reliable_pairs
+        );
+    }
+    let failed: Vec<&reel_skills::eval::stress::StressResult> = r.pairs.iter().filter(|p| !p.ok).collect();
+    for p in failed.iter().take(30) {
+        println!("  failed: seed {} [{}]: {}", p.seed, p.features.join(" "), p.failure.as_deref().unwrap_or("?"));
+    }
+    if failed.len() > 30 {
+        println!("  … and {} more (the JSON has them all)", failed.len() - 30);
+    }
+    let t = &s.stage_means;
+    println!(
+        "stage times (ms, mean): rectify {:.2}, segmentation {:.2}, ordering {:.2}, matching {:.2}, regions {:.2}, fit {:.2}, sampling {:.2}",
+        t.rectify_ms, t.segmentation_ms, t.ordering_ms, t.matching_ms, t.regions_ms, t.fit_ms, t.sampling_ms
+    );
+    println!(
+        "summary: {} pairs, {} failed (no curve, or covering < {:.0} % of the visible thread); mean curve error {} mm, max {} mm; mean depth error {} mm; thread {:.1} ms mean, {:.1} ms max wall; {} ms mean, {} ms max on one core (CPU)",
+        s.overall.pairs,
+        s.overall.failures,
+        MIN_COVERAGE * 100.0,
+        f(s.overall.mean_curve_error_mm, 0, 3),
+        f(s.overall.max_curve_error_mm, 0, 2),
+        f(s.overall.mean_depth_error_mm, 0, 3),
+        s.mean_thread_ms,
+        s.max_thread_ms,
+        f(s.mean_cpu_ms, 0, 1),
+        f(s.max_cpu_ms, 0, 1)
+    );
+}
+
+fn reconstruct_stress(n: usize, seed: u64, config: Option<&PathBuf>, json: Option<&PathBuf>, pictures: Option<&PathBuf>, quiet: bool) -> CmdResult {
+    if n == 0 {
+        return Err(CliError::msg("--n: the number of pairs must be at least 1, got 0"));
+    }
+    if seed.checked_add(n as u64).is_none() {
+        return Err(CliError::msg(format!("--seed {seed} with --n {n}: the seeds would run past {}", u64::MAX)));
+    }
+    let cfg = match config {
+        Some(p) => load_config(p)?,
+        None => ReconstructConfig::default(),
+    };
+    let rec = reel_perception::Reconstructor::new(cfg).map_err(|e| CliError::Other(Box::new(e)))?;
+    pictures_dir(pictures)?;
+    // one core: the reconstruction's times are then its own
+    reel_skills::eval::cpu_time::one_core();
+    let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(n as u64) };
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let mut failed = 0;
+    let report = reel_skills::eval::stress::run(&rec, n, seed, pictures.map(|p| p.as_path()), |i, r| {
+        failed += usize::from(!r.ok);
+        bar.set_position(i as u64);
+        bar.set_message(format!("{failed} failed"));
+    });
+    bar.finish_and_clear();
+    print_stress(&report);
+    if let Some(dir) = pictures {
+        println!("pictures: {} in {}", report.pairs.iter().filter(|p| p.picture.is_some()).count(), dir.display());
+    }
+    if let Some(out) = json {
+        let text = serde_json::to_string_pretty(&report).map_err(|e| CliError::msg(format!("JSON: {e}")))?;
+        std::fs::write(out, text).map_err(|source| CliError::Write { path: out.display().to_string(), source })?;
+    }
+    Ok(if report.summary.overall.failures == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
 fn print_sim_table(rows: &[SimEvalResult]) {
@@ -295,5 +403,6 @@ pub fn run(cmd: EvalCommand) -> CmdResult {
             Ok(if report.summary.failures == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
         }
         EvalCommand::ReconstructSim { scene, noise, blur, seed, config, json, pictures, quiet } => reconstruct_sim(&scene, &noise, blur, seed, config.as_ref(), json.as_ref(), pictures.as_ref(), quiet),
+        EvalCommand::ReconstructStress { n, seed, config, json, pictures, quiet } => reconstruct_stress(n, seed, config.as_ref(), json.as_ref(), pictures.as_ref(), quiet),
     }
 }

@@ -2,9 +2,10 @@
 //! reports (docs/method.md §8; how it is computed: docs/perception.md, Evaluation): points
 //! taken on each curve are measured to the closest point of the other curve, searched over the
 //! whole of it; mean = the average of the two directions' mean distances, max = the larger of
-//! the two directions' maxima. One implementation for both harnesses: the dataset eval takes
+//! the two directions' maxima. One implementation for the harnesses: the dataset eval takes
 //! its points on splines as the published evaluation does ([`spline_curve_error`]), the
-//! simulator eval on polylines ([`polyline_curve_error`]).
+//! simulator eval on polylines ([`polyline_curve_error`]), the stress suite on dense point
+//! sets whose truth comes in pieces (the parts both views see; [`dense_curve_error`]).
 
 use nalgebra::Vector3;
 
@@ -45,6 +46,26 @@ pub fn polyline_curve_error(fit: &[Vector3<f64>], truth: &[Vector3<f64>]) -> (f6
     curve_error(SampledCurve { points: fit, polyline: fit }, SampledCurve { points: truth, polyline: truth })
 }
 
+/// Curve error between two dense point sets (points well under the error's scale apart, e.g.
+/// half a pixel), each point to the nearest point of the other set: a curve in several
+/// pieces needs no polyline, which would join them across their gaps. `None` when either set
+/// is empty.
+pub fn dense_curve_error(fit: &[Vector3<f64>], truth: &[Vector3<f64>]) -> Option<(f64, f64)> {
+    if fit.is_empty() || truth.is_empty() {
+        return None;
+    }
+    let tree = |pts: &[Vector3<f64>]| -> Option<kiddo::ImmutableKdTree<f64, 3>> {
+        let v: Vec<[f64; 3]> = pts.iter().map(|p| [p.x, p.y, p.z]).collect();
+        kiddo::ImmutableKdTree::new_from_slice(&v).ok()
+    };
+    let (tf, tt) = (tree(fit)?, tree(truth)?);
+    let dist = |t: &kiddo::ImmutableKdTree<f64, 3>, p: &Vector3<f64>| t.query(&[p.x, p.y, p.z]).nearest_one::<kiddo::SquaredEuclidean<f64>>().execute().distance.sqrt();
+    let a: Vec<f64> = fit.iter().map(|p| dist(&tt, p)).collect();
+    let b: Vec<f64> = truth.iter().map(|p| dist(&tf, p)).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    Some((0.5 * (mean(&a) + mean(&b)), a.iter().chain(&b).copied().fold(0.0, f64::max)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,6 +86,19 @@ mod tests {
         let b: Vec<Vector3<f64>> = (0..=10).map(|i| Vector3::new(i as f64, 0.003, 1.0)).collect();
         let (mean, max) = polyline_curve_error(&a, &b);
         assert!((mean - 0.003).abs() < 1e-12 && (max - 0.003).abs() < 1e-12, "{mean} {max}");
+    }
+
+    #[test]
+    fn dense_sets_agree_with_polylines_and_keep_pieces_apart() {
+        let a: Vec<Vector3<f64>> = (0..=1000).map(|i| Vector3::new(i as f64 * 0.01, 0.0, 1.0)).collect();
+        let b: Vec<Vector3<f64>> = (0..=1000).map(|i| Vector3::new(i as f64 * 0.01, 0.003, 1.0)).collect();
+        let (mean, max) = dense_curve_error(&a, &b).unwrap();
+        assert!((mean - 0.003).abs() < 1e-9 && (max - 0.003).abs() < 1e-9, "{mean} {max}");
+        // a truth in two pieces with a gap: a fit point in the gap is far from both pieces
+        let truth: Vec<Vector3<f64>> = a.iter().filter(|p| p.x < 3.0 || p.x > 7.0).copied().collect();
+        let (_, max) = dense_curve_error(&a, &truth).unwrap();
+        assert!((max - 2.0).abs() < 0.011, "{max}");
+        assert!(dense_curve_error(&[], &truth).is_none());
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //! argmin over samples i of α·l(p_i) − β·d(p_i, Q), where l is the arc length from the needle
 //! end and d the distance to the nearest tissue point q*_i (kiddo), subject to
 //! - above tissue (eq. 10/12): k̄_{i,z} + δs < q*_{i,z} — the deepest the thread point can be,
-//!   plus a margin, is still in front of the tissue;
+//!   plus a margin, is still in front of the tissue — and the point is at least δs above the
+//!   tissue as the safety filter measures it, so the grasp it picks is one the arm may approach;
 //! - reliable (eq. 11): r_i > δr;
 //! - not steep: |p_{i−1,z} − p_{i,z}| ≤ δv and |p_{i+1,z} − p_{i,z}| ≤ δv.
 //!
@@ -102,7 +103,11 @@ pub fn select_grasp(samples: &[SampleM], tissue: &TissueSurface, params: &GraspP
         let nn = tissue.nearest(&s.position);
         let (q, d) = (nn.point_m, nn.distance_m);
         let mut ok = true;
-        if !(s.depth_upper + params.safety_margin_m < q.z) {
+        // Also as the safety filter measures it (along the surface's normal from the nearest
+        // point), at the deepest the thread point can be (where the grasp goes when it reaches
+        // for the depth bound): a point the arm may not approach is no candidate.
+        let deepest = Vector3::new(s.position.x, s.position.y, s.depth_upper.max(s.position.z));
+        if !(s.depth_upper + params.safety_margin_m < q.z) || tissue.clearance(&deepest) < params.safety_margin_m {
             rejected.below_tissue += 1;
             ok = false;
         }

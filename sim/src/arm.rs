@@ -26,6 +26,10 @@ pub struct SimArm {
     pub config: ArmConfig,
     pub jaw_config: JawConfig,
     pub world_t_base: Pose,
+    /// `registration_error` of the scene: the reported `camera_T_base` is the true one times it.
+    pub registration_error: Pose,
+    /// `kinematic_error` of the scene: the true tip is the reported pose times it.
+    pub kinematic_error: Pose,
     /// Measured tool-tip pose (world).
     pub tip: Pose,
     /// Current setpoint (world).
@@ -60,12 +64,25 @@ pub fn downward_gripper(p: Vector3<f64>) -> Pose {
 }
 
 impl SimArm {
+    /// The pose the arm reports for a true tip pose (world), in its base frame: what its
+    /// encoders and kinematic model say, off by the kinematic error.
+    pub fn reported(&self, world_tip: &Pose) -> Pose {
+        self.world_t_base.inverse() * world_tip * self.kinematic_error.inverse()
+    }
+
+    /// Where the tip truly goes (world) for a commanded pose in the base frame.
+    pub fn actual(&self, base_goal: &Pose) -> Pose {
+        self.world_t_base * base_goal * self.kinematic_error
+    }
+
     pub fn new(id: ArmId, config: ArmConfig, jaw_config: JawConfig) -> Self {
         let world_t_base = pose_from(Rotation3::from_axis_angle(&Vector3::z_axis(), config.base_yaw_rad), Vector3::from(config.base_m));
         let tip = downward_gripper(Vector3::from(config.tip_m));
         let jaw = jaw_config.initial_rad;
         SimArm {
             id,
+            registration_error: config.registration_error.pose(),
+            kinematic_error: config.kinematic_error.pose(),
             config,
             jaw_config,
             world_t_base,

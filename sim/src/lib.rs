@@ -35,6 +35,7 @@
 //! seed and a sequence of commands give identical states and images.
 
 pub mod arm;
+pub mod arm_errors;
 pub mod contact;
 pub mod environment;
 pub mod events;
@@ -242,13 +243,13 @@ impl Arm for SimArmHandle {
     fn measured_cp(&self) -> RobotResult<Isometry3<f64>> {
         let w = self.shared.lock()?;
         let a = &w.arms[self.id as usize];
-        Ok(a.world_t_base.inverse() * a.tip)
+        Ok(a.reported(&a.tip))
     }
 
     fn setpoint_cp(&self) -> RobotResult<Isometry3<f64>> {
         let w = self.shared.lock()?;
         let a = &w.arms[self.id as usize];
-        Ok(a.world_t_base.inverse() * a.setpoint)
+        Ok(a.reported(&a.setpoint))
     }
 
     fn move_cp(&self, goal: Isometry3<f64>) -> BoxFut<'_, RobotResult<()>> {
@@ -259,7 +260,7 @@ impl Arm for SimArmHandle {
                 self.ready(&w, "move_cp")?;
                 let now = w.time_s;
                 let arm = &mut w.arms[self.id as usize];
-                let world_goal = arm.world_t_base * goal;
+                let world_goal = arm.actual(&goal);
                 let dist_base = goal.translation.vector.norm();
                 if dist_base > 1.5 * arm.config.reach_m {
                     return Err(RobotError::Unreachable {
@@ -282,7 +283,7 @@ impl Arm for SimArmHandle {
         let mut w = self.shared.lock()?;
         self.ready(&w, "servo_cp")?;
         let arm = &mut w.arms[self.id as usize];
-        let target = arm.world_t_base * setpoint;
+        let target = arm.actual(&setpoint);
         arm.servo(target);
         Ok(())
     }
@@ -449,7 +450,8 @@ impl Robot for SimRobot {
         self.camera.clone()
     }
     fn registration(&self, id: ArmId) -> Registration {
-        Registration::new(self.shared.lock().map(|w| w.camera_t_base(id)).unwrap_or_else(|_| Isometry3::identity()))
+        // The registration a hand–eye calibration would have found: off by the scene's error.
+        Registration::new(self.shared.lock().map(|w| w.camera_t_base(id) * w.arms[id as usize].registration_error).unwrap_or_else(|_| Isometry3::identity()))
     }
     fn safety_config(&self) -> SafetyConfig {
         self.shared.safety.clone()

@@ -295,6 +295,37 @@ pub struct ArmConfig {
     /// Farthest reachable tip distance from the base origin (m).
     #[serde(default = "d_reach")]
     pub reach_m: f64,
+    /// Hand–eye error: the `camera_T_base` the arm reports is the true one times this pose
+    /// (in the base frame), so goals computed in the camera frame land beside their target.
+    #[serde(default, skip_serializing_if = "PoseError::is_zero")]
+    pub registration_error: PoseError,
+    /// Kinematic error: the true tool tip is the pose the arm reports (`measured_cp`) times this
+    /// pose (in the tip frame) — joint offsets and cable stretch the encoders do not see.
+    #[serde(default, skip_serializing_if = "PoseError::is_zero")]
+    pub kinematic_error: PoseError,
+}
+
+/// A small rigid error: a translation and a rotation vector.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseError {
+    /// Translation (m).
+    #[serde(default)]
+    pub offset_m: [f64; 3],
+    /// Rotation vector (axis × angle, rad).
+    #[serde(default)]
+    pub rotation_rad: [f64; 3],
+}
+
+impl PoseError {
+    pub fn is_zero(&self) -> bool {
+        self.offset_m == [0.0; 3] && self.rotation_rad == [0.0; 3]
+    }
+
+    /// The error as a pose.
+    pub fn pose(&self) -> nalgebra::Isometry3<f64> {
+        nalgebra::Isometry3::new(nalgebra::Vector3::from(self.offset_m), nalgebra::Vector3::from(self.rotation_rad))
+    }
 }
 fn d_speed() -> f64 {
     0.04
@@ -316,8 +347,8 @@ pub struct ArmsConfig {
 impl Default for ArmsConfig {
     fn default() -> Self {
         ArmsConfig {
-            psm1: ArmConfig { base_m: [-0.15, -0.1, 0.2], base_yaw_rad: 0.5, tip_m: [-0.065, -0.05, 0.04], max_speed_m_s: d_speed(), max_angular_speed_rad_s: d_ang_speed(), reach_m: d_reach() },
-            psm2: ArmConfig { base_m: [0.15, -0.1, 0.2], base_yaw_rad: -0.5, tip_m: [0.065, -0.05, 0.04], max_speed_m_s: d_speed(), max_angular_speed_rad_s: d_ang_speed(), reach_m: d_reach() },
+            psm1: ArmConfig { base_m: [-0.15, -0.1, 0.2], base_yaw_rad: 0.5, tip_m: [-0.065, -0.05, 0.04], max_speed_m_s: d_speed(), max_angular_speed_rad_s: d_ang_speed(), reach_m: d_reach(), registration_error: PoseError::default(), kinematic_error: PoseError::default() },
+            psm2: ArmConfig { base_m: [0.15, -0.1, 0.2], base_yaw_rad: -0.5, tip_m: [0.065, -0.05, 0.04], max_speed_m_s: d_speed(), max_angular_speed_rad_s: d_ang_speed(), reach_m: d_reach(), registration_error: PoseError::default(), kinematic_error: PoseError::default() },
         }
     }
 }
@@ -565,6 +596,16 @@ impl SceneConfig {
             positive(&["arms", name, "max_speed_m_s"], a.max_speed_m_s)?;
             positive(&["arms", name, "max_angular_speed_rad_s"], a.max_angular_speed_rad_s)?;
             positive(&["arms", name, "reach_m"], a.reach_m)?;
+            for (field, e) in [("registration_error", &a.registration_error), ("kinematic_error", &a.kinematic_error)] {
+                let offset = nalgebra::Vector3::from(e.offset_m);
+                let rotation = nalgebra::Vector3::from(e.rotation_rad);
+                if !(offset.iter().chain(rotation.iter()).all(|v| v.is_finite())) || offset.norm() > 0.05 {
+                    return Err((p(&["arms", name, field, "offset_m"]), format!("must be finite and at most 0.05 m long, got {:?}", e.offset_m)));
+                }
+                if rotation.norm() > 0.5 {
+                    return Err((p(&["arms", name, field, "rotation_rad"]), format!("must be at most 0.5 rad, got {:?}", e.rotation_rad)));
+                }
+            }
         }
         let j = &self.jaw;
         positive(&["jaw", "length_m"], j.length_m)?;

@@ -184,3 +184,28 @@ async fn commands_can_run_on_spawned_tasks() {
     task.await.unwrap().unwrap();
     assert!((safe.arm(ArmId::Psm2).measured_cp().unwrap().translation.vector - goal.translation.vector).norm() < 1e-9);
 }
+
+/// With a registration error, a camera-frame goal lands beside its target by that error, and
+/// the arm reports the goal it was sent; with a kinematic error, the true tip is off by the
+/// error while `measured_cp` reports the commanded pose.
+#[tokio::test]
+async fn registration_and_kinematic_errors_move_the_true_tip_off_the_goal() {
+    use reel_sim::scene::PoseError;
+    for (reg, kin) in [([0.002, -0.001, 0.0], [0.0; 3]), ([0.0; 3], [0.0, 0.0015, 0.001])] {
+        let mut scene = small_scene();
+        scene.arms.psm1.registration_error = PoseError { offset_m: reg, rotation_rad: [0.0; 3] };
+        scene.arms.psm1.kinematic_error = PoseError { offset_m: kin, rotation_rad: [0.0; 3] };
+        let sim = SimRobot::from_scene(scene, 1);
+        let safe = SafeRobot::new(Arc::new(sim.clone()));
+        let c_t_w = sim.with_world(|w| w.world_t_camera.inverse()).unwrap();
+        let target_w = Vector3::new(0.01, 0.0, 0.03);
+        let goal_c = c_t_w * downward_gripper(target_w);
+        safe.arm(ArmId::Psm1).move_cp(goal_c).await.unwrap();
+        let reported = safe.arm(ArmId::Psm1).measured_cp().unwrap();
+        assert!((reported.translation.vector - goal_c.translation.vector).norm() < 1e-9, "the arm reports the goal it was sent");
+        let tip_w = sim.with_world(|w| w.arms[0].tip.translation.vector).unwrap();
+        let miss = tip_w - target_w;
+        let expected = Vector3::from(reg).norm().max(Vector3::from(kin).norm());
+        assert!((miss.norm() - expected).abs() < 1e-6, "missed by {:.3} mm, expected {:.3} mm", miss.norm() * 1e3, expected * 1e3);
+    }
+}

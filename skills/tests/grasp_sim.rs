@@ -21,6 +21,17 @@ fn scene(name: &str) -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes").join(name)
 }
 
+/// Collects the failure notes of a run, for the assertion messages.
+struct Failures(Arc<std::sync::Mutex<Vec<String>>>);
+
+impl reel_engine::Observer for Failures {
+    fn on_transition(&mut self, t: &reel_engine::Transition<'_>) {
+        if t.to == Status::Failure {
+            self.0.lock().unwrap().push(format!("{}: {}", t.node.path, t.note.unwrap_or("")));
+        }
+    }
+}
+
 #[tokio::test]
 async fn grasp_point_lies_on_the_true_thread_and_the_jaw_captures_it() {
     let sim = SimRobot::from_scene_file(scene("easy-7.yaml"), 0).expect("scene");
@@ -34,8 +45,14 @@ trees:
     sequence:
       - enable_arm: {arm: psm1}
       - enable_arm: {arm: psm2}
-      - reconstruct: {thread: "{thread}", tissue: "{tissue}"}
-      - select_grasp: {thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre}"}
+      # a fresh image until a safe point is found (camera noise decides how close to the
+      # tissue the estimated thread comes), as trees/grasp_thread.yaml does
+      - retry:
+          max_attempts: 4
+          child:
+            sequence:
+              - reconstruct: {thread: "{thread}", tissue: "{tissue}"}
+              - select_grasp: {thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre}"}
       - closest_arm: {pose: "{grasp}", arm: "{arm}"}
       - open_jaw: {arm: "{arm}"}
       - move_arm: {arm: "{arm}", goal: "{pre}"}
@@ -43,8 +60,10 @@ trees:
       - close_jaw: {arm: "{arm}"}
 "#;
     let mut tree = tree_from_str(src, &reg).unwrap();
+    let failures = Arc::new(std::sync::Mutex::new(Vec::new()));
+    tree.add_observer(Box::new(Failures(failures.clone())));
     let out = tree.run().await.unwrap();
-    assert_eq!(out.status, Status::Success);
+    assert_eq!(out.status, Status::Success, "failures: {:?}; blackboard {:?}", failures.lock().unwrap(), tree.blackboard().snapshot().iter().map(|(k, v)| format!("{k}={:?}", v).chars().take(120).collect::<String>()).collect::<Vec<_>>());
     let bb = tree.blackboard();
     let reel_engine::Value::Pose(g) = bb.get(bb.find("grasp").unwrap()).unwrap() else { panic!("grasp pose") };
     let gp = Vector3::from(g.xyz_m);

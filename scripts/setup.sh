@@ -3,6 +3,8 @@
 # everything is already there.
 set -euo pipefail
 PKGS=(build-essential pkg-config libopencv-dev libclang-dev clang graphviz procps
+  # the font `reel trials` labels its PNG plots with
+  fonts-dejavu-core
   # ROS 1 for the dVRK backend's tests (a real roscore, the rospy fake PSM, genpy for the
   # crtk_msgs Python the tests generate); the backend itself builds without them.
   ros-core python3-rospy python3-genpy ros-std-msgs ros-geometry-msgs ros-sensor-msgs

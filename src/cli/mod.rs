@@ -32,6 +32,7 @@ pub mod schema;
 pub mod sim;
 pub mod test;
 pub mod trace;
+pub mod trials;
 pub mod watch;
 
 use std::error::Error as StdError;
@@ -75,6 +76,9 @@ pub enum Command {
     /// Read a trace written by `reel run --trace`.
     #[command(subcommand)]
     Trace(trace::TraceCommand),
+    /// Monte-Carlo trials of trees on generated scenes of the paper's setups, scored from the
+    /// simulator's ground truth, with tables, CSV and plots (docs/trials.md).
+    Trials(trials::TrialsArgs),
 }
 
 /// What a subcommand returns.
@@ -140,6 +144,7 @@ pub fn dispatch(cmd: Command) -> CmdResult {
         Command::Eval(c) => eval::run(c),
         Command::Test(a) => test::run(a),
         Command::Trace(c) => trace::run(c),
+        Command::Trials(a) => trials::run(a),
     }
 }
 

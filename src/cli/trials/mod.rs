@@ -95,6 +95,10 @@ pub struct RunTrials {
     /// Continue the run in --out (the same trees, setups and seeds) after its last finished trial.
     #[arg(long)]
     pub resume: bool,
+    /// Give every trial's tree a key's value: `--set min_reliability=0` (typed by the ports
+    /// that use it) — how an ablation reaches a tree that takes the setting as an input.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Perception settings (YAML); default: config/reconstruct-sim.yaml.
     #[arg(long, value_name = "FILE")]
     pub perception: Option<PathBuf>,
@@ -127,7 +131,7 @@ fn plan(a: &RunTrials) -> Result<Vec<TrialSpec>, CliError> {
                     continue;
                 }
                 let seed = a.seed.checked_add(k).ok_or_else(|| CliError::msg(format!("--seed {} + --n {}: the seeds overflow", a.seed, a.n)))?;
-                specs.push(TrialSpec { tree: tree.clone(), setup, seed });
+                specs.push(TrialSpec { tree: tree.clone(), setup, seed, inputs: a.set.clone() });
             }
         }
     }
@@ -143,6 +147,7 @@ fn header(a: &RunTrials) -> serde_json::Value {
         "n": a.n,
         "seed": a.seed,
         "shard": a.shard,
+        "set": a.set,
     })
 }
 
@@ -236,7 +241,10 @@ fn run_trials(a: RunTrials) -> CmdResult {
     }
     // Check every tree before the first trial, so a typo costs nothing.
     for t in &a.trees {
-        let lib = reel_engine::Library::load_files(&[t.as_path()]);
+        let mut lib = reel_engine::Library::load_files(&[t.as_path()]);
+        for s in &a.set {
+            lib.add_input("--set", s);
+        }
         let diags = reel_engine::check(&lib, &super::registry(), &reel_engine::BuildOptions::default());
         if diags.iter().any(|d| d.severity == reel_engine::Severity::Error) {
             return Err(CliError::Rendered(reel_engine::diagnostic::render_all(&diags, &lib.sources).trim_end().to_string()));

@@ -30,6 +30,8 @@ pub struct TrialSpec {
     pub tree: PathBuf,
     pub setup: Setup,
     pub seed: u64,
+    /// `KEY=VALUE` inputs given to the tree (`--set`).
+    pub inputs: Vec<String>,
 }
 
 /// The outcome of one trial, one JSON line of `trials.jsonl`.
@@ -91,7 +93,10 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
     let sim = SimRobot::from_scene(scene, spec.seed);
     sim.set_time_scale(None);
     let ctx = SkillContext::new(SafeRobot::new(Arc::new(sim.clone()))).with_perception(perception.clone());
-    let lib = Library::load_files(&[spec.tree.as_path()]);
+    let mut lib = Library::load_files(&[spec.tree.as_path()]);
+    for s in &spec.inputs {
+        lib.add_input("--set", s);
+    }
     let (mut tree, _warnings) = reel_engine::build(&lib, &super::super::registry_with(ctx), &BuildOptions::default()).map_err(|e| format!("{}: {e}", spec.tree.display()))?;
     // The thread as it lies before the tree touches it (camera frame), to find the point the
     // tree's grasp pose aims at; read from the world directly (a render would draw camera

@@ -42,6 +42,7 @@
 //! | [`observe`], [`graph`], [`schema`] | traces and statistics, Graphviz output, the JSON Schema for editors |
 //! | [`diagnostic`], [`error`], [`reason`], [`status`], [`substitute`] | load-time diagnostics, run-time errors, reason codes, tick results, substitution rules |
 //! | [`fields`] | reading the fields of other YAML formats (mock scripts, test files) with positions |
+//! | [`limits`] | the limits on what is read (file bytes, YAML aliases and values, nesting, subtree depth, tree size, numeric flags) |
 //!
 //! Each built-in node is one file, named for it, holding its spec (name, category, doc, ports
 //! with defaults, graph style), its state, its tick and any special halt; its module doc
@@ -92,6 +93,7 @@ pub mod fields;
 pub mod graph;
 mod kind;
 mod leaves;
+pub mod limits;
 pub mod loader;
 pub mod observe;
 pub mod ports;

@@ -16,6 +16,11 @@ use std::fmt;
 use yaml_rust2::parser::{Event, MarkedEventReceiver, Parser};
 use yaml_rust2::scanner::{Marker, TScalarStyle};
 
+mod budget;
+mod positions;
+use budget::Budget;
+use positions::Positions;
+
 /// A region of a source file: byte offsets plus the 1-based line and column of its start.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Span {
@@ -145,11 +150,21 @@ impl Node {
     }
 }
 
-/// Parses one YAML document. An empty document is a null scalar.
+/// Parses one YAML document. An empty document is a null scalar; a second document (after
+/// `---`) is an error, as are aliases, values and nesting beyond the limits of docs/limits.md.
 pub fn parse(src: &str) -> Result<Node, YamlError> {
-    let mut builder = Builder { src, stack: Vec::new(), anchors: HashMap::new(), root: None, error: None, cursor: (0, 0, 1, 1) };
+    let mut builder = Builder {
+        src,
+        stack: Vec::new(),
+        anchors: HashMap::new(),
+        root: None,
+        error: None,
+        positions: Positions::new(src),
+        budget: Budget::default(),
+        documents: 0,
+    };
     let mut parser = Parser::new_from_str(src);
-    if let Err(e) = parser.load(&mut builder, false) {
+    if let Err(e) = parser.load(&mut builder, true) {
         let m = e.marker();
         let at = builder.position(m);
         return Err(YamlError { message: e.info().to_string(), span: Span::new(at.0, 0, at.1, at.2) });
@@ -163,45 +178,29 @@ pub fn parse(src: &str) -> Result<Node, YamlError> {
     }))
 }
 
+/// A list or mapping being built; `nodes` is the budget's count when it opened (its size, for
+/// the aliases that copy it, is the count at its end minus this).
 enum Frame {
-    Seq { items: Vec<Node>, start: (usize, u32, u32), anchor: usize },
-    Map { entries: Vec<(Key, Node)>, pending_key: Option<Key>, start: (usize, u32, u32), anchor: usize },
+    Seq { items: Vec<Node>, start: (usize, u32, u32), anchor: usize, nodes: usize },
+    Map { entries: Vec<(Key, Node)>, keys: HashMap<String, u32>, pending_key: Option<Key>, start: (usize, u32, u32), anchor: usize, nodes: usize },
 }
 
 struct Builder<'s> {
     src: &'s str,
     stack: Vec<Frame>,
-    anchors: HashMap<usize, Node>,
+    /// Anchored values and their size in values.
+    anchors: HashMap<usize, (Node, usize)>,
     root: Option<Node>,
     error: Option<YamlError>,
-    /// (char index, byte offset, line, col) of the last position computed.
-    cursor: (usize, usize, u32, u32),
+    positions: Positions<'s>,
+    budget: Budget,
+    documents: usize,
 }
 
 impl Builder<'_> {
-    /// (byte offset, line, col) of a marker. yaml-rust2 counts characters; we report bytes and
-    /// recompute 1-based line/column. Markers arrive mostly in order, so a cursor walks forward.
+    /// (byte offset, line, col) of a marker (yaml-rust2 counts characters; we report bytes).
     fn position(&mut self, m: &Marker) -> (usize, u32, u32) {
-        let target = m.index();
-        if target < self.cursor.0 {
-            self.cursor = (0, 0, 1, 1);
-        }
-        let (mut ci, mut byte, mut line, mut col) = self.cursor;
-        for ch in self.src[byte..].chars() {
-            if ci == target {
-                break;
-            }
-            ci += 1;
-            byte += ch.len_utf8();
-            if ch == '\n' {
-                line += 1;
-                col = 1;
-            } else {
-                col += 1;
-            }
-        }
-        self.cursor = (ci, byte, line, col);
-        (byte, line, col)
+        self.positions.at(m.index())
     }
 
     fn scalar_len(&self, start: usize, value: &str, style: TScalarStyle) -> usize {
@@ -211,7 +210,7 @@ impl Builder<'_> {
                 // Find the closing quote on the source line; fall back to the value length + 2.
                 let rest = &self.src[start..];
                 let quote = rest.chars().next().unwrap_or('"');
-                rest[1..].find(quote).map(|i| i + 2).unwrap_or(value.len() + 2)
+                rest[quote.len_utf8()..].find(quote).map(|i| i + 2).unwrap_or(value.len() + 2)
             }
             TScalarStyle::Literal | TScalarStyle::Folded => 1,
         }
@@ -224,16 +223,17 @@ impl Builder<'_> {
         match self.stack.last_mut() {
             None => self.root = Some(node),
             Some(Frame::Seq { items, .. }) => items.push(node),
-            Some(Frame::Map { entries, pending_key, .. }) => match pending_key.take() {
+            Some(Frame::Map { entries, keys, pending_key, .. }) => match pending_key.take() {
                 None => match &node.kind {
                     NodeKind::Scalar(s, _) => {
-                        if let Some((first, _)) = entries.iter().find(|(k, _)| k.name == *s) {
+                        if let Some(first) = keys.get(s) {
                             self.error = Some(YamlError {
-                                message: format!("duplicate key `{s}` (first written at line {})", first.span.line),
+                                message: format!("duplicate key `{s}` (first written at line {first})"),
                                 span: node.span,
                             });
                             return;
                         }
+                        keys.insert(s.clone(), node.span.line);
                         *pending_key = Some(Key { name: s.clone(), span: node.span });
                     }
                     _ => {
@@ -255,6 +255,19 @@ impl MarkedEventReceiver for Builder<'_> {
             return;
         }
         let at = self.position(&mark);
+        let here = Span::new(at.0, 1, at.1, at.2);
+        let counted = match &ev {
+            Event::Scalar(..) | Event::SequenceStart(..) | Event::MappingStart(..) => self.budget.node(),
+            _ => Ok(()),
+        };
+        let nested = match &ev {
+            Event::SequenceStart(..) | Event::MappingStart(..) => Budget::nest(self.stack.len() + 1),
+            _ => Ok(()),
+        };
+        if let Err(message) = counted.and(nested) {
+            self.error = Some(YamlError { message, span: here });
+            return;
+        }
         match ev {
             Event::Scalar(value, style, anchor, _tag) => {
                 let len = self.scalar_len(at.0, &value, style);
@@ -265,37 +278,55 @@ impl MarkedEventReceiver for Builder<'_> {
                 };
                 let node = Node { kind: NodeKind::Scalar(value, st), span: Span::new(at.0, len, at.1, at.2) };
                 if anchor > 0 {
-                    self.anchors.insert(anchor, node.clone());
+                    self.anchors.insert(anchor, (node.clone(), 1));
                 }
                 self.push_value(node);
             }
-            Event::SequenceStart(anchor, _) => self.stack.push(Frame::Seq { items: Vec::new(), start: at, anchor }),
+            Event::SequenceStart(anchor, _) => {
+                let nodes = self.budget.nodes();
+                self.stack.push(Frame::Seq { items: Vec::new(), start: at, anchor, nodes })
+            }
             Event::MappingStart(anchor, _) => {
-                self.stack.push(Frame::Map { entries: Vec::new(), pending_key: None, start: at, anchor })
+                let nodes = self.budget.nodes();
+                self.stack.push(Frame::Map { entries: Vec::new(), keys: HashMap::new(), pending_key: None, start: at, anchor, nodes })
             }
             Event::SequenceEnd | Event::MappingEnd => {
                 let Some(frame) = self.stack.pop() else { return };
-                let (kind, start, anchor) = match frame {
-                    Frame::Seq { items, start, anchor } => (NodeKind::Seq(items), start, anchor),
-                    Frame::Map { entries, start, anchor, .. } => (NodeKind::Map(entries), start, anchor),
+                let (kind, start, anchor, nodes) = match frame {
+                    Frame::Seq { items, start, anchor, nodes } => (NodeKind::Seq(items), start, anchor, nodes),
+                    Frame::Map { entries, start, anchor, nodes, .. } => (NodeKind::Map(entries), start, anchor, nodes),
                 };
                 let end = at.0.max(start.0);
                 let node = Node { kind, span: Span { start: start.0, end, line: start.1, col: start.2 } };
                 if anchor > 0 {
-                    self.anchors.insert(anchor, node.clone());
+                    // The value itself was counted when it opened.
+                    self.anchors.insert(anchor, (node.clone(), self.budget.nodes() - nodes + 1));
                 }
                 self.push_value(node);
             }
-            Event::Alias(id) => match self.anchors.get(&id).cloned() {
-                Some(mut node) => {
-                    node.span = Span::new(at.0, 1, at.1, at.2);
+            Event::Alias(id) => match self.anchors.get(&id) {
+                Some((_, size)) => {
+                    // Ask the budget before copying: a copy that would exceed it is never made.
+                    if let Err(message) = self.budget.alias(*size) {
+                        self.error = Some(YamlError { message, span: here });
+                        return;
+                    }
+                    let mut node = self.anchors[&id].0.clone();
+                    node.span = here;
                     self.push_value(node)
                 }
-                None => {
-                    self.error = Some(YamlError { message: "alias to an unknown anchor".into(), span: Span::new(at.0, 1, at.1, at.2) })
-                }
+                None => self.error = Some(YamlError { message: "alias to an unknown anchor".into(), span: here }),
             },
-            Event::Nothing | Event::StreamStart | Event::StreamEnd | Event::DocumentStart | Event::DocumentEnd => {}
+            Event::DocumentStart => {
+                self.documents += 1;
+                if self.documents > 1 {
+                    self.error = Some(YamlError {
+                        message: "a second YAML document (after `---`): a file holds one document".into(),
+                        span: Span::new(at.0, 3, at.1, at.2),
+                    });
+                }
+            }
+            Event::Nothing | Event::StreamStart | Event::StreamEnd | Event::DocumentEnd => {}
         }
     }
 }
@@ -334,6 +365,40 @@ mod tests {
         let doc = parse("x: &p [1, 2]\ny: *p\nz: '3'\n").unwrap();
         assert_eq!(doc.get("y").unwrap().as_seq().unwrap().len(), 2);
         assert!(matches!(doc.get("z").unwrap().kind, NodeKind::Scalar(_, ScalarStyle::Quoted)));
+    }
+
+    /// A few hundred bytes of nested aliases would expand to billions of values; the copy
+    /// that crosses the limit is refused before it is made.
+    #[test]
+    fn alias_bombs_and_deep_nesting_are_refused_with_positions() {
+        let mut laughs = String::from("a: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n");
+        for (prev, name) in "abcdefgh".chars().zip("bcdefghi".chars()) {
+            laughs += &format!("{name}: &{name} [{}]\n", vec![format!("*{prev}"); 9].join(", "));
+        }
+        let too_many: String = format!("a: &a x\nb: [{}]\n", vec!["*a"; crate::limits::MAX_YAML_ALIASES + 1].join(", "));
+        let deep = format!("{}{}", "[".repeat(crate::limits::MAX_YAML_DEPTH + 1), "]".repeat(crate::limits::MAX_YAML_DEPTH + 1));
+        let cases: &[(&str, &str, u32)] = &[
+            (&laughs, "aliases expand to more than", 6),
+            (&too_many, "aliases in one document", 2),
+            (&deep, "nested more than", 1),
+        ];
+        for (src, want, line) in cases {
+            let err = parse(src).unwrap_err();
+            assert!(err.message.contains(want), "{want}: {err:?}");
+            assert_eq!(err.span.line, *line, "{want}: {err:?}");
+        }
+        // Within the limits, aliases still copy.
+        let ok = format!("{}{}", "[".repeat(crate::limits::MAX_YAML_DEPTH), "]".repeat(crate::limits::MAX_YAML_DEPTH));
+        assert!(parse(&ok).is_ok());
+    }
+
+    #[test]
+    fn a_second_document_is_an_error_at_its_marker() {
+        let err = parse("a: 1\n---\nb: 2\n").unwrap_err();
+        assert!(err.message.contains("second YAML document"), "{err:?}");
+        assert_eq!((err.span.line, err.span.col), (2, 1));
+        // An explicit marker before the only document is fine.
+        assert_eq!(parse("---\na: 1\n").unwrap().get("a").and_then(Node::as_str), Some("1"));
     }
 
     #[test]

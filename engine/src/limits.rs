@@ -1,0 +1,67 @@
+//! The limits on what reel reads, in one place (docs/limits.md lists them with their errors).
+//!
+//! Each is far above what a real tree, rule file or test file needs and far below what would
+//! exhaust memory, the stack or time: a hostile or careless input gets an error that names the
+//! limit, never a crash or a machine brought to its knees.
+
+use std::ops::RangeInclusive;
+
+/// Bytes read from one file (a tree, an include, substitution rules, a test file).
+pub const MAX_FILE_BYTES: u64 = 32 * 1024 * 1024;
+
+/// Aliases (`*name`) in one YAML document.
+pub const MAX_YAML_ALIASES: usize = 10_000;
+
+/// Values (scalars, lists, mappings, keys included) one YAML document may expand to, counting
+/// every copy an alias makes.
+pub const MAX_YAML_NODES: usize = 5_000_000;
+
+/// Values that aliases may copy in one YAML document (the "billion laughs" limit).
+pub const MAX_YAML_ALIAS_COPIES: usize = 100_000;
+
+/// Lists and mappings nested in one another in a YAML document.
+pub const MAX_YAML_DEPTH: usize = 200;
+
+/// Subtree calls nested in one another (a tree calling a tree calling a tree …).
+pub const MAX_SUBTREE_DEPTH: usize = 64;
+
+/// Nodes one tree may expand to, every subtree call counted with all its nodes.
+pub const MAX_TREE_NODES: usize = 1_000_000;
+
+/// `--time-scale` of `reel run` and the scene's `sim.time_scale`: times real time.
+pub const TIME_SCALE: RangeInclusive<f64> = 1e-3..=1e6;
+
+/// `--max-rate` of `reel run`: ticks per second.
+pub const MAX_RATE_HZ: RangeInclusive<f64> = 1e-3..=1e6;
+
+/// Characters of a source line shown in an error message; longer lines are cut around the
+/// error.
+pub const SNIPPET_CHARS: usize = 160;
+
+/// Characters of a node path in the statistics table; longer paths are cut in the middle.
+pub const STATS_PATH_CHARS: usize = 120;
+
+/// A number given on the command line within a range, or an error message naming the flag.
+pub fn check_range(flag: &str, value: f64, range: &RangeInclusive<f64>, unit: &str) -> Result<f64, String> {
+    if value.is_finite() && range.contains(&value) {
+        Ok(value)
+    } else {
+        Err(format!("{flag} must be between {} and {}{unit}, got {value}", range.start(), range.end()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_refuse_the_extremes_and_name_the_flag() {
+        for (v, ok) in [(1.0, true), (1e-3, true), (1e6, true), (1e-300, false), (0.0, false), (-1.0, false), (f64::NAN, false), (f64::INFINITY, false), (1e300, false)] {
+            let r = check_range("--time-scale", v, &TIME_SCALE, "");
+            assert_eq!(r.is_ok(), ok, "{v}: {r:?}");
+            if let Err(e) = r {
+                assert!(e.contains("--time-scale") && e.contains(&format!("{v}")), "{e}");
+            }
+        }
+    }
+}

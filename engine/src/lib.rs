@@ -42,6 +42,7 @@
 //! | [`observe`], [`graph`], [`schema`] | traces and statistics, Graphviz output, the JSON Schema for editors |
 //! | [`diagnostic`], [`error`], [`reason`], [`status`], [`substitute`] | load-time diagnostics, run-time errors, reason codes, tick results, substitution rules |
 //! | [`fields`] | reading the fields of other YAML formats (mock scripts, test files) with positions |
+//! | [`read`] | reading an input file within the limits: regular files only, a byte cap, UTF-8, no byte order mark |
 //! | [`limits`] | the limits on what is read (file bytes, YAML aliases and values, nesting, subtree depth, tree size, numeric flags) |
 //!
 //! Each built-in node is one file, named for it, holding its spec (name, category, doc, ports
@@ -97,6 +98,7 @@ pub mod limits;
 pub mod loader;
 pub mod observe;
 pub mod ports;
+pub mod read;
 pub mod reason;
 pub mod registry;
 pub mod resources;

@@ -117,10 +117,10 @@ impl Library {
         if let Some((_, id)) = self.canonical.iter().find(|(p, _)| *p == canon) {
             return Some(*id); // already loaded (a diamond include)
         }
-        let text = match std::fs::read_to_string(path) {
+        let text = match crate::read::read_text(path) {
             Ok(t) => t,
             Err(e) => {
-                let msg = format!("cannot read `{}`: {e}", path.display());
+                let msg = e.to_string();
                 self.diagnostics.push(match from {
                     Some((f, s)) => Diagnostic::error(f, s, msg),
                     None => Diagnostic::global(msg),

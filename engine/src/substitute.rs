@@ -95,7 +95,7 @@ impl Substitution {
     /// Reads a rules file into `sources` (so errors in it, and later "matches no node", render
     /// with its lines).
     pub fn load_into(sources: &mut Sources, path: &std::path::Path) -> Result<Vec<Substitution>, Vec<Diagnostic>> {
-        let text = std::fs::read_to_string(path).map_err(|e| vec![Diagnostic::global(format!("cannot read `{}`: {e}", path.display()))])?;
+        let text = crate::read::read_text(path).map_err(|e| vec![Diagnostic::global(e.to_string())])?;
         let id = sources.add(path.to_path_buf(), text);
         let mut diags = Vec::new();
         let rules = match yaml::parse(sources.text(id)) {

@@ -359,7 +359,7 @@ impl SceneError {
 impl SceneConfig {
     /// Reads and validates a scene file.
     pub fn from_file(path: &Path) -> Result<SceneConfig, SceneError> {
-        let src = std::fs::read_to_string(path).map_err(|source| SceneError::Read { path: path.display().to_string(), source })?;
+        let src = reel_engine::read::read_text_io(path).map_err(|source| SceneError::Read { path: path.display().to_string(), source })?;
         Self::from_yaml(&src, &path.display().to_string())
     }
 

@@ -55,7 +55,7 @@ pub struct Step {
 impl Script {
     /// Reads a script; errors are `file:line:col: message`.
     pub fn from_file(path: &Path) -> Result<Script, SceneError> {
-        let src = std::fs::read_to_string(path).map_err(|source| SceneError::Read { path: path.display().to_string(), source })?;
+        let src = reel_engine::read::read_text_io(path).map_err(|source| SceneError::Read { path: path.display().to_string(), source })?;
         Self::from_yaml(&src, &path.display().to_string())
     }
 

@@ -101,7 +101,7 @@ pub fn run(cmd: SimCommand) -> CmdResult {
             Ok(ExitCode::SUCCESS)
         }
         SimCommand::Step { scene, script, seed, out, time_scale } => {
-            let src = std::fs::read_to_string(&script).map_err(|source| CliError::Read { path: script.display().to_string(), source })?;
+            let src = reel_engine::read::read_text_io(&script).map_err(|source| CliError::Read { path: script.display().to_string(), source })?;
             let script_v = Script::from_yaml(&src, &script.display().to_string()).map_err(|e| CliError::Rendered(format!("error: {e}")))?;
             let robot = load(&scene, seed)?;
             robot.set_time_scale(time_scale);

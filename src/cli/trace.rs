@@ -27,9 +27,13 @@ pub enum TraceCommand {
 /// Failures, halts and events listed before "… and N more".
 const SHOWN: usize = 12;
 
+/// Bytes of a trace read (traces of long runs are larger than the tree files of
+/// docs/limits.md; this is its limit for traces).
+const TRACE_BYTES: u64 = 1 << 30;
+
 pub fn run(cmd: TraceCommand) -> CmdResult {
     let TraceCommand::Summary { file, all } = cmd;
-    let text = std::fs::read_to_string(&file).map_err(|source| CliError::Read { path: file.display().to_string(), source })?;
+    let text = reel_engine::read::read_text_limited(&file, TRACE_BYTES).map_err(reel_engine::read::ReadError::into_io).map_err(|source| CliError::Read { path: file.display().to_string(), source })?;
     let mut lines = Vec::new();
     for (i, l) in text.lines().enumerate() {
         if l.trim().is_empty() {

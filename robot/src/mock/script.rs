@@ -83,7 +83,7 @@ const DEFAULT_AFTER_MS: u64 = 10;
 impl MockScript {
     /// Reads and checks a script file (image files it names are read too).
     pub fn load(path: &Path) -> Result<MockScript, MockScriptError> {
-        let text = std::fs::read_to_string(path).map_err(|source| MockScriptError::Read { path: path.to_path_buf(), source })?;
+        let text = reel_engine::read::read_text_io(path).map_err(|source| MockScriptError::Read { path: path.to_path_buf(), source })?;
         Self::parse(path, &text)
     }
 

@@ -85,9 +85,9 @@ impl TestFile {
     /// Reads and checks a test file.
     pub fn load(path: &Path) -> Result<(TestFile, Problems), Problems> {
         let mut sources = Sources::default();
-        let text = match std::fs::read_to_string(path) {
+        let text = match reel_engine::read::read_text(path) {
             Ok(t) => t,
-            Err(e) => return Err(Problems { sources, diagnostics: vec![Diagnostic::global(format!("cannot read `{}`: {e}", path.display()))] }),
+            Err(e) => return Err(Problems { sources, diagnostics: vec![Diagnostic::global(e.to_string())] }),
         };
         let id = sources.add(path.to_path_buf(), text.clone());
         let mut p = Fields::new(id, path);

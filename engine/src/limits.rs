@@ -23,10 +23,16 @@ pub const MAX_YAML_ALIAS_COPIES: usize = 100_000;
 pub const MAX_YAML_DEPTH: usize = 200;
 
 /// Subtree calls nested in one another (a tree calling a tree calling a tree …).
-pub const MAX_SUBTREE_DEPTH: usize = 64;
+pub const MAX_SUBTREE_DEPTH: usize = 32;
 
-/// Nodes one tree may expand to, every subtree call counted with all its nodes.
-pub const MAX_TREE_NODES: usize = 1_000_000;
+/// YAML values (nodes, their ports and names) that the subtree calls of one tree may add to
+/// it, every call counted with all of its tree's values (and theirs); checked before anything
+/// is built. What a tree file writes itself is bounded by the limits above.
+pub const MAX_SUBTREE_VALUES: usize = 50_000;
+
+/// Nodes nested in one another in a built tree, subtree calls included (the builder, the
+/// ticks and the halts walk this deep).
+pub const MAX_TREE_DEPTH: usize = 128;
 
 /// `--time-scale` of `reel run` and the scene's `sim.time_scale`: times real time.
 pub const TIME_SCALE: RangeInclusive<f64> = 1e-3..=1e6;

@@ -11,6 +11,7 @@
 //! | `initial.rs` | initial values (`blackboard:`, inputs such as `reel run --set`), typed by the ports that use them |
 //! | `type_check.rs` | the load-time type check over every key that connects ports |
 //! | `data_flow.rs` | keys a node may read before anything wrote them, and on which path |
+//! | `size.rs` | each tree's size with its subtree calls expanded, before anything is built |
 //!
 //! Node syntax (docs/tree-format.md has the full reference):
 //! ```yaml
@@ -28,15 +29,17 @@ mod binding;
 mod data_flow;
 mod initial;
 mod node;
+mod size;
 mod subtree;
 mod substitution;
 mod type_check;
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::time::Duration;
 
 use crate::blackboard::{Blackboard, SlotId};
 use crate::diagnostic::{Diagnostic, FileId, Severity};
+use crate::limits::MAX_SUBTREE_VALUES;
 use crate::loader::{Library, LoadError};
 use crate::registry::Registry;
 use crate::substitute::Substitution;
@@ -91,7 +94,8 @@ pub fn build(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Result<(Tree
         }
     };
     let initial = !lib.library && lib.main_tree(None).is_ok_and(|m| m == name);
-    let (core, mut more) = build_core(lib, reg, opts, &name, if initial { Initial::Main } else { Initial::InputsOnly });
+    let sizes = size::expanded_sizes(lib);
+    let (core, mut more) = build_core(lib, reg, opts, &name, if initial { Initial::Main } else { Initial::InputsOnly }, &sizes);
     diags.append(&mut more);
     if diags.iter().any(|d| d.severity == Severity::Error) {
         return Err(fail(diags));
@@ -127,11 +131,12 @@ pub fn check(lib: &Library, reg: &Registry, opts: &BuildOptions) -> Vec<Diagnost
             names.push(n.clone());
         }
     }
+    let sizes = size::expanded_sizes(lib);
     for n in &names {
         // Only the main tree's blackboard gets initial values; other trees are checked as
         // subtrees would be, without "nothing writes" warnings for their interface keys.
         let how = if main.as_deref() == Some(n.as_str()) { Initial::Main } else { Initial::Interface };
-        let (_, mut d) = build_core(lib, reg, opts, n, how);
+        let (_, mut d) = build_core(lib, reg, opts, n, how, &sizes);
         diags.append(&mut d);
     }
     let mut seen = HashSet::new();
@@ -152,7 +157,7 @@ enum Initial {
     Interface,
 }
 
-fn build_core(lib: &Library, reg: &Registry, opts: &BuildOptions, name: &str, how: Initial) -> (TreeCore, Vec<Diagnostic>) {
+fn build_core(lib: &Library, reg: &Registry, opts: &BuildOptions, name: &str, how: Initial, sizes: &HashMap<&str, (usize, usize)>) -> (TreeCore, Vec<Diagnostic>) {
     let mut b = Builder {
         lib,
         reg,
@@ -175,6 +180,15 @@ fn build_core(lib: &Library, reg: &Registry, opts: &BuildOptions, name: &str, ho
         b.declare_initial(&lib.inputs, "input");
     }
     let def = &lib.trees[name];
+    let added = sizes.get(name).map(|(own, all)| all - own).unwrap_or(0);
+    if added > MAX_SUBTREE_VALUES {
+        let d = Diagnostic::error(def.file, def.name_span, format!(
+            "the subtree calls of tree `{name}` expand to about {added} values, more than the limit of {MAX_SUBTREE_VALUES} (see docs/limits.md)"
+        ))
+        .with_help("subtrees that call subtrees multiply: call a shared subtree fewer times, or loop with `repeat`");
+        b.diags.push(d);
+        return (b.core, b.diags);
+    }
     b.build_node(def.file, &def.root, name, name, 0, 0);
     if how == Initial::Interface {
         // A tree checked on its own: its keys are its interface, written by whoever uses it.

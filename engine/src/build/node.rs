@@ -10,6 +10,7 @@ use crate::ports::{BoundPort, Ports};
 use crate::registry::{Category, Factory, NodeConfig, suggest};
 use crate::status::Status;
 use crate::kind::Kind;
+use crate::limits::MAX_TREE_DEPTH;
 use crate::tree_core::{Node as RtNode, NodeInfo};
 use crate::value::{PortType, Value};
 use crate::yaml::{Node, NodeKind, Span};
@@ -58,6 +59,10 @@ impl Builder<'_> {
     /// Builds a node and its subtree; returns its index in the arena.
     pub(super) fn build_node(&mut self, file: FileId, node: &Node, parent_path: &str, segment: &str, depth: usize, scope: usize) -> Option<usize> {
         let (ty, ty_span, body) = self.split(file, node)?;
+        if depth > MAX_TREE_DEPTH {
+            self.err(file, ty_span, format!("nodes nested more than {MAX_TREE_DEPTH} deep, subtree calls included (see docs/limits.md)"));
+            return None;
+        }
         let path = if depth == 0 { parent_path.to_string() } else { format!("{parent_path}/{segment}") };
         let name = body.and_then(|b| b.get("name")).and_then(|n| n.as_str()).map(|s| s.to_string());
         if let Some(rule) = self.substitution_for(&path, name.as_deref()) {

@@ -5,6 +5,7 @@
 use super::Builder;
 use super::binding::{Entry, Scope, key_ref};
 use crate::diagnostic::FileId;
+use crate::limits::MAX_SUBTREE_DEPTH;
 use crate::loader::TreeDef;
 use crate::registry::suggest;
 use crate::kind::Kind;
@@ -63,6 +64,12 @@ impl Builder<'_> {
         if self.stack.iter().any(|t| t == tree_name) {
             let chain = format!("{} -> {tree_name}", self.stack.join(" -> "));
             self.err(file, tree_node.span, format!("recursive subtree: {chain}"));
+            return None;
+        }
+        if self.stack.len() > MAX_SUBTREE_DEPTH {
+            let st = &self.stack;
+            let chain = format!("{} -> … -> {} -> {tree_name}", st[..3].join(" -> "), st[st.len() - 2..].join(" -> "));
+            self.err(file, tree_node.span, format!("subtree calls nested more than {MAX_SUBTREE_DEPTH} deep: {chain} (see docs/limits.md)"));
             return None;
         }
         let def: TreeDef = def.clone();

@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+use crate::limits::SNIPPET_CHARS;
 use crate::yaml::Span;
 
 /// How bad a diagnostic is.
@@ -117,27 +118,36 @@ impl Diagnostic {
 
 fn snippet(out: &mut String, sources: &Sources, file: FileId, span: Span, note: Option<&str>) {
     let text = sources.text(file);
-    // A position at the end of the file (an unclosed bracket) shows the last line.
-    let line_count = text.lines().count().max(1);
     let mut span = span;
-    if span.line as usize > line_count {
-        span.line = line_count as u32;
-        span.col = text.lines().last().map(|l| l.chars().count() as u32 + 1).unwrap_or(1);
-        span.start = text.trim_end_matches('\n').len();
-        span.end = span.start;
+    let last = text.trim_end_matches('\n').len();
+    // A position at the end of the file (an unclosed bracket) shows the last line. (Counting
+    // lines only then: every other diagnostic costs the length of its own line, not the file.)
+    if span.start >= last {
+        let line_count = text.lines().count().max(1);
+        if span.line as usize > line_count {
+            span.line = line_count as u32;
+            span.col = text.lines().last().map(|l| l.chars().count() as u32 + 1).unwrap_or(1);
+            span.start = last;
+            span.end = span.start;
+        }
     }
     let _ = writeln!(out, "  --> {}", sources.location(file, span));
-    let Some(line) = text.lines().nth(span.line.saturating_sub(1) as usize) else { return };
+    let mut start = span.start.min(text.len());
+    while !text.is_char_boundary(start) {
+        start -= 1;
+    }
+    let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let line_end = text[line_start..].find('\n').map(|i| line_start + i).unwrap_or(text.len());
+    let line = text[line_start..line_end].trim_end_matches('\r');
     let num = span.line.to_string();
     let pad = " ".repeat(num.len());
     let _ = writeln!(out, " {pad} |");
-    let _ = writeln!(out, " {num} | {line}");
     let col = span.col.saturating_sub(1) as usize;
     // Width in characters of the span on this line (at least one caret).
-    let line_start = text[..span.start.min(text.len())].rfind('\n').map(|i| i + 1).unwrap_or(0);
-    let line_end = line_start + line.len();
-    let end = span.end.min(line_end).max(span.start);
-    let width = text.get(span.start..end).map(|s| s.chars().count()).unwrap_or(1).max(1);
+    let end = span.end.min(line_start + line.len()).max(start);
+    let width = text.get(start..end).map(|s| s.chars().count()).unwrap_or(1).max(1);
+    let (shown, col, width) = window(line, col, width);
+    let _ = writeln!(out, " {num} | {shown}");
     let carets = "^".repeat(width);
     match note {
         Some(n) => {
@@ -147,6 +157,28 @@ fn snippet(out: &mut String, sources: &Sources, file: FileId, span: Span, note: 
             let _ = writeln!(out, " {pad} | {}{carets}", " ".repeat(col));
         }
     }
+}
+
+/// A source line cut to [`SNIPPET_CHARS`] characters around the span at character `col`
+/// (`…` where it was cut), with the span's column and width in what is shown: a 1 MB line in a
+/// tree file gives a line of error message, not a megabyte.
+fn window(line: &str, col: usize, width: usize) -> (String, usize, usize) {
+    let chars = line.chars().count();
+    if chars <= SNIPPET_CHARS {
+        return (line.to_string(), col, width);
+    }
+    let from = col.saturating_sub(SNIPPET_CHARS / 3).min(chars - SNIPPET_CHARS);
+    let to = from + SNIPPET_CHARS;
+    let mut shown: String = line.chars().skip(from).take(SNIPPET_CHARS).collect();
+    let mut col = col - from.min(col);
+    if from > 0 {
+        shown.insert(0, '…');
+        col += 1;
+    }
+    if to < chars {
+        shown.push('…');
+    }
+    (shown, col, width.min(SNIPPET_CHARS.saturating_sub(col)).max(1))
 }
 
 /// Renders a list of diagnostics, errors and warnings, with a closing count.
@@ -162,4 +194,27 @@ pub fn render_all(diags: &[Diagnostic], sources: &Sources) -> String {
         let _ = writeln!(out, "{errors} error(s), {warnings} warning(s)");
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_lines_are_cut_around_the_error() {
+        // (characters before the error, the error's width): at the start, middle and end.
+        for (before, wide) in [(0usize, 3usize), (500_000, 3), (999_990, 3), (10, 400)] {
+            let line = format!("{}{}{}", "x".repeat(before), "^".repeat(wide), "y".repeat(1_000_000 - before));
+            let mut sources = Sources::default();
+            let id = sources.add("long.yaml".into(), format!("a: 1\n{line}\n"));
+            let span = Span::new(5 + before, wide, 2, before as u32 + 1);
+            let text = Diagnostic::error(id, span, "bad").render(&sources);
+            assert!(text.len() < 4 * SNIPPET_CHARS, "{before}: {} bytes", text.len());
+            // The caret row points at the carets of the cut line.
+            let rows: Vec<&str> = text.lines().collect();
+            let (src, marks) = (rows[3], rows[4]);
+            let at = marks.find('^').unwrap(); // the caret row is ASCII: bytes are characters
+            assert_eq!(src.chars().nth(at), Some('^'), "{before}:\n{text}");
+        }
+    }
 }

@@ -55,7 +55,7 @@ pub trait Clock: Send + Sync {
     }
     /// A future completing `d` from now (measured from this call, not from the first poll).
     fn sleep(&self, d: Duration) -> ClockSleep {
-        self.sleep_until(self.now() + d)
+        self.sleep_until(self.now().saturating_add(d))
     }
 }
 
@@ -86,7 +86,11 @@ impl Clock for WallClock {
         tokio::time::Instant::now().saturating_duration_since(self.epoch)
     }
     fn sleep_until(&self, deadline: Duration) -> ClockSleep {
-        Box::pin(tokio::time::sleep_until(self.epoch + deadline))
+        // A deadline past what the platform's instant can hold is as good as never.
+        match self.epoch.checked_add(deadline) {
+            Some(at) => Box::pin(tokio::time::sleep_until(at)),
+            None => Box::pin(std::future::pending()),
+        }
     }
     fn kind(&self) -> ClockKind {
         ClockKind::Wall

@@ -34,6 +34,10 @@ pub const MAX_SUBTREE_VALUES: usize = 50_000;
 /// ticks and the halts walk this deep).
 pub const MAX_TREE_DEPTH: usize = 128;
 
+/// The longest duration a tree may write (`wait: 2s`, a `timeout`, a retry delay): a day,
+/// longer than any procedure; a timer beyond it would overflow the clock or simulate forever.
+pub const MAX_DURATION_S: f64 = 86_400.0;
+
 /// `--time-scale` of `reel run` and the scene's `sim.time_scale`: times real time.
 pub const TIME_SCALE: RangeInclusive<f64> = 1e-3..=1e6;
 

@@ -53,11 +53,17 @@ pub struct PortSpec {
     /// The node handles this input being unset (as `check` does with `key`): `reel check` does
     /// not warn when it may be read before anything wrote it.
     pub unset_ok: bool,
+    /// The values a number port accepts (inclusive), checked when the tree is built for
+    /// literals and defaults, and when the node reads a key.
+    pub range: Option<(f64, f64)>,
+    /// The only texts a string port accepts, checked when the tree is built for literals and
+    /// defaults (the node still checks what it reads from a key).
+    pub choices: Option<&'static [&'static str]>,
 }
 
 impl PortSpec {
     fn new(name: &str, direction: Direction, ty: PortType) -> Self {
-        PortSpec { name: name.into(), direction, ty, default: None, required: true, doc: String::new(), unit: None, unset_ok: false }
+        PortSpec { name: name.into(), direction, ty, default: None, required: true, doc: String::new(), unit: None, unset_ok: false, range: None, choices: None }
     }
     /// An input port of Rust type `T`.
     pub fn input<T: PortValue>(name: &str) -> Self {
@@ -97,6 +103,45 @@ impl PortSpec {
         self.unset_ok = true;
         self
     }
+    /// The only texts a string port accepts (see [`PortSpec::choices`]).
+    pub fn one_of(mut self, choices: &'static [&'static str]) -> Self {
+        self.choices = Some(choices);
+        self
+    }
+    /// The values a number port accepts, `min..=max` (see [`out_of_range`]).
+    pub fn range(mut self, min: f64, max: f64) -> Self {
+        self.range = Some((min, max));
+        self
+    }
+}
+
+/// Why a literal is refused by a port's [`PortSpec::range`] or [`PortSpec::choices`], if it is.
+pub fn refused(value: &Value, spec: &PortSpec) -> Option<String> {
+    if let (Some(choices), Value::Str(s)) = (spec.choices, value)
+        && !choices.iter().any(|c| *c == &**s)
+    {
+        return Some(format!("`{s}` is not one of {}", choices.join(", ")));
+    }
+    out_of_range(value, spec.range)
+}
+
+/// Why a number read by a port with a [`PortSpec::range`] is refused, if it is.
+pub fn out_of_range(value: &Value, range: Option<(f64, f64)>) -> Option<String> {
+    let (lo, hi) = range?;
+    let x = match value {
+        Value::Int(i) => *i as f64,
+        Value::Float(f) => *f,
+        _ => return None,
+    };
+    if x >= lo && x <= hi {
+        return None;
+    }
+    let shown = value.display();
+    Some(if hi == f64::INFINITY || hi >= i64::MAX as f64 {
+        format!("must be at least {lo}, found {shown}")
+    } else {
+        format!("must be between {lo} and {hi}, found {shown}")
+    })
 }
 
 /// How a node instance's port was bound at load time.
@@ -114,6 +159,8 @@ pub struct BoundPort {
     pub direction: Direction,
     pub ty: PortType,
     pub binding: Binding,
+    /// See [`PortSpec::range`].
+    pub range: Option<(f64, f64)>,
 }
 
 /// The ports of one node instance with access to the blackboard. Cheap to clone (three
@@ -138,8 +185,20 @@ impl Ports {
         })
     }
 
-    /// The raw value of an input port, `None` if unbound or the key is not yet set.
+    /// The raw value of an input port, `None` if unbound or the key is not yet set; a number
+    /// outside the port's range is an error.
     pub fn get_value(&self, name: &str) -> Result<Option<Value>, NodeError> {
+        let v = self.get_unchecked(name)?;
+        let p = self.port(name)?;
+        if let (Some(v), Binding::Key(slot)) = (&v, &p.binding)
+            && let Some(message) = out_of_range(v, p.range)
+        {
+            return Err(NodeError::Conversion { node: self.path.to_string(), port: name.to_string(), key: self.bb.key_name(*slot), message });
+        }
+        Ok(v)
+    }
+
+    fn get_unchecked(&self, name: &str) -> Result<Option<Value>, NodeError> {
         let p = self.port(name)?;
         match &p.binding {
             Binding::Literal(v) => Ok(Some(v.clone())),

@@ -77,11 +77,17 @@ pub struct NodeSpec {
     pub(crate) factory: Factory,
     /// Graphviz attributes of its nodes in `reel graph` (built-ins; see [`crate::graph`]).
     pub(crate) graph_style: Option<&'static str>,
+    /// A load-time check of literal port values against the number of children (a built-in
+    /// control's counts): the port at fault and why.
+    pub(crate) children_check: Option<ChildrenCheck>,
 }
+
+/// See [`NodeSpec::children_check`].
+pub(crate) type ChildrenCheck = fn(ports: &[crate::ports::BoundPort], children: usize) -> Result<(), (&'static str, String)>;
 
 impl NodeSpec {
     fn new(name: &str, category: Category, doc: &str, factory: Factory) -> Self {
-        NodeSpec { name: name.into(), category, ports: Vec::new(), doc: doc.into(), resources: Vec::new(), factory, graph_style: None }
+        NodeSpec { name: name.into(), category, ports: Vec::new(), doc: doc.into(), resources: Vec::new(), factory, graph_style: None, children_check: None }
     }
     /// A built-in node type; `make` gives the state of a new instance.
     pub(crate) fn builtin(name: &str, category: Category, doc: &str, make: MakeKind) -> Self {
@@ -111,6 +117,11 @@ impl NodeSpec {
     {
         self.category = Category::Condition;
         self.factory = Factory::Condition(Arc::new(factory));
+        self
+    }
+    /// Checks literal port values against the number of children when a tree is built.
+    pub(crate) fn check_children(mut self, check: ChildrenCheck) -> Self {
+        self.children_check = Some(check);
         self
     }
     /// How `reel graph` draws its nodes (Graphviz node attributes).

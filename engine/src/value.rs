@@ -404,6 +404,9 @@ pub fn parse_duration(t: &str) -> Result<Duration, String> {
     if secs < 0.0 {
         return Err(format!("duration must not be negative, found `{t}`"));
     }
+    if secs > crate::limits::MAX_DURATION_S {
+        return Err(format!("duration `{t}` is longer than the limit of {} s (a day, see docs/limits.md)", crate::limits::MAX_DURATION_S));
+    }
     Duration::try_from_secs_f64(secs).map_err(|_| format!("duration `{t}` is out of range"))
 }
 

@@ -7,7 +7,7 @@ use std::collections::{HashMap, HashSet};
 use super::Builder;
 use crate::blackboard::SlotId;
 use crate::diagnostic::FileId;
-use crate::ports::{Binding, BoundPort, Direction, PortSpec};
+use crate::ports::{Binding, BoundPort, Direction, PortSpec, refused};
 use crate::value::PortType;
 use crate::yaml::{Node, NodeKind, Span};
 
@@ -106,7 +106,14 @@ impl Builder<'_> {
                             Binding::Unbound
                         } else {
                             match spec.ty.parse_literal_in(v, spec.unit) {
-                                Ok(val) => Binding::Literal(val),
+                                Ok(val) => match refused(&val, spec) {
+                                    None => Binding::Literal(val),
+                                    Some(e) => {
+                                        self.err(file, v.span, format!("port `{}` of `{ty}`: {e}", spec.name)).help =
+                                            (!spec.doc.is_empty()).then(|| format!("`{}`: {}", spec.name, spec.doc));
+                                        Binding::Unbound
+                                    }
+                                },
                                 Err(e) => {
                                     self.err(file, spec.ty.error_span(v, spec.unit), format!("port `{}` of `{ty}`: {e}", spec.name));
                                     Binding::Unbound
@@ -133,7 +140,7 @@ impl Builder<'_> {
                     None => Binding::Unbound,
                 },
             };
-            out.push(BoundPort { name: spec.name.clone(), direction: spec.direction, ty: spec.ty.clone(), binding });
+            out.push(BoundPort { name: spec.name.clone(), direction: spec.direction, ty: spec.ty.clone(), binding, range: spec.range });
         }
         out
     }
@@ -151,7 +158,13 @@ impl Builder<'_> {
                 return Binding::Unbound;
             }
             return match spec.ty.parse_literal_in(&n, spec.unit) {
-                Ok(v) => Binding::Literal(v),
+                Ok(v) => match refused(&v, spec) {
+                    None => Binding::Literal(v),
+                    Some(e) => {
+                        self.err(lf, n.span, format!("`{key}` (read by `{path}` port `{}`): {e}", spec.name));
+                        Binding::Unbound
+                    }
+                },
                 Err(e) => {
                     self.err(lf, n.span, format!("`{key}` (read by `{path}` port `{}`): {e}", spec.name));
                     Binding::Unbound

@@ -15,6 +15,9 @@ use crate::tree_core::{Node as RtNode, NodeInfo};
 use crate::value::{PortType, Value};
 use crate::yaml::{Node, NodeKind, Span};
 
+/// Characters with a meaning in node paths (`a/b`, `wait#2`) and substitution patterns (`**`).
+const PATH_CHARS: &[char] = &['/', '#', '*'];
+
 impl Builder<'_> {
     /// The (type, type span, body) of a node.
     fn split<'n>(&mut self, file: FileId, node: &'n Node) -> Option<(&'n str, Span, Option<&'n Node>)> {
@@ -120,10 +123,19 @@ impl Builder<'_> {
                 }
             }
         }
-        if let Some(n) = map.and_then(|m| m.get("name"))
-            && n.as_str().is_none() {
-                self.err(file, n.span, "`name` must be text");
+        if let Some(n) = map.and_then(|m| m.get("name")) {
+            match n.as_str() {
+                None => {
+                    self.err(file, n.span, "`name` must be text");
+                }
+                Some(text) => {
+                    if let Some(c) = text.chars().find(|c| PATH_CHARS.contains(c)) {
+                        self.err(file, n.span, format!("node name `{text}` contains `{c}`, which node paths and substitution patterns use"))
+                            .help = Some("`/` separates path segments, `#` numbers siblings of the same name, `*` matches in patterns; use `_` or `-`".into());
+                    }
+                }
             }
+        }
         let ports = self.bind_ports(file, ty, ty_span, &spec.ports, map, &path, scope);
         let info = self.info(file, ty, ty_span, &path, name.clone(), depth);
         // Children.
@@ -192,6 +204,12 @@ impl Builder<'_> {
             if let Some(id) = self.build_node(file, c, &path, seg, depth + 1, scope) {
                 children.push(id);
             }
+        }
+        if let Some(check) = spec.children_check
+            && let Err((port, msg)) = check(&ports, child_nodes.len())
+        {
+            let at = map.and_then(|m| m.get(port)).map(|v| v.span).unwrap_or(ty_span);
+            self.err(file, at, format!("port `{port}` of `{ty}`: {msg}"));
         }
         let kind = match spec.factory.clone() {
             Factory::Builtin(make) => make(children.len()),

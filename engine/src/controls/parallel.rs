@@ -8,11 +8,11 @@
 
 use crate::graph;
 use crate::kind::Kind;
-use crate::ports::{Direction, PortSpec};
+use crate::ports::{Binding, BoundPort, Direction, PortSpec};
 use crate::registry::{Category, NodeSpec};
 use crate::status::Status;
 use crate::tree_core::{TickResult, TreeCore};
-use crate::value::PortType;
+use crate::value::{PortType, Value};
 
 pub(crate) fn spec() -> NodeSpec {
     NodeSpec::builtin(
@@ -23,7 +23,21 @@ pub(crate) fn spec() -> NodeSpec {
     )
     .port(PortSpec::typed("success_count", Direction::In, PortType::Int).default("-1").doc("successes needed (-1 = all children)"))
     .port(PortSpec::typed("failure_count", Direction::In, PortType::Int).default("1").doc("failures that fail the node"))
+    .check_children(counts_fit)
     .graph(graph::CONTROL)
+}
+
+/// A literal count must be reachable with this many children: `success_count: 3` with two
+/// children could never succeed.
+fn counts_fit(ports: &[BoundPort], n: usize) -> Result<(), (&'static str, String)> {
+    for name in ["success_count", "failure_count"] {
+        let Some(Binding::Literal(Value::Int(t))) = ports.iter().find(|p| p.name == name).map(|p| &p.binding) else { continue };
+        let reach = n as i64;
+        if *t > reach || *t < -(reach + 1) {
+            return Err((name, format!("`{name}: {t}` cannot be reached with {n} children (at most {n}, or -1 to -{} counting from all)", n + 1)));
+        }
+    }
+    Ok(())
 }
 
 /// How each child finished in this execution, and the counts.

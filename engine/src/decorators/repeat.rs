@@ -19,7 +19,7 @@ pub(crate) fn spec() -> NodeSpec {
     NodeSpec::builtin("repeat", Category::Decorator, "Run the child num_cycles times while it succeeds (-1 = forever).", |_| {
         Kind::Repeat(State::default())
     })
-    .port(PortSpec::typed("num_cycles", Direction::In, PortType::Int).doc("cycles (-1 = forever)"))
+    .port(PortSpec::typed("num_cycles", Direction::In, PortType::Int).range(-1.0, f64::INFINITY).doc("cycles (-1 = forever)"))
     .graph(graph::DECORATOR)
 }
 

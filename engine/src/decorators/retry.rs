@@ -26,9 +26,9 @@ pub(crate) fn spec() -> NodeSpec {
         "Run the child until it succeeds, at most max_attempts times, with an optional delay and back-off between attempts.",
         |_| Kind::Retry(State::default()),
     )
-    .port(PortSpec::typed("max_attempts", Direction::In, PortType::Int).doc("attempts before failing (-1 = forever)"))
+    .port(PortSpec::typed("max_attempts", Direction::In, PortType::Int).range(-1.0, f64::INFINITY).doc("attempts before failing (-1 = forever)"))
     .port(PortSpec::typed("delay", Direction::In, PortType::Duration).default("0s").doc("wait before the second attempt"))
-    .port(PortSpec::typed("backoff", Direction::In, PortType::Float).default("1.0").doc("delay multiplier after each failed attempt"))
+    .port(PortSpec::typed("backoff", Direction::In, PortType::Float).default("1.0").range(0.0, 1e6).doc("delay multiplier after each failed attempt"))
     .port(PortSpec::typed("max_delay", Direction::In, PortType::Duration).optional().doc("upper bound of the delay"))
     .port(PortSpec::typed("attempt", Direction::Out, PortType::Int).doc("current attempt number (1-based), written before each attempt"))
     .graph(graph::DECORATOR)
@@ -56,6 +56,14 @@ fn st(tree: &mut TreeCore, id: usize) -> &mut State {
         Kind::Retry(s) => s,
         _ => unreachable!(),
     }
+}
+
+/// The delay after `d`: times `backoff`, bounded by `max_delay` and by the longest duration a
+/// tree may hold (docs/limits.md) before it is made a duration, so no back-off overflows.
+fn next_delay(d: Duration, backoff: f64, max_delay: Option<Duration>) -> Duration {
+    let ceiling = max_delay.map(|m| m.as_secs_f64()).unwrap_or(f64::INFINITY).min(crate::limits::MAX_DURATION_S);
+    let next = (d.as_secs_f64() * backoff.max(0.0)).min(ceiling);
+    Duration::try_from_secs_f64(next).unwrap_or(Duration::ZERO)
 }
 
 pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
@@ -100,11 +108,7 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
                 }
                 let d = s.next_delay.unwrap_or(delay);
                 if !d.is_zero() {
-                    let mut next = d.mul_f64(backoff.max(0.0));
-                    if let Some(m) = max_delay {
-                        next = next.min(m);
-                    }
-                    s.next_delay = Some(next);
+                    s.next_delay = Some(next_delay(d, backoff, max_delay));
                     let timer = tree.timer(d);
                     st(tree, id).timer = Some(timer);
                     // Poll now so the timer registers its wake-up.
@@ -115,6 +119,31 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
                     return Ok(Status::Running);
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn back_off_is_bounded_before_it_becomes_a_duration() {
+        let ms = Duration::from_millis;
+        let day = Duration::from_secs_f64(crate::limits::MAX_DURATION_S);
+        // (delay, backoff, max_delay, next)
+        let cases = [
+            (ms(100), 2.0, None, ms(200)),
+            (ms(100), 2.0, Some(ms(150)), ms(150)),
+            (ms(1), 1e30, None, day),
+            (ms(1), 1e30, Some(ms(500)), ms(500)),
+            (day, 1e6, None, day),
+            (ms(100), f64::INFINITY, None, day),
+            (ms(100), f64::NAN, None, Duration::ZERO),
+            (ms(100), 0.0, None, Duration::ZERO),
+        ];
+        for (d, backoff, max, want) in cases {
+            assert_eq!(next_delay(d, backoff, max), want, "{d:?} × {backoff} (max {max:?})");
         }
     }
 }

@@ -9,11 +9,14 @@ use crate::ports::{Direction, PortSpec, Ports};
 use crate::registry::NodeSpec;
 use crate::value::PortType;
 
+/// The comparisons `check` knows.
+const OPS: &[&str] = &["==", "!=", "<", "<=", ">", ">="];
+
 pub(crate) fn spec() -> NodeSpec {
     NodeSpec::condition("check", "Succeed when `key` compares to `value` by `op` (default ==).")
         .port(PortSpec::typed("key", Direction::In, PortType::Any).unset_ok().doc("the key to read, e.g. `{attempt}`; unset fails the check"))
         .port(PortSpec::typed("value", Direction::In, PortType::Any).doc("the value to compare with"))
-        .port(PortSpec::typed("op", Direction::In, PortType::String).default("==").doc("==, !=, <, <=, >, >="))
+        .port(PortSpec::typed("op", Direction::In, PortType::String).default("==").one_of(OPS).doc("==, !=, <, <=, >, >="))
         .with_condition(|_| {
             Ok(Box::new(|p: &Ports| -> Result<bool, ActionError> {
                 let op: String = p.get("op")?;

@@ -119,7 +119,7 @@ fn run_exit_code_is_the_final_status() {
 fn bad_flags_are_explained() {
     let (code, _, err) = reel(&["run", "tests/data/recovering.yaml", "--max-rate", "0"]);
     assert_eq!(code, 2);
-    assert!(err.contains("--max-rate must be a positive number"), "{err}");
+    assert!(err.contains("--max-rate must be between"), "{err}");
     let (code, _, err) = reel(&["run", "tests/data/recovering.yaml", "--substitute", "tests/data/bad.yaml"]);
     assert_ne!(code, 0);
     assert!(err.contains("expected `substitute:`"), "{err}");

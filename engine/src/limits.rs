@@ -38,6 +38,14 @@ pub const MAX_TREE_DEPTH: usize = 128;
 /// longer than any procedure; a timer beyond it would overflow the clock or simulate forever.
 pub const MAX_DURATION_S: f64 = 86_400.0;
 
+/// The longest `wait_s` of a `reel sim step` script step, in simulated seconds.
+pub const MAX_SIM_STEP_WAIT_S: f64 = 600.0;
+
+/// Pixels of an image read from a file (a mock camera's PNG, a dataset's pictures), checked
+/// from the file's header before anything is decoded: 40 megapixels (a 30,000 × 30,000 PNG
+/// of under a megabyte would decode to gigabytes).
+pub const MAX_IMAGE_PIXELS: u64 = 40_000_000;
+
 /// `--time-scale` of `reel run` and the scene's `sim.time_scale`: times real time.
 pub const TIME_SCALE: RangeInclusive<f64> = 1e-3..=1e6;
 
@@ -56,7 +64,7 @@ pub fn check_range(flag: &str, value: f64, range: &RangeInclusive<f64>, unit: &s
     if value.is_finite() && range.contains(&value) {
         Ok(value)
     } else {
-        Err(format!("{flag} must be between {} and {}{unit}, got {value}", range.start(), range.end()))
+        Err(format!("{flag} must be between {} and {}{unit}, got {value:?}", range.start(), range.end()))
     }
 }
 
@@ -70,7 +78,7 @@ mod tests {
             let r = check_range("--time-scale", v, &TIME_SCALE, "");
             assert_eq!(r.is_ok(), ok, "{v}: {r:?}");
             if let Err(e) = r {
-                assert!(e.contains("--time-scale") && e.contains(&format!("{v}")), "{e}");
+                assert!(e.contains("--time-scale") && e.contains(&format!("{v:?}")), "{e}");
             }
         }
     }

@@ -204,15 +204,52 @@ pub struct StatsRow {
     pub running_s: f64,
 }
 
-/// Formats statistics as an aligned table.
+/// Formats statistics as an aligned table; a path longer than
+/// [`STATS_PATH_CHARS`](crate::limits::STATS_PATH_CHARS) is cut in the middle (`…`), so the
+/// table stays readable and the column width within what the formatter allows.
 pub fn format_stats(rows: &[StatsRow]) -> String {
-    let w = rows.iter().map(|r| r.path.len()).max().unwrap_or(4).max(4);
+    let paths: Vec<String> = rows.iter().map(|r| cut_middle(&r.path, crate::limits::STATS_PATH_CHARS)).collect();
+    let w = paths.iter().map(|p| p.chars().count()).max().unwrap_or(4).max(4);
     let mut s = format!("{:<w$}  {:>8}  {:>8}  {:>8}  {:>10}\n", "node", "ticks", "success", "failure", "running s");
-    for r in rows {
+    for (r, path) in rows.iter().zip(&paths) {
         s.push_str(&format!(
             "{:<w$}  {:>8}  {:>8}  {:>8}  {:>10.3}\n",
-            r.path, r.ticks, r.successes, r.failures, r.running_s
+            path, r.ticks, r.successes, r.failures, r.running_s
         ));
     }
     s
+}
+
+/// `text` if at most `max` characters, else its start and end around `…`.
+fn cut_middle(text: &str, max: usize) -> String {
+    let n = text.chars().count();
+    if n <= max {
+        return text.to_string();
+    }
+    let head = (max - 1) / 2;
+    let tail = max - 1 - head;
+    let mut out: String = text.chars().take(head).collect();
+    out.push('…');
+    out.extend(text.chars().skip(n - tail));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_paths_are_cut_in_the_middle_of_the_statistics_table() {
+        let row = |path: String| StatsRow { path, depth: 0, ticks: 1, successes: 1, failures: 0, running_s: 0.0 };
+        let max = crate::limits::STATS_PATH_CHARS;
+        for len in [1, max, max + 1, 64 * 1024, 1 << 20] {
+            let path = format!("a{}z", "é".repeat(len.saturating_sub(2)));
+            let table = format_stats(&[row(path.clone()), row("main".into())]);
+            let first = table.lines().nth(1).unwrap();
+            let shown: String = first.chars().take_while(|c| *c != ' ').collect();
+            assert!(shown.chars().count() <= max, "{len}: {} characters", shown.chars().count());
+            assert!(shown.starts_with('a') && shown.ends_with('z'), "{len}: {shown}");
+            assert_eq!(shown == path, path.chars().count() <= max, "{len}");
+        }
+    }
 }

@@ -7,6 +7,7 @@
 //! `time_scale` paces it so the tree's clock (a simulation's) runs no faster than that multiple
 //! of wall time — a view setting: what the tree sees is the same at any scale.
 
+use crate::limits::{MAX_RATE_HZ, TIME_SCALE};
 use std::future::Future;
 use std::pin::pin;
 use std::time::Duration;
@@ -190,10 +191,12 @@ impl Tree {
 
     async fn run_inner<F: Future<Output = ()>>(&mut self, opts: RunOptions, shutdown: F) -> Result<RunOutcome, EngineError> {
         let mut shutdown = pin!(shutdown);
-        let period = opts.max_rate_hz.filter(|r| *r > 0.0).map(|r| Duration::from_secs_f64(1.0 / r));
+        // Out-of-range rates and scales are refused at the door (`reel run`); here they are
+        // bounded so that no period or pace overflows a duration (docs/limits.md).
+        let period = opts.max_rate_hz.filter(|r| *r > 0.0).map(|r| Duration::from_secs_f64(1.0 / r.clamp(*MAX_RATE_HZ.start(), *MAX_RATE_HZ.end())));
         let start_ticks = self.ticks;
         let run_start = self.core.clock.now();
-        let mut pace = opts.time_scale.filter(|s| s.is_finite() && *s > 0.0).map(|s| Pace::new(s, run_start));
+        let mut pace = opts.time_scale.filter(|s| s.is_finite() && *s > 0.0).map(|s| Pace::new(s.clamp(*TIME_SCALE.start(), *TIME_SCALE.end()), run_start));
         // On the wall clock a stuck tree must still meet its time budget: a timer for it. (On
         // a simulated clock a timer would advance the simulation itself; the budget is checked
         // after each cycle instead.)

@@ -379,7 +379,7 @@ impl SimRobot {
     /// Real-time factor (1 = real time), or `None` to run as fast as possible.
     pub fn set_time_scale(&self, time_scale: Option<f64>) {
         if let Ok(mut t) = self.shared.time_scale.lock() {
-            *t = time_scale.filter(|s| s.is_finite() && *s > 0.0);
+            *t = time_scale.filter(|s| reel_engine::limits::TIME_SCALE.contains(s));
         }
     }
 

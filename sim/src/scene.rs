@@ -492,7 +492,8 @@ impl SceneConfig {
             return Err((p(&["sim", "settle_s"]), "must be within [0, 60] s".into()));
         }
         if let Some(ts) = s.time_scale {
-            positive(&["sim", "time_scale"], ts)?;
+            reel_engine::limits::check_range("time_scale", ts, &reel_engine::limits::TIME_SCALE, " (times real time, see docs/limits.md)")
+                .map_err(|m| (p(&["sim", "time_scale"]), m))?;
         }
         if let Some(sf) = &self.safety {
             sf.validate().map_err(|m| (p(&["safety"]), m))?;

@@ -68,11 +68,25 @@ impl Script {
         })?;
         for (k, s) in script.steps.iter().enumerate() {
             let n = [s.move_to_m.is_some(), s.move_to_thread.is_some(), s.jaw_rad.is_some(), s.wait_s.is_some()].iter().filter(|b| **b).count();
-            if n != 1 {
+            let at = |field: Option<&str>| {
                 let root = reel_engine::yaml::parse(src).ok();
-                let node = root.as_ref().and_then(|r| r.at_path(&["steps", &k.to_string()]));
-                let (line, col) = node.map(|n| (n.span.line as usize, n.span.col as usize)).unwrap_or((1, 1));
+                let step = root.as_ref().and_then(|r| r.at_path(&["steps", &k.to_string()]));
+                let node = match field {
+                    Some(f) => step.and_then(|s| s.get(f)).or(step),
+                    None => step,
+                };
+                node.map(|n| (n.span.line as usize, n.span.col as usize)).unwrap_or((1, 1))
+            };
+            if n != 1 {
+                let (line, col) = at(None);
                 return Err(SceneError::Invalid { file, line, col, message: format!("step {} needs exactly one of move_to_m, move_to_thread, jaw_rad, wait_s", k + 1) });
+            }
+            let max = reel_engine::limits::MAX_SIM_STEP_WAIT_S;
+            if let Some(w) = s.wait_s
+                && !(w.is_finite() && (0.0..=max).contains(&w))
+            {
+                let (line, col) = at(Some("wait_s"));
+                return Err(SceneError::Invalid { file, line, col, message: format!("step {}: wait_s must be between 0 and {max} s (see docs/limits.md), got {w}", k + 1) });
             }
         }
         Ok(script)

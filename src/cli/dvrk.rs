@@ -47,9 +47,7 @@ pub struct ServeRosArgs {
 
 /// Serves a scene until Ctrl-C (or SIGTERM), then prints what happened in the world.
 pub fn serve_ros(a: ServeRosArgs) -> CmdResult {
-    if !(a.time_scale.is_finite() && a.time_scale > 0.0) {
-        return Err(CliError::msg(format!("--time-scale must be a positive number, got {}", a.time_scale)));
-    }
+    reel_engine::limits::check_range("--time-scale", a.time_scale, &reel_engine::limits::TIME_SCALE, " times real time (see docs/limits.md)").map_err(CliError::msg)?;
     if !(a.image_rate.is_finite() && a.image_rate > 0.0) {
         return Err(CliError::msg(format!("--image-rate must be a positive number, got {}", a.image_rate)));
     }

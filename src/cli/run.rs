@@ -12,6 +12,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use reel_engine::diagnostic::render_all;
+use reel_engine::limits::{MAX_RATE_HZ, TIME_SCALE, check_range};
 use reel_engine::observe::format_stats;
 use reel_engine::{BuildOptions, Library, RunOptions, Status, Substitution, TraceWriter};
 
@@ -110,14 +111,10 @@ fn backend(args: &RunArgs, rt: &tokio::runtime::Runtime) -> Result<Started, CliE
 
 pub fn run(mut args: RunArgs) -> CmdResult {
     if let Some(r) = args.max_rate {
-        if !(r.is_finite() && r > 0.0) {
-            return Err(CliError::msg(format!("--max-rate must be a positive number of ticks per second, got {r}")));
-        }
+        check_range("--max-rate", r, &MAX_RATE_HZ, " ticks per second (see docs/limits.md)").map_err(CliError::msg)?;
     }
     if let Some(t) = args.time_scale {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(CliError::msg(format!("--time-scale must be a positive number, got {t}")));
-        }
+        check_range("--time-scale", t, &TIME_SCALE, " times real time (see docs/limits.md)").map_err(CliError::msg)?;
     }
     if args.mock.is_some() {
         args.backend = Backend::Mock;

@@ -101,6 +101,9 @@ pub fn run(cmd: SimCommand) -> CmdResult {
             Ok(ExitCode::SUCCESS)
         }
         SimCommand::Step { scene, script, seed, out, time_scale } => {
+            if let Some(t) = time_scale {
+                reel_engine::limits::check_range("--time-scale", t, &reel_engine::limits::TIME_SCALE, " times real time (see docs/limits.md)").map_err(CliError::msg)?;
+            }
             let src = reel_engine::read::read_text_io(&script).map_err(|source| CliError::Read { path: script.display().to_string(), source })?;
             let script_v = Script::from_yaml(&src, &script.display().to_string()).map_err(|e| CliError::Rendered(format!("error: {e}")))?;
             let robot = load(&scene, seed)?;

@@ -36,6 +36,10 @@ impl Sources {
     pub fn text(&self, id: FileId) -> &str {
         &self.files[id.0].1
     }
+    /// The paths of every file read.
+    pub fn paths(&self) -> impl Iterator<Item = &std::path::Path> {
+        self.files.iter().map(|(p, _)| p.as_path())
+    }
     pub fn find(&self, path: &std::path::Path) -> Option<FileId> {
         self.files.iter().position(|(p, _)| p == path).map(FileId)
     }

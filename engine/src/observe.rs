@@ -93,12 +93,59 @@ fn round6(x: f64) -> f64 {
 /// everything so far on disk. The format is in docs/tree-format.md ("Observing a run").
 pub struct TraceWriter<W: std::io::Write + Send> {
     out: W,
+    health: TraceHealth,
+}
+
+/// Whether a [`TraceWriter`] wrote everything, readable after the writer went to the tree: a
+/// trace that could not be written (a full disk) is an error of the run, not a silent loss.
+#[derive(Clone, Debug, Default)]
+pub struct TraceHealth(std::sync::Arc<std::sync::Mutex<TraceState>>);
+
+#[derive(Debug, Default)]
+struct TraceState {
+    /// Lines written (and, at the last flush, on disk) before the first error.
+    lines: u64,
     error: Option<std::io::Error>,
+}
+
+/// A trace that lost lines: how many were written before the first error, and the error.
+#[derive(Debug, thiserror::Error)]
+#[error("writing the trace failed after {lines} line(s): {error}; everything after is lost")]
+pub struct TraceLost {
+    pub lines: u64,
+    pub error: std::io::Error,
+}
+
+impl TraceHealth {
+    /// The first write error and how far the trace got, if it failed.
+    pub fn lost(&self) -> Option<TraceLost> {
+        let mut st = self.0.lock().ok()?;
+        let error = st.error.take()?;
+        Some(TraceLost { lines: st.lines, error })
+    }
+    fn failed(&self) -> bool {
+        self.0.lock().map(|s| s.error.is_some()).unwrap_or(true)
+    }
+    fn record(&self, result: std::io::Result<()>, line: bool) {
+        if let Ok(mut st) = self.0.lock() {
+            match result {
+                Ok(()) if line => st.lines += 1,
+                Ok(()) => {}
+                Err(e) => {
+                    st.error.get_or_insert(e);
+                }
+            }
+        }
+    }
 }
 
 impl<W: std::io::Write + Send> TraceWriter<W> {
     pub fn new(out: W) -> Self {
-        TraceWriter { out, error: None }
+        TraceWriter { out, health: TraceHealth::default() }
+    }
+    /// A handle on whether the writing succeeded (see [`TraceHealth::lost`]).
+    pub fn health(&self) -> TraceHealth {
+        self.health.clone()
     }
     /// Writes the header line: `{"event": "header", "format": 2, "engine": VERSION, ...fields}`.
     pub fn header(&mut self, fields: serde_json::Map<String, serde_json::Value>) {
@@ -112,15 +159,14 @@ impl<W: std::io::Write + Send> TraceWriter<W> {
     }
     /// The first write error, if any.
     pub fn take_error(&mut self) -> Option<std::io::Error> {
-        self.error.take()
+        self.health.lost().map(|l| l.error)
     }
     fn line(&mut self, v: &serde_json::Value) {
-        if self.error.is_some() {
+        if self.health.failed() {
             return;
         }
-        if let Err(e) = writeln!(self.out, "{v}") {
-            self.error = Some(e);
-        }
+        let r = writeln!(self.out, "{v}");
+        self.health.record(r, true);
     }
 }
 
@@ -165,9 +211,11 @@ impl<W: std::io::Write + Send> Observer for TraceWriter<W> {
         self.line(&line);
     }
     fn on_cycle(&mut self) {
-        if let Err(e) = self.out.flush() {
-            self.error.get_or_insert(e);
+        if self.health.failed() {
+            return;
         }
+        let r = self.out.flush();
+        self.health.record(r, false);
     }
     fn on_finish(&mut self, end: &RunEnd<'_>) {
         let mut line = serde_json::json!({"event": "end"});

@@ -236,7 +236,19 @@ impl Tree {
                     }
                 }
             }
-            if !self.core.retick {
+            if self.core.retick {
+                // A tree that asks for another tick at once (an endless retry of an instant
+                // failure) still yields to the runtime, and to a shutdown, every cycle: it
+                // cannot starve a signal handler.
+                tokio::select! {
+                    biased;
+                    _ = &mut shutdown => {
+                        self.halt_tree("interrupted".into()).await?;
+                        return Ok(interrupted(self));
+                    }
+                    _ = tokio::task::yield_now() => {}
+                }
+            } else {
                 tokio::select! {
                     _ = self.core.engine_wake.notify.notified() => {}
                     _ = async { match watchdog.as_mut() { Some(w) => w.await, None => std::future::pending().await } } => {
@@ -249,7 +261,13 @@ impl Tree {
                 }
             }
             if let Some(p) = period {
-                tokio::time::sleep_until(before + p).await;
+                tokio::select! {
+                    _ = tokio::time::sleep_until(before + p) => {}
+                    _ = &mut shutdown => {
+                        self.halt_tree("interrupted".into()).await?;
+                        return Ok(interrupted(self));
+                    }
+                }
             }
         }
     }

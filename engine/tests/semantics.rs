@@ -175,6 +175,21 @@ async fn shutdown_halts_cleanly() {
     assert!(!tree.anything_active());
 }
 
+/// A tree that never waits (an endless retry of an instant failure, an endless repeat of an
+/// instant success) still lets a shutdown through, on a runtime with one thread.
+#[tokio::test]
+async fn busy_trees_do_not_starve_a_shutdown() {
+    let log = Log::default();
+    let reg = registry(&log);
+    for node in ["retry: {max_attempts: -1, child: always_failure}", "repeat: {num_cycles: -1, child: always_success}"] {
+        let mut tree = tree_from_str(&file(node), &reg).unwrap();
+        let shutdown = tokio::time::sleep(Duration::from_millis(50));
+        let out = tokio::time::timeout(Duration::from_secs(10), tree.run_with(Default::default(), shutdown)).await;
+        let out = out.unwrap_or_else(|_| panic!("{node}: the shutdown was starved")).unwrap();
+        assert!(out.interrupted && out.ticks > 1, "{node}: {out:?}");
+    }
+}
+
 /// A fatal action error stops the tree with the node path; a recoverable one is a failure.
 #[tokio::test(start_paused = true)]
 async fn fatal_errors_stop_the_tree() {

@@ -283,18 +283,27 @@ pub fn record_for_eval(dir: &Path, stem: &str, rec: &Reconstructor, pair: &Stere
     }
 }
 
-/// Save a picture as PNG (or whatever the extension says), naming the file on failure.
+/// Save a picture as PNG (or whatever the extension says), naming the file on failure. The
+/// picture is encoded in memory and written with the standard library, so a failed write
+/// reports its real cause (no space left on the device, permission denied, no such directory).
 pub fn write_png(path: &Path, img: &Mat) -> Result<(), PerceptionError> {
     let err = |reason: String| PerceptionError::ImageWrite { path: path.to_path_buf(), reason };
-    let name = path.to_str().ok_or_else(|| err("the path is not UTF-8".into()))?;
-    match opencv::imgcodecs::imwrite(name, img, &Vector::new()) {
-        Ok(true) => Ok(()),
-        Ok(false) => Err(err(match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => format!("directory `{}` does not exist", d.display()),
-            _ => "OpenCV could not write it (unknown extension or no permission)".into(),
-        })),
-        Err(e) => Err(err(e.to_string())),
+    // PNG unless the extension says otherwise (a device such as /dev/full has none).
+    let ext = path.extension().and_then(|e| e.to_str()).map(|e| format!(".{e}")).unwrap_or_else(|| ".png".into());
+    let mut buf = Vector::<u8>::new();
+    match opencv::imgcodecs::imencode(&ext, img, &mut buf, &Vector::new()) {
+        Ok(true) => {}
+        Ok(false) => return Err(err(format!("OpenCV could not encode the picture as `{ext}`"))),
+        Err(e) => return Err(err(format!("OpenCV could not encode the picture as `{ext}`: {e}"))),
     }
+    std::fs::write(path, buf.as_slice()).map_err(|e| {
+        err(match path.parent() {
+            Some(d) if e.kind() == std::io::ErrorKind::NotFound && !d.as_os_str().is_empty() && !d.is_dir() => {
+                format!("directory `{}` does not exist", d.display())
+            }
+            _ => e.to_string(),
+        })
+    })
 }
 
 #[cfg(test)]
@@ -369,5 +378,24 @@ mod tests {
         let img = Mat::new_rows_cols_with_default(4, 4, core::CV_8UC3, Scalar::all(0.0)).unwrap();
         let e = write_png(Path::new("/nonexistent-dir-of-reel/x.png"), &img).unwrap_err().to_string();
         assert!(e.contains("/nonexistent-dir-of-reel/x.png") && e.contains("does not exist"), "{e}");
+    }
+
+    #[test]
+    fn a_failed_picture_write_reports_its_real_cause() {
+        let img = Mat::new_rows_cols_with_default(4, 4, opencv::core::CV_8UC3, opencv::core::Scalar::all(0.0)).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        // (path, what the error must say)
+        let cases = [
+            (Path::new("/dev/full").to_path_buf(), "No space left on device"),
+            (dir.path().join("missing").join("a.png"), "does not exist"),
+            (dir.path().join("a.unknown-format"), "could not encode the picture as `.unknown-format`"),
+        ];
+        for (path, want) in cases {
+            let e = write_png(&path, &img).unwrap_err().to_string();
+            assert!(e.contains(want) && e.contains(&path.display().to_string()), "{}: {e}", path.display());
+        }
+        let ok = dir.path().join("ok.png");
+        write_png(&ok, &img).unwrap();
+        assert!(std::fs::read(&ok).unwrap().starts_with(b"\x89PNG"));
     }
 }

@@ -29,6 +29,7 @@ pub mod graph;
 pub mod run;
 pub mod scene;
 pub mod schema;
+pub mod signals;
 pub mod sim;
 pub mod test;
 pub mod trace;

@@ -1,7 +1,9 @@
 //! `reel run FILE`: run a tree, printing what happens (or a live view with `--watch`),
 //! with an optional JSON-lines trace, substitution rules, a picture of every reconstruction
 //! attempt (`--record DIR`), and per-node statistics and the blackboard at the end.
-//! Ctrl-C halts the tree cleanly (running actions halted, cleanups run) before exiting.
+//! SIGINT (Ctrl-C), SIGTERM and SIGHUP halt the tree cleanly (running actions halted, cleanups
+//! run, the trace and statistics written) before exiting with 130, 143 or 129 (see
+//! `signals.rs`).
 //!
 //! The tree runs on the backend's clock: simulated time on the simulator (`--time-scale` only
 //! paces the run against wall time), virtual time on the mock, wall time with no robot.
@@ -156,6 +158,9 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     }
     .map_err(|e| CliError::msg(format!("cannot start the async runtime: {e}")))?;
     let _in_runtime = rt.enter();
+    // Before the backend starts, so that a signal while the scene settles is not lost.
+    let signals = super::signals::Signals::install().map_err(|e| CliError::msg(format!("cannot install the signal handlers: {e}")))?;
+    let stopped_by = signals.got.clone();
     let started = backend(&args, &rt)?;
     let mut ctx = started.ctx.clone();
     if let Some(dir) = &args.record {
@@ -168,9 +173,25 @@ pub fn run(mut args: RunArgs) -> CmdResult {
         eprint!("{}", render_all(&warnings, &lib.sources));
     }
     let time_scale = args.time_scale.or(started.scene_time_scale);
+    // Every file this run reads: an output must not be written over one of them.
+    let inputs: Vec<PathBuf> = lib
+        .sources
+        .paths()
+        .map(PathBuf::from)
+        .chain([&args.substitute, &args.mock, &args.scene, &args.perception, &args.robot].into_iter().flatten().cloned())
+        .collect();
+    for (flag, out) in [("--trace", &args.trace), ("--mock-log", &args.mock_log)] {
+        if let Some(out) = out
+            && let Some(input) = same_file_as(out, &inputs)
+        {
+            return Err(CliError::msg(format!("{flag} `{}` is `{}`, an input of this run: writing it would destroy it", out.display(), input.display())));
+        }
+    }
+    let mut trace_health = None;
     if let Some(p) = &args.trace {
         let f = File::create(p).map_err(|source| CliError::Write { path: p.display().to_string(), source })?;
         let mut w = TraceWriter::new(LineWriter::new(f));
+        trace_health = Some((p.clone(), w.health()));
         let mut extra = serde_json::Map::new();
         extra.insert("time_scale".into(), time_scale.map(Into::into).unwrap_or(serde_json::Value::Null));
         extra.insert("inputs".into(), args.set.clone().into());
@@ -199,21 +220,7 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     if let Some(mock) = &started.mock {
         tree.add_event_source(Box::new(MockCommands::new(mock.clone())));
     }
-    let result = rt.block_on(async {
-        let ctrl_c = async {
-            if tokio::signal::ctrl_c().await.is_err() {
-                std::future::pending::<()>().await
-            }
-            eprintln!("\ninterrupted: halting the tree (cleanup runs; Ctrl-C again to abort)");
-            tokio::spawn(async {
-                if tokio::signal::ctrl_c().await.is_ok() {
-                    eprintln!("aborted during cleanup");
-                    std::process::exit(130);
-                }
-            });
-        };
-        tree.run_with(RunOptions { max_rate_hz: args.max_rate, time_scale, ..Default::default() }, ctrl_c).await
-    });
+    let result = rt.block_on(tree.run_with(RunOptions { max_rate_hz: args.max_rate, time_scale, ..Default::default() }, signals.first()));
     if let Some(d) = &started.dvrk {
         // However the run ended (success, failure, Ctrl-C): every reachable arm holds.
         d.hold_all();
@@ -232,13 +239,29 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     if let (Some(r), false) = (&recording, args.quiet) {
         outln!("perception: {} picture(s) of reconstruction attempts in {}", r.count(), r.dir.display());
     }
+    // A trace that lost lines fails the run, whatever the tree did: the record is part of it.
+    if let Some((p, lost)) = trace_health.and_then(|(p, h)| h.lost().map(|l| (p, l))) {
+        let status = match &result {
+            Ok(o) if o.interrupted => "was interrupted".to_string(),
+            Ok(o) => format!("finished: {}", o.status),
+            Err(e) => format!("stopped: {e}"),
+        };
+        return Err(CliError::msg(format!("--trace `{}`: {lost} (the tree {status})", p.display())));
+    }
     let outcome = result.map_err(|e| CliError::msg(format!("tree `{}` stopped: {e}", tree.name())))?;
     if outcome.interrupted {
-        outln!("interrupted after {} ticks", outcome.ticks);
-        return Ok(ExitCode::from(130));
+        let stop = stopped_by.get().copied().unwrap_or(super::signals::Stop::Interrupt);
+        outln!("interrupted by {} after {} ticks", stop.name(), outcome.ticks);
+        return Ok(ExitCode::from(stop.exit_code()));
     }
     outln!("tree `{}` finished: {} ({} ticks, {:.3} s on the {} clock)", tree.name(), outcome.status, outcome.ticks, tree.elapsed_s(), tree.clock().name());
     Ok(if outcome.status == Status::Success { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+/// The input that `out` is (the same file, by another name too), if it is one.
+fn same_file_as<'a>(out: &std::path::Path, inputs: &'a [PathBuf]) -> Option<&'a PathBuf> {
+    let out = out.canonicalize().ok()?; // an output that does not exist yet is no input
+    inputs.iter().find(|i| i.canonicalize().is_ok_and(|i| i == out))
 }
 
 /// The blackboard at the end: every key with a value, private keys of subtree calls included.

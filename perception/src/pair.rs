@@ -18,10 +18,38 @@ pub struct StereoPair {
     pub name: String,
 }
 
+/// Pixels of an image file read (the limit of docs/limits.md), checked from a PNG's header
+/// before OpenCV decodes it.
+pub const MAX_IMAGE_PIXELS: u64 = 40_000_000;
+
+/// Width and height from a PNG's header (its IHDR chunk), if the file is a PNG.
+fn png_size(path: &Path) -> std::io::Result<Option<(u32, u32)>> {
+    use std::io::Read as _;
+    let mut head = [0u8; 24];
+    let mut f = std::fs::File::open(path)?;
+    let mut got = 0;
+    while got < head.len() {
+        match f.read(&mut head[got..])? {
+            0 => break,
+            n => got += n,
+        }
+    }
+    if got < 24 || &head[..8] != b"\x89PNG\r\n\x1a\n" || &head[12..16] != b"IHDR" {
+        return Ok(None);
+    }
+    let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+    Ok(Some((be(&head[16..20]), be(&head[20..24]))))
+}
+
 fn read_color(path: &Path) -> Result<Mat, PerceptionError> {
     let err = |reason: String| PerceptionError::ImageRead { path: path.to_path_buf(), reason };
     if !path.is_file() {
         return Err(err("no such file".into()));
+    }
+    if let Some((w, h)) = png_size(path).map_err(|e| err(e.to_string()))?
+        && u64::from(w) * u64::from(h) > MAX_IMAGE_PIXELS
+    {
+        return Err(err(format!("it is {w} × {h} pixels, more than the limit of {MAX_IMAGE_PIXELS} (see docs/limits.md)")));
     }
     let m = opencv::imgcodecs::imread(path, opencv::imgcodecs::IMREAD_COLOR).map_err(|e| err(e.message))?;
     if m.empty() || m.cols() == 0 || m.rows() == 0 {
@@ -113,6 +141,46 @@ impl StereoPair {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A PNG of `w` × `h` pixels that is only its header (and an empty image chunk): what
+    /// an image bomb looks like before it is decoded.
+    fn png_header_only(w: u32, h: u32) -> Vec<u8> {
+        fn crc32(data: &[u8]) -> u32 {
+            let mut c = 0xffff_ffffu32;
+            for &b in data {
+                c ^= u32::from(b);
+                for _ in 0..8 {
+                    c = if c & 1 != 0 { 0xedb8_8320 ^ (c >> 1) } else { c >> 1 };
+                }
+            }
+            !c
+        }
+        let chunk = |kind: &[u8], data: &[u8]| {
+            let mut v = (data.len() as u32).to_be_bytes().to_vec();
+            let body: Vec<u8> = kind.iter().chain(data).copied().collect();
+            v.extend(&body);
+            v.extend(crc32(&body).to_be_bytes());
+            v
+        };
+        let mut ihdr = w.to_be_bytes().to_vec();
+        ihdr.extend(h.to_be_bytes());
+        ihdr.extend([8, 2, 0, 0, 0]); // 8-bit RGB
+        let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+        png.extend(chunk(b"IHDR", &ihdr));
+        png.extend(chunk(b"IDAT", &[]));
+        png.extend(chunk(b"IEND", &[]));
+        png
+    }
+
+    #[test]
+    fn an_image_too_large_is_refused_from_its_header() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("bomb.png");
+        std::fs::write(&p, png_header_only(30_000, 30_000)).unwrap();
+        assert_eq!(png_size(&p).unwrap(), Some((30_000, 30_000)));
+        let e = read_color(&p).map(|_| ()).unwrap_err().to_string();
+        assert!(e.contains("30000 × 30000 pixels, more than the limit"), "{e}");
+    }
 
     #[test]
     fn rgb8_buffers_and_bad_sizes() {

@@ -413,6 +413,12 @@ fn read_png(path: &Path) -> Result<Image, String> {
     let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
     decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
     let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
+    // The size from the header, before the (possibly enormous) buffer is allocated.
+    let (w, h) = (reader.info().width, reader.info().height);
+    let max = reel_engine::limits::MAX_IMAGE_PIXELS;
+    if u64::from(w) * u64::from(h) > max {
+        return Err(format!("it is {w} × {h} pixels, more than the limit of {max} (see docs/limits.md)"));
+    }
     let mut buf = vec![0; reader.output_buffer_size().ok_or("image too large")?];
     let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
     let px = (info.width * info.height) as usize;
@@ -429,6 +435,45 @@ fn read_png(path: &Path) -> Result<Image, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A PNG of `w` × `h` pixels that is only its header (and an empty image chunk): what
+    /// an image bomb looks like before it is decoded.
+    fn png_header_only(w: u32, h: u32) -> Vec<u8> {
+        fn crc32(data: &[u8]) -> u32 {
+            let mut c = 0xffff_ffffu32;
+            for &b in data {
+                c ^= u32::from(b);
+                for _ in 0..8 {
+                    c = if c & 1 != 0 { 0xedb8_8320 ^ (c >> 1) } else { c >> 1 };
+                }
+            }
+            !c
+        }
+        let chunk = |kind: &[u8], data: &[u8]| {
+            let mut v = (data.len() as u32).to_be_bytes().to_vec();
+            let body: Vec<u8> = kind.iter().chain(data).copied().collect();
+            v.extend(&body);
+            v.extend(crc32(&body).to_be_bytes());
+            v
+        };
+        let mut ihdr = w.to_be_bytes().to_vec();
+        ihdr.extend(h.to_be_bytes());
+        ihdr.extend([8, 2, 0, 0, 0]); // 8-bit RGB
+        let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+        png.extend(chunk(b"IHDR", &ihdr));
+        png.extend(chunk(b"IDAT", &[]));
+        png.extend(chunk(b"IEND", &[]));
+        png
+    }
+
+    #[test]
+    fn an_image_too_large_is_refused_from_its_header() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("bomb.png");
+        std::fs::write(&p, png_header_only(30_000, 30_000)).unwrap();
+        let e = read_png(&p).map(|_| ()).unwrap_err();
+        assert!(e.contains("30000 × 30000 pixels, more than the limit"), "{e}");
+    }
 
     fn parse(text: &str) -> Result<MockScript, String> {
         MockScript::parse(Path::new("mock.yaml"), text).map_err(|e| e.to_string())

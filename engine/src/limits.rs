@@ -46,6 +46,11 @@ pub const MAX_SIM_STEP_WAIT_S: f64 = 600.0;
 /// of under a megabyte would decode to gigabytes).
 pub const MAX_IMAGE_PIXELS: u64 = 40_000_000;
 
+/// Nodes times followed keys of a tree up to which `reel check` looks for keys read before
+/// they are written (a warning-only walk whose cost grows with both); past it the walk is
+/// skipped with a warning.
+pub const MAX_DATA_FLOW: usize = 5_000_000;
+
 /// `--time-scale` of `reel run` and the scene's `sim.time_scale`: times real time.
 pub const TIME_SCALE: RangeInclusive<f64> = 1e-3..=1e6;
 

@@ -84,3 +84,57 @@ fn a_byte_order_mark_is_not_part_of_the_first_key() {
     let diags = check(&lib, &Registry::default(), &BuildOptions::default());
     assert!(diags.is_empty(), "{}", render_all(&diags, &lib.sources));
 }
+
+/// `n` children `wait: {name, duration}` of one sequence, the case that was quadratic.
+fn waits(n: usize) -> String {
+    let mut s = String::from("trees:\n  main:\n    sequence:\n");
+    for i in 0..n {
+        s += &format!("      - wait: {{name: w{i}, duration: 1ms}}\n");
+    }
+    s
+}
+
+/// `n` retries each writing its attempt for a check to read: as many keys as blocks.
+fn blocks(n: usize) -> String {
+    let mut s = String::from("trees:\n  main:\n    sequence:\n");
+    for i in 0..n {
+        s += &format!("      - retry: {{max_attempts: 2, attempt: \"{{a{i}}}\", child: {{check: {{key: \"{{a{i}}}\", op: \">=\", value: 1}}}}}}\n");
+    }
+    s
+}
+
+fn check_seconds(src: &str) -> f64 {
+    let lib = Library::load_str("tree.yaml", src);
+    let t0 = std::time::Instant::now();
+    let diags = check(&lib, &Registry::default(), &BuildOptions::default());
+    let s = t0.elapsed().as_secs_f64();
+    assert!(!diags.iter().any(|d| d.severity == reel_engine::diagnostic::Severity::Error), "{}", render_all(&diags, &lib.sources));
+    s
+}
+
+/// Four times the nodes take about four times as long, not sixteen (best of three, so a busy
+/// machine does not decide).
+#[test]
+fn checking_grows_linearly_with_the_number_of_nodes() {
+    for (what, make) in [("waits", waits as fn(usize) -> String), ("blocks with their own keys", blocks)] {
+        let (small, large) = (make(2_000), make(8_000));
+        let best = |src: &str| (0..3).map(|_| check_seconds(src)).fold(f64::INFINITY, f64::min);
+        let ratio = best(&large) / best(&small);
+        assert!(ratio < 8.0, "{what}: 4× the nodes took {ratio:.1}× as long");
+    }
+}
+
+/// Past its budget of nodes × followed keys, the read-before-write walk is skipped with a
+/// warning (here 4,001 nodes × 2,000 keys that `set` reads after `retry` writes them).
+#[test]
+fn the_read_before_write_walk_has_a_budget() {
+    let mut src = String::from("trees:\n  main:\n    sequence:\n");
+    for i in 0..2_000 {
+        src += &format!("      - retry: {{max_attempts: 2, attempt: \"{{a{i}}}\", child: {{set: {{key: \"{{b{i}}}\", value: \"{{a{i}}}\"}}}}}}\n");
+    }
+    let lib = Library::load_str("tree.yaml", &src);
+    let diags = check(&lib, &Registry::default(), &BuildOptions::default());
+    let text = render_all(&diags, &lib.sources);
+    assert!(text.contains("the check for keys read before they are written was skipped") && text.contains("docs/limits.md"), "{text}");
+    assert!(diags.iter().all(|d| d.severity == reel_engine::diagnostic::Severity::Warning), "{text}");
+}

@@ -356,6 +356,14 @@ impl SceneError {
     }
 }
 
+/// Pixels of one camera image: the renderer's buffers grow with them (an 8192 × 8192 camera
+/// needed 2.7 GB).
+pub const MAX_CAMERA_PIXELS: u64 = 4_194_304;
+/// Blur radius in pixels: the blur costs its square per pixel.
+pub const MAX_BLUR_PX: u32 = 25;
+/// Bumps of the tissue surface: each is evaluated at every height query.
+pub const MAX_BUMPS: usize = 1_000;
+
 impl SceneConfig {
     /// Reads and validates a scene file.
     pub fn from_file(path: &Path) -> Result<SceneConfig, SceneError> {
@@ -381,7 +389,8 @@ impl SceneConfig {
         crate::yaml_out::to_yaml(self).unwrap_or_else(|_| serde_yaml_ng::to_string(self).unwrap_or_default())
     }
 
-    /// Semantic checks. On failure returns the path of the offending value and a message.
+    /// Semantic checks (with the scene limits of docs/limits.md). On failure returns the path
+    /// of the offending value and a message.
     pub fn validate(&self) -> Result<(), (Vec<String>, String)> {
         fn p(parts: &[&str]) -> Vec<String> {
             parts.iter().map(|s| s.to_string()).collect()
@@ -421,6 +430,9 @@ impl SceneConfig {
         if !tissue.friction.is_finite() || tissue.friction < 0.0 {
             return Err((p(&["tissue", "friction"]), format!("must be non-negative, got {}", tissue.friction)));
         }
+        if tissue.bumps.len() > MAX_BUMPS {
+            return Err((p(&["tissue", "bumps"]), format!("{} bumps, more than the limit of {MAX_BUMPS} (see docs/limits.md)", tissue.bumps.len())));
+        }
         for (i, b) in tissue.bumps.iter().enumerate() {
             positive(&["tissue", "bumps", &i.to_string(), "radius_m"], b.radius_m)?;
         }
@@ -452,6 +464,12 @@ impl SceneConfig {
         for (i, g) in self.gauze.iter().enumerate() {
             positive(&["gauze", &i.to_string(), "size_m", "0"], g.size_m[0])?;
             positive(&["gauze", &i.to_string(), "size_m", "1"], g.size_m[1])?;
+            for k in 0..2 {
+                if g.size_m[k] > tissue.size_m[k] {
+                    let msg = format!("{} m, larger than the tissue ({} m; see docs/limits.md)", g.size_m[k], tissue.size_m[k]);
+                    return Err((p(&["gauze", &i.to_string(), "size_m", &k.to_string()]), msg));
+                }
+            }
             if !g.lift_m.is_finite() || g.lift_m < 0.0 {
                 return Err((p(&["gauze", &i.to_string(), "lift_m"]), format!("must be non-negative, got {}", g.lift_m)));
             }
@@ -461,6 +479,13 @@ impl SceneConfig {
         positive(&["camera", "baseline_m"], c.baseline_m)?;
         if c.width_px == 0 || c.height_px == 0 || c.width_px > 8192 || c.height_px > 8192 {
             return Err((p(&["camera", "width_px"]), "image size must be between 1 and 8192 px".into()));
+        }
+        if u64::from(c.width_px) * u64::from(c.height_px) > MAX_CAMERA_PIXELS {
+            let msg = format!("{} × {} px is more than the limit of {MAX_CAMERA_PIXELS} pixels per image (see docs/limits.md)", c.width_px, c.height_px);
+            return Err((p(&["camera", "width_px"]), msg));
+        }
+        if c.blur_px > MAX_BLUR_PX {
+            return Err((p(&["camera", "blur_px"]), format!("must be at most {MAX_BLUR_PX} px (its cost grows with its square; see docs/limits.md), got {}", c.blur_px)));
         }
         if !(c.noise_std.is_finite() && c.noise_std >= 0.0) {
             return Err((p(&["camera", "noise_std"]), "must be non-negative".into()));
@@ -535,6 +560,12 @@ mod tests {
             (OK.replace("  length_m: 0.1\n", "  length_m: 0.1\n  lenght_m: 2\n"), 3, 3, "unknown field `lenght_m`"),
             (format!("{OK}jaw:\n  slip_probability: 1.5\n"), 7, 21, "slip_probability"),
             (format!("{OK}gauze:\n  - center_m: [0, 0]\n    size_m: [0.02, -0.01]\n"), 8, 20, "gauze.0.size_m.1"),
+            // Unaffordable sizes and costs (docs/limits.md).
+            (format!("{OK}camera:\n  width_px: 8192\n  height_px: 8192\n"), 7, 13, "8192 × 8192 px is more than the limit"),
+            (format!("{OK}camera:\n  blur_px: 500\n"), 7, 12, "must be at most 25 px"),
+            (format!("{OK}gauze:\n  - center_m: [0, 0]\n    size_m: [10, 0.01]\n"), 8, 14, "larger than the tissue"),
+            (format!("{OK}tissue:\n  bumps:\n{}", "    - {center_m: [0, 0], height_m: 0.001, radius_m: 0.01}\n".repeat(MAX_BUMPS + 1)), 8, 5, "1001 bumps, more than the limit"),
+            (format!("{OK}sim:\n  time_scale: 1e-300\n"), 7, 15, "time_scale must be between 0.001 and 1000000"),
         ];
         for (src, line, col, text) in cases {
             let err = SceneConfig::from_yaml(&src, "s.yaml").unwrap_err();

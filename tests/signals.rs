@@ -88,3 +88,34 @@ fn a_second_signal_aborts_the_cleanup() {
     let err = std::fs::read_to_string(dir.path().join("err.txt")).unwrap();
     assert!(err.contains("SIGTERM: aborted during cleanup"), "{err}");
 }
+
+/// True once the process catches SIGINT (bit 2 of `SigCgt` in /proc/PID/status).
+fn catches_sigint(pid: u32) -> bool {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    status.lines().find_map(|l| l.strip_prefix("SigCgt:")).and_then(|m| u64::from_str_radix(m.trim(), 16).ok()).is_some_and(|m| m & 0b10 != 0)
+}
+
+/// A signal while the simulator settles its scene (before the tree runs) is not lost and does
+/// not kill the process silently: the run starts, halts at once and writes its trace.
+#[test]
+fn a_signal_before_the_run_starts_halts_it_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let trace = dir.path().join("trace.jsonl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_reel"))
+        .args(["run", "tests/data/long_with_cleanup.yaml", "--trace", trace.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(dir.path().join("err.txt")).unwrap())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !catches_sigint(child.id()) {
+        assert!(t0.elapsed() < Duration::from_secs(30), "the handlers were never installed");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    kill(&child, "INT");
+    assert_eq!(exit_code(&mut child), Some(130), "{}", std::fs::read_to_string(dir.path().join("err.txt")).unwrap());
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let last: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!((last["event"].as_str(), last["interrupted"].as_bool()), (Some("end"), Some(true)), "{text}");
+}

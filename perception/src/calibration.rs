@@ -133,6 +133,10 @@ impl Calibration {
             return Err(CalibrationError::Open { path: pb(), reason: "no such file".into() });
         }
         let p = path.to_str().ok_or_else(|| CalibrationError::Open { path: pb(), reason: "path is not UTF-8".into() })?;
+        // OpenCV answers an empty file with a raw assertion.
+        if std::fs::metadata(path).is_ok_and(|m| m.len() == 0) {
+            return Err(CalibrationError::Open { path: pb(), reason: "the file is empty".into() });
+        }
         let fs = FileStorage::new(p, core::FileStorage_Mode::READ as i32, "")
             .map_err(|e| CalibrationError::Open { path: pb(), reason: e.message.clone() })?;
         if !fs.is_opened().unwrap_or(false) {
@@ -257,6 +261,10 @@ impl Calibration {
         }
         if self.t.norm() <= 0.0 {
             return Err(bad("T", "baseline is zero"));
+        }
+        // Matching runs along image rows: the cameras must sit side by side.
+        if self.t.x.abs() < self.t.y.abs().max(self.t.z.abs()) {
+            return Err(bad("T", &format!("the baseline ({:.4}, {:.4}, {:.4}) is not horizontal: the left and right cameras must be side by side (T mostly along x)", self.t.x, self.t.y, self.t.z)));
         }
         if (self.r.determinant() - 1.0).abs() > 1e-3 {
             return Err(bad("R", "not a rotation matrix"));
@@ -405,11 +413,14 @@ mod tests {
         let missing_t = GOOD.replace("T: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n   data: [ -0.1, 0., 0. ]\n", "");
         let short_k = GOOD.replacen("data: [ 888.9, 0., 320., 0., 888.9, 240., 0., 0., 1. ]", "data: [ 888.9, 0. ]", 1).replacen("rows: 3\n   cols: 3", "rows: 1\n   cols: 2", 1);
         let zero_base = GOOD.replace("[ -0.1, 0., 0. ]", "[ 0., 0., 0. ]");
+        let vertical = GOOD.replace("[ -0.1, 0., 0. ]", "[ 0., -0.1, 0. ]");
         type Check = fn(&CalibrationError) -> bool;
         let cases: Vec<(&str, String, Check)> = vec![
             ("missing_t.yaml", missing_t, |e| matches!(e, CalibrationError::MissingField { field: "T", .. })),
             ("short_k.yaml", short_k, |e| matches!(e, CalibrationError::BadField { field: "K1", .. })),
             ("zero_base.yaml", zero_base, |e| matches!(e, CalibrationError::BadField { field: "T", .. })),
+            ("vertical.yaml", vertical, |e| matches!(e, CalibrationError::BadField { field: "T", reason, .. } if reason.contains("not horizontal"))),
+            ("empty.yaml", String::new(), |e| matches!(e, CalibrationError::Open { reason, .. } if reason == "the file is empty")),
             ("garbage.yaml", "%YAML:1.0\n---\nK1: [ [ unclosed\n".to_string(), |e| matches!(e, CalibrationError::Open { .. } | CalibrationError::MissingField { .. })),
         ];
         for (name, text, check) in cases {

@@ -331,6 +331,15 @@ pub fn reprojection(tree: &kiddo::ImmutableKdTree<f64, 2>, pts: &[(f64, f64)]) -
 
 /// Evaluate one item; with `pictures`, also write `pictures/<name>.png`
 /// ([`reel_perception::overlay::record`]: the fit, its reliability, and the ground truth where there is one).
+/// A NaN or infinite ground-truth point would make every error infinite (or NaN) and poison
+/// the summary: such a ground truth is refused, naming the point.
+fn finite_truth(rows: &[Vec<f64>], path: &Path) -> Result<(), String> {
+    match rows.iter().position(|r| !r.iter().all(|v| v.is_finite())) {
+        Some(i) => Err(format!("`{}`: ground-truth point {i} is not finite ({:?})", path.display(), rows[i])),
+        None => Ok(()),
+    }
+}
+
 pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTreeMap<PathBuf, Calibration>, pictures: Option<&Path>) -> ImageResult {
     let mut res = ImageResult { name: item.name().to_string(), ..Default::default() };
     let run = |res: &mut ImageResult, calibs: &mut BTreeMap<PathBuf, Calibration>| -> Result<(), String> {
@@ -347,6 +356,7 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 res.kind = "simulated".into();
                 let gt = read_npy(truth).map_err(|e: NpyError| e.to_string())?;
                 let rows = gt.rows(3).ok_or_else(|| format!("`{}`: expected shape (M, 3), got {:?}", truth.display(), gt.shape))?;
+                finite_truth(&rows, truth)?;
                 let gt = BSpline::clamped_cubic(rows.iter().map(|r| Vector3::new(r[0], r[1], r[2])).collect()).map_err(|e| format!("`{}`: {e}", truth.display()))?;
                 let pair = StereoPair::from_side_by_side_file(image).map_err(|e| e.to_string())?;
                 let t0 = Instant::now();
@@ -530,6 +540,16 @@ mod tests {
         assert!(!s.targets_met && s.worse_length_error_than_published == vec!["a".to_string()]);
         let failed = ImageResult { ok: false, failure: Some("x".into()), mean_curve_error: None, ..good };
         assert!(!summarise(&[failed]).targets_met);
+    }
+
+    #[test]
+    fn a_ground_truth_that_is_not_finite_is_refused() {
+        let p = Path::new("gt.npy");
+        assert!(finite_truth(&[vec![0.0, 1.0, 2.0], vec![3.0, 4.0, 5.0]], p).is_ok());
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let e = finite_truth(&[vec![0.0, 1.0, 2.0], vec![3.0, bad, 5.0]], p).unwrap_err();
+            assert!(e.contains("`gt.npy`: ground-truth point 1 is not finite"), "{e}");
+        }
     }
 
     #[test]

@@ -460,6 +460,18 @@ impl SceneConfig {
         }
         for (i, pr) in self.props.iter().enumerate() {
             positive(&["props", &i.to_string(), "radius_m"], pr.radius_m)?;
+            // A thread point inside the rod is pushed out at once: metres of thread from nothing.
+            let (a, b) = (nalgebra::Vector3::from(pr.from_m), nalgebra::Vector3::from(pr.to_m));
+            for (k, q) in t.path_m.iter().enumerate() {
+                let q = nalgebra::Vector3::from(*q);
+                let ab = b - a;
+                let s = if ab.norm_squared() > 0.0 { ((q - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
+                let d = (q - (a + ab * s)).norm();
+                if d < pr.radius_m {
+                    let msg = format!("point {k} of the thread is inside prop {i} ({d:.4} m from its axis, radius {} m)", pr.radius_m);
+                    return Err((p(&["thread", "path_m", &k.to_string()]), msg));
+                }
+            }
         }
         for (i, g) in self.gauze.iter().enumerate() {
             positive(&["gauze", &i.to_string(), "size_m", "0"], g.size_m[0])?;
@@ -489,6 +501,10 @@ impl SceneConfig {
         }
         if !(c.noise_std.is_finite() && c.noise_std >= 0.0) {
             return Err((p(&["camera", "noise_std"]), "must be non-negative".into()));
+        }
+        if c.eye_m[2] <= hf.height(c.eye_m[0], c.eye_m[1]) {
+            let msg = format!("the camera is below the tissue surface (eye z = {} m, surface at {:.4} m)", c.eye_m[2], hf.height(c.eye_m[0], c.eye_m[1]));
+            return Err((p(&["camera", "eye_m"]), msg));
         }
         if reel_geometry::frames::look_at_camera(c.eye_m.into(), c.target_m.into(), nalgebra::Vector3::y()).is_none() {
             return Err((p(&["camera", "target_m"]), "camera eye and target coincide or look along world y".into()));
@@ -566,6 +582,8 @@ mod tests {
             (format!("{OK}gauze:\n  - center_m: [0, 0]\n    size_m: [10, 0.01]\n"), 8, 14, "larger than the tissue"),
             (format!("{OK}tissue:\n  bumps:\n{}", "    - {center_m: [0, 0], height_m: 0.001, radius_m: 0.01}\n".repeat(MAX_BUMPS + 1)), 8, 5, "1001 bumps, more than the limit"),
             (format!("{OK}sim:\n  time_scale: 1e-300\n"), 7, 15, "time_scale must be between 0.001 and 1000000"),
+            (format!("{OK}camera:\n  eye_m: [0, 0, -0.1]\n"), 7, 10, "the camera is below the tissue surface"),
+            (format!("{OK}props:\n  - {{from_m: [-0.01, 0, 0], to_m: [0.01, 0, 0], radius_m: 0.005}}\n"), 4, 7, "point 0 of the thread is inside prop 0"),
         ];
         for (src, line, col, text) in cases {
             let err = SceneConfig::from_yaml(&src, "s.yaml").unwrap_err();

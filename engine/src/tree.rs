@@ -7,6 +7,7 @@
 //! `time_scale` paces it so the tree's clock (a simulation's) runs no faster than that multiple
 //! of wall time — a view setting: what the tree sees is the same at any scale.
 
+use crate::limits::{MAX_RATE_HZ, TIME_SCALE};
 use std::future::Future;
 use std::pin::pin;
 use std::time::Duration;
@@ -190,10 +191,12 @@ impl Tree {
 
     async fn run_inner<F: Future<Output = ()>>(&mut self, opts: RunOptions, shutdown: F) -> Result<RunOutcome, EngineError> {
         let mut shutdown = pin!(shutdown);
-        let period = opts.max_rate_hz.filter(|r| *r > 0.0).map(|r| Duration::from_secs_f64(1.0 / r));
+        // Out-of-range rates and scales are refused at the door (`reel run`); here they are
+        // bounded so that no period or pace overflows a duration (docs/limits.md).
+        let period = opts.max_rate_hz.filter(|r| *r > 0.0).map(|r| Duration::from_secs_f64(1.0 / r.clamp(*MAX_RATE_HZ.start(), *MAX_RATE_HZ.end())));
         let start_ticks = self.ticks;
         let run_start = self.core.clock.now();
-        let mut pace = opts.time_scale.filter(|s| s.is_finite() && *s > 0.0).map(|s| Pace::new(s, run_start));
+        let mut pace = opts.time_scale.filter(|s| s.is_finite() && *s > 0.0).map(|s| Pace::new(s.clamp(*TIME_SCALE.start(), *TIME_SCALE.end()), run_start));
         // On the wall clock a stuck tree must still meet its time budget: a timer for it. (On
         // a simulated clock a timer would advance the simulation itself; the budget is checked
         // after each cycle instead.)
@@ -233,7 +236,19 @@ impl Tree {
                     }
                 }
             }
-            if !self.core.retick {
+            if self.core.retick {
+                // A tree that asks for another tick at once (an endless retry of an instant
+                // failure) still yields to the runtime, and to a shutdown, every cycle: it
+                // cannot starve a signal handler.
+                tokio::select! {
+                    biased;
+                    _ = &mut shutdown => {
+                        self.halt_tree("interrupted".into()).await?;
+                        return Ok(interrupted(self));
+                    }
+                    _ = tokio::task::yield_now() => {}
+                }
+            } else {
                 tokio::select! {
                     _ = self.core.engine_wake.notify.notified() => {}
                     _ = async { match watchdog.as_mut() { Some(w) => w.await, None => std::future::pending().await } } => {
@@ -246,7 +261,13 @@ impl Tree {
                 }
             }
             if let Some(p) = period {
-                tokio::time::sleep_until(before + p).await;
+                tokio::select! {
+                    _ = tokio::time::sleep_until(before + p) => {}
+                    _ = &mut shutdown => {
+                        self.halt_tree("interrupted".into()).await?;
+                        return Ok(interrupted(self));
+                    }
+                }
             }
         }
     }

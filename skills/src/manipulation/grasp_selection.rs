@@ -2,14 +2,21 @@
 //!
 //! argmin over samples i of α·l(p_i) − β·d(p_i, Q), where l is the arc length from the needle
 //! end and d the distance to the nearest tissue point q*_i (kiddo), subject to
-//! - above tissue (eq. 10/12): k̄_{i,z} + δs < q*_{i,z} — the deepest the thread point can be,
+//! - above tissue (eq. 10): k̄_{i,z} + δs < q*_{i,z} — the deepest the thread point can be,
 //!   plus a margin, is still in front of the tissue;
-//! - reliable (eq. 11): r_i > δr;
-//! - not steep: |p_{i−1,z} − p_{i,z}| ≤ δv and |p_{i+1,z} − p_{i,z}| ≤ δv.
+//! - reliable (eq. 11): r_i > δr, and the spline fit kept the reliability regions there (a fit
+//!   that needed the QP relaxation, docs/method.md §1 step 5, and leaves the region of the
+//!   keypoint nearest the sample is not reliable whatever r_i says);
+//! - not steep (eq. 12): |p_{i±1,z} − p_{i,z}| ≤ δv·|l(p_{i±1}) − l(p_i)|, δv being a slope (mm
+//!   of depth per mm of arc), so the limit does not change with the thread's length or the
+//!   number of samples (docs/method.md §3);
+//! - not excluded: outside every arc-length range and away from every point a recovery branch
+//!   excluded ([`GraspExclusions`]).
 //!
-//! Positions are in metres (the camera frame: z is depth). No candidate left is the typed
+//! Positions are in metres (the camera frame: z is depth). The result ranks every candidate,
+//! best first, so a later node can take the next-best one. No candidate left is the typed
 //! failure [`GraspSelectionError::NoSafeGraspPoint`], with how many samples each constraint
-//! removed, so a tree can recover (re-image, re-segment, ask the operator).
+//! removed, so a tree can recover (re-image, change the situation, ask the operator).
 
 use nalgebra::Vector3;
 use reel_geometry::TissueSurface;
@@ -23,6 +30,9 @@ pub struct SampleM {
     pub reliability: f64,
     /// Upper depth bound k̄ (the larger z).
     pub depth_upper: f64,
+    /// The spline fit satisfies the reliability region of the keypoint nearest this sample
+    /// (false where a relaxed fit left it).
+    pub region_ok: bool,
 }
 
 /// The weights and thresholds (paper's values by default).
@@ -37,13 +47,45 @@ pub struct GraspParams {
     pub safety_margin_m: f64,
     /// δr: reliability threshold.
     pub min_reliability: f64,
-    /// δv: largest depth step between neighbouring samples (m).
-    pub max_depth_step_m: f64,
+    /// δv as a slope: the largest depth change per unit of arc length between neighbouring
+    /// samples (m/m, i.e. mm of depth per mm of arc).
+    pub max_depth_slope: f64,
 }
 
 impl Default for GraspParams {
     fn default() -> Self {
-        GraspParams { alpha: 0.7, beta: 1.0, safety_margin_m: 1e-3, min_reliability: 0.4, max_depth_step_m: 0.6e-3 }
+        GraspParams { alpha: 0.7, beta: 1.0, safety_margin_m: 1e-3, min_reliability: 0.4, max_depth_slope: 0.6 }
+    }
+}
+
+/// Stretches and points of the thread a recovery branch ruled out (a grasp that failed there,
+/// two strands caught, a crossing): samples inside are not candidates.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct GraspExclusions {
+    /// Arc-length ranges [from, to] from the needle end (m).
+    pub arc_ranges_m: Vec<[f64; 2]>,
+    /// Camera-frame points with a radius (m): samples nearer than the radius are excluded.
+    pub points_m: Vec<([f64; 3], f64)>,
+}
+
+impl GraspExclusions {
+    /// The arc-length range [from, to] (either order) added.
+    pub fn with_arc_range(mut self, from_m: f64, to_m: f64) -> Self {
+        self.arc_ranges_m.push([from_m.min(to_m), from_m.max(to_m)]);
+        self
+    }
+    /// A ball of `radius_m` about `point_m` added.
+    pub fn with_point(mut self, point_m: [f64; 3], radius_m: f64) -> Self {
+        self.points_m.push((point_m, radius_m));
+        self
+    }
+    /// Whether a sample at `position` and arc length `arc_length_m` is excluded.
+    pub fn excludes(&self, position: &Vector3<f64>, arc_length_m: f64) -> bool {
+        self.arc_ranges_m.iter().any(|[a, b]| arc_length_m >= *a && arc_length_m <= *b)
+            || self.points_m.iter().any(|(p, r)| (Vector3::from(*p) - position).norm() < *r)
+    }
+    pub fn is_empty(&self) -> bool {
+        self.arc_ranges_m.is_empty() && self.points_m.is_empty()
     }
 }
 
@@ -53,6 +95,8 @@ pub struct GraspCandidate {
     /// Index of the sample (0 = needle end).
     pub index: usize,
     pub position_m: [f64; 3],
+    /// Thread length from the needle end to this sample along the curve (Algorithm 1's
+    /// threadLength at this point).
     pub arc_length_m: f64,
     pub tissue_distance_m: f64,
     /// α·l − β·d (smaller is better).
@@ -64,10 +108,13 @@ pub struct GraspCandidate {
 pub struct Rejections {
     pub below_tissue: usize,
     pub unreliable: usize,
+    /// Where the fit needed the QP relaxation and left the keypoint's region.
+    pub relaxed_fit: usize,
     pub steep: usize,
+    pub excluded: usize,
 }
 
-/// The result: the best candidate and every candidate (for views), best first.
+/// The result: the best candidate and every candidate, best first.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct GraspSelection {
     pub best: GraspCandidate,
@@ -76,19 +123,29 @@ pub struct GraspSelection {
     pub samples: usize,
 }
 
+impl GraspSelection {
+    /// The best candidate not excluded by `exclude` (the next-best after a failure).
+    pub fn best_outside(&self, exclude: &GraspExclusions) -> Option<&GraspCandidate> {
+        self.candidates.iter().find(|c| !exclude.excludes(&Vector3::from(c.position_m), c.arc_length_m))
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GraspSelectionError {
     #[error("no thread samples")]
     NoThread,
-    #[error("no safe grasp point: of {samples} samples {} are too close to the tissue, {} unreliable (r <= {min_reliability}), {} on steep segments", rejected.below_tissue, rejected.unreliable, rejected.steep)]
+    #[error(
+        "no safe grasp point: of {samples} samples {} are too close to the tissue, {} unreliable (r <= {min_reliability}), {} off their region in a relaxed fit, {} on steep segments, {} excluded",
+        rejected.below_tissue, rejected.unreliable, rejected.relaxed_fit, rejected.steep, rejected.excluded
+    )]
     NoSafeGraspPoint { samples: usize, rejected: Rejections, min_reliability: f64 },
     #[error("invalid parameter {name} = {value}")]
     InvalidParameter { name: &'static str, value: f64 },
 }
 
 /// Selects the grasp point.
-pub fn select_grasp(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParams) -> Result<GraspSelection, GraspSelectionError> {
-    for (name, value) in [("alpha", params.alpha), ("beta", params.beta), ("safety_margin_m", params.safety_margin_m), ("max_depth_step_m", params.max_depth_step_m)] {
+pub fn select_grasp(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParams, exclude: &GraspExclusions) -> Result<GraspSelection, GraspSelectionError> {
+    for (name, value) in [("alpha", params.alpha), ("beta", params.beta), ("safety_margin_m", params.safety_margin_m), ("max_depth_slope", params.max_depth_slope)] {
         if !value.is_finite() || value < 0.0 {
             return Err(GraspSelectionError::InvalidParameter { name, value });
         }
@@ -98,6 +155,7 @@ pub fn select_grasp(samples: &[SampleM], tissue: &TissueSurface, params: &GraspP
     }
     let mut rejected = Rejections::default();
     let mut candidates = Vec::new();
+    let steep = |a: &SampleM, b: &SampleM| (a.position.z - b.position.z).abs() > params.max_depth_slope * (a.arc_length - b.arc_length).abs() + 1e-12;
     for (i, s) in samples.iter().enumerate() {
         let nn = tissue.nearest(&s.position);
         let (q, d) = (nn.point_m, nn.distance_m);
@@ -110,11 +168,18 @@ pub fn select_grasp(samples: &[SampleM], tissue: &TissueSurface, params: &GraspP
             rejected.unreliable += 1;
             ok = false;
         }
-        let z = s.position.z;
-        let steep_prev = i > 0 && (samples[i - 1].position.z - z).abs() > params.max_depth_step_m;
-        let steep_next = i + 1 < samples.len() && (samples[i + 1].position.z - z).abs() > params.max_depth_step_m;
+        if !s.region_ok {
+            rejected.relaxed_fit += 1;
+            ok = false;
+        }
+        let steep_prev = i > 0 && steep(&samples[i - 1], s);
+        let steep_next = i + 1 < samples.len() && steep(&samples[i + 1], s);
         if steep_prev || steep_next {
             rejected.steep += 1;
+            ok = false;
+        }
+        if exclude.excludes(&s.position, s.arc_length) {
+            rejected.excluded += 1;
             ok = false;
         }
         if ok {
@@ -141,7 +206,7 @@ mod tests {
     /// A straight thread along x at depth 0.1 m, 1 mm samples, above a tissue plane at 0.11 m.
     fn thread(n: usize) -> Vec<SampleM> {
         (0..n)
-            .map(|i| SampleM { position: Vector3::new(i as f64 * 1e-3, 0.0, 0.1), arc_length: i as f64 * 1e-3, reliability: 0.9, depth_upper: 0.1005 })
+            .map(|i| SampleM { position: Vector3::new(i as f64 * 1e-3, 0.0, 0.1), arc_length: i as f64 * 1e-3, reliability: 0.9, depth_upper: 0.1005, region_ok: true })
             .collect()
     }
 
@@ -173,7 +238,7 @@ mod tests {
         for (name, edit, want) in cases {
             let mut t = thread(40);
             edit(&mut t);
-            let got = select_grasp(&t, &plane(0.11), &GraspParams::default()).map(|s| s.best.index).ok();
+            let got = select_grasp(&t, &plane(0.11), &GraspParams::default(), &GraspExclusions::default()).map(|s| s.best.index).ok();
             assert_eq!(got, *want, "{name}");
         }
     }
@@ -186,8 +251,8 @@ mod tests {
             s.position.z = 0.1 - i as f64 * 0.5e-3;
             s.depth_upper = s.position.z + 5e-4;
         }
-        let near = select_grasp(&t, &plane(0.11), &GraspParams::default()).unwrap().best.index;
-        let far = select_grasp(&t, &plane(0.11), &GraspParams { alpha: 0.1, beta: 10.0, ..Default::default() }).unwrap().best.index;
+        let near = select_grasp(&t, &plane(0.11), &GraspParams::default(), &GraspExclusions::default()).unwrap().best.index;
+        let far = select_grasp(&t, &plane(0.11), &GraspParams { alpha: 0.1, beta: 10.0, ..Default::default() }, &GraspExclusions::default()).unwrap().best.index;
         assert_eq!(near, 0);
         assert!(far > 30, "{far}");
     }
@@ -196,8 +261,69 @@ mod tests {
     fn no_candidate_explains_why() {
         let mut t = thread(10);
         t.iter_mut().for_each(|s| s.reliability = 0.1);
-        let e = select_grasp(&t, &plane(0.11), &GraspParams::default()).unwrap_err();
+        let e = select_grasp(&t, &plane(0.11), &GraspParams::default(), &GraspExclusions::default()).unwrap_err();
         assert!(e.to_string().contains("10 unreliable"), "{e}");
-        assert_eq!(select_grasp(&[], &plane(0.11), &GraspParams::default()).unwrap_err(), GraspSelectionError::NoThread);
+        assert_eq!(select_grasp(&[], &plane(0.11), &GraspParams::default(), &GraspExclusions::default()).unwrap_err(), GraspSelectionError::NoThread);
+    }
+
+    /// A thread rising at a fixed slope, sampled with `spacing_m` between samples.
+    fn sloped(slope: f64, spacing_m: f64, length_m: f64) -> Vec<SampleM> {
+        let n = (length_m / spacing_m).round() as usize + 1;
+        (0..n)
+            .map(|i| {
+                let l = i as f64 * spacing_m;
+                let z = 0.1 - slope * l;
+                SampleM { position: Vector3::new(l, 0.0, z), arc_length: l, reliability: 0.9, depth_upper: z + 5e-4, region_ok: true }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_steepness_limit_is_a_slope_whatever_the_sample_spacing() {
+        // The same curves sampled 0.25 mm and 2 mm apart: a slope of 0.5 passes δv = 0.6 mm/mm
+        // at both spacings, a slope of 0.7 fails at both. Per sample (the paper's wording), a
+        // 0.6 mm step would let the 0.7 slope pass at 0.25 mm spacing and fail the 0.5 slope
+        // at 2 mm.
+        for spacing in [0.25e-3, 2e-3] {
+            let ok = select_grasp(&sloped(0.5, spacing, 0.03), &plane(0.11), &GraspParams::default(), &GraspExclusions::default());
+            assert!(ok.is_ok(), "slope 0.5 at {spacing} m spacing: {ok:?}");
+            let steep = select_grasp(&sloped(0.7, spacing, 0.03), &plane(0.11), &GraspParams::default(), &GraspExclusions::default()).unwrap_err();
+            let GraspSelectionError::NoSafeGraspPoint { rejected, samples, .. } = steep else { panic!("{steep:?}") };
+            assert_eq!(rejected.steep, samples, "slope 0.7 at {spacing} m spacing");
+        }
+    }
+
+    #[test]
+    fn samples_off_their_region_in_a_relaxed_fit_are_not_reliable() {
+        let mut t = thread(40);
+        t[..10].iter_mut().for_each(|s| s.region_ok = false);
+        let sel = select_grasp(&t, &plane(0.11), &GraspParams::default(), &GraspExclusions::default()).unwrap();
+        assert_eq!(sel.best.index, 10);
+        assert_eq!(sel.rejected.relaxed_fit, 10);
+        t.iter_mut().for_each(|s| s.region_ok = false);
+        let e = select_grasp(&t, &plane(0.11), &GraspParams::default(), &GraspExclusions::default()).unwrap_err();
+        assert!(e.to_string().contains("40 off their region in a relaxed fit"), "{e}");
+    }
+
+    #[test]
+    fn exclusions_remove_arc_ranges_and_points_and_the_ranking_gives_the_next_best() {
+        let t = thread(40);
+        let none = GraspExclusions::default();
+        let sel = select_grasp(&t, &plane(0.11), &GraspParams::default(), &none).unwrap();
+        assert_eq!(sel.best.index, 0);
+        // ranked best first, by score
+        assert!(sel.candidates.windows(2).all(|w| w[0].score <= w[1].score));
+        assert_eq!(sel.candidates.len(), 40);
+        // the first 5.5 mm of arc excluded: samples 0..=5 go
+        let arc = GraspExclusions::default().with_arc_range(5.5e-3, 0.0);
+        let s2 = select_grasp(&t, &plane(0.11), &GraspParams::default(), &arc).unwrap();
+        assert_eq!((s2.best.index, s2.rejected.excluded), (6, 6));
+        // a point that failed, with a 2.5 mm radius: samples 8..=12 go
+        let point = GraspExclusions::default().with_point([10e-3, 0.0, 0.1], 2.5e-3);
+        let s3 = select_grasp(&t, &plane(0.11), &GraspParams::default(), &point.clone().with_arc_range(0.0, 7.5e-3)).unwrap();
+        assert_eq!(s3.best.index, 13);
+        // the same from the ranking, without selecting again
+        assert_eq!(sel.best_outside(&point.with_arc_range(0.0, 7.5e-3)).map(|c| c.index), Some(13));
+        assert_eq!(sel.best_outside(&GraspExclusions::default().with_arc_range(0.0, 1.0)), None);
     }
 }

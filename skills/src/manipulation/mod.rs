@@ -7,4 +7,4 @@ pub mod grasp_pose;
 pub mod grasp_selection;
 
 pub use grasp_pose::{GraspPose, grasp_pose, grasp_pose_normal};
-pub use grasp_selection::{GraspCandidate, GraspParams, GraspSelection, GraspSelectionError, Rejections, select_grasp};
+pub use grasp_selection::{GraspCandidate, GraspExclusions, GraspParams, GraspSelection, GraspSelectionError, Rejections, select_grasp};

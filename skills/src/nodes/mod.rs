@@ -14,14 +14,19 @@
 //! | `capture_stereo` | [`capture`] |
 //! | `reconstruct` | [`reconstruct`] |
 //! | `select_grasp` | [`select_grasp`] |
+//! | `next_grasp` | [`next_grasp`] |
+//! | `exclude_grasp` | [`exclude_grasp`] |
 
 pub mod arm_state;
 pub mod capture;
 pub mod clock;
 pub mod convert;
 pub mod enable_arm;
+pub mod exclude_grasp;
 pub mod jaw;
 pub mod move_arm;
+pub mod next_grasp;
+pub mod reasons;
 pub mod reconstruct;
 pub mod robot_adapters;
 pub mod select_grasp;
@@ -187,6 +192,8 @@ pub fn register(registry: &mut Registry, ctx: SkillContext) {
     capture::register(registry, &ctx);
     reconstruct::register(registry, &ctx);
     select_grasp::register(registry, &ctx);
+    next_grasp::register(registry, &ctx);
+    exclude_grasp::register(registry, &ctx);
 }
 
 /// How traces and views show the domain values skills put on the blackboard.

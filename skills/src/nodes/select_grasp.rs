@@ -1,5 +1,14 @@
-//! `select_grasp`: the grasp point on the thread (eqs. 9–12) and the gripper pose and
-//! pre-grasp pose (eq. 13), from the `reconstruct` node's estimates.
+//! `select_grasp`: the grasp point on the thread (docs/method.md §3, eqs. 9–12) and the
+//! gripper pose and pre-grasp pose (§4, eq. 13), from the `reconstruct` node's estimates.
+//!
+//! Besides the chosen grasp it writes the thread length from the needle end to the grasp point
+//! along the curve (`arc_length`, Algorithm 1's threadLength), the sample's index, and the
+//! ranked candidates ([`RankedGrasps`], with the poses of each) from which `next_grasp` takes
+//! the next-best point after a failure without re-imaging. An `exclude` input
+//! ([`GraspExclusions`], from `exclude_grasp`) removes stretches and points that failed.
+//!
+//! Samples where the spline fit needed the QP relaxation (docs/method.md §1, step 5) and does
+//! not stay inside the reliability region of the nearest keypoint are not reliable.
 //!
 //! With `reach_depth_bound` (default), the grasp pose's tool tip goes along its approach axis
 //! y to the depth of the point's upper depth bound k̄ rather than to the estimated point: the
@@ -12,63 +21,145 @@ use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, PortValu
 
 use super::SkillContext;
 use super::convert::from_isometry;
+use super::reasons;
 use crate::manipulation::grasp_selection::SampleM;
-use crate::manipulation::{GraspParams, grasp_pose, select_grasp};
+use crate::manipulation::{GraspExclusions, GraspParams, GraspPose, GraspSelection, grasp_pose, grasp_pose_normal, select_grasp};
 use reel_perception::{ThreadEstimate, TissueEstimate};
+
+/// The ranked grasp candidates of one selection, best first, each with its grasp and
+/// pre-grasp poses (camera frame): what `next_grasp` takes the next-best point from.
+#[derive(Debug, Clone)]
+pub struct RankedGrasps {
+    pub selection: GraspSelection,
+    /// The poses of `selection.candidates[k]` (`None` where eq. 13 is degenerate there).
+    pub poses: Vec<Option<GraspPose>>,
+}
+
+/// How the gripper approaches (the `approach`, `offset` and `reach_depth_bound` ports).
+#[derive(Debug, Clone, Copy)]
+struct Approach {
+    along_normal: bool,
+    offset_m: f64,
+    reach_depth_bound: bool,
+}
+
+/// The grasp and pre-grasp poses at sample `i` (eq. 13 or its normal variant).
+fn pose_at(samples: &[SampleM], i: usize, normal: Vector3<f64>, a: Approach) -> Option<GraspPose> {
+    let prev = if i > 0 { samples[i - 1].position } else { 2.0 * samples[i].position - samples[(i + 1).min(samples.len() - 1)].position };
+    let mut pose = if a.along_normal { grasp_pose_normal(samples[i].position, prev, normal, a.offset_m) } else { grasp_pose(samples[i].position, prev, normal, a.offset_m) }?;
+    if a.reach_depth_bound {
+        let y = pose.grasp.rotation * Vector3::y();
+        let extra_depth = (samples[i].depth_upper - samples[i].position.z).max(0.0);
+        // Along y until the depth (z) has grown by the bound; y points into the tissue.
+        if y.z > 0.2 {
+            pose.grasp.translation.vector += y * (extra_depth / y.z);
+        }
+    }
+    Some(pose)
+}
+
+/// Whether the fit stays inside each keypoint's region, for the constraints a relaxed fit
+/// dropped (`fit_status` says which: "pixel bounds relaxed" or "regions relaxed").
+fn regions_kept(thread: &ThreadEstimate) -> Vec<bool> {
+    let pixels_dropped = thread.fit_status.contains("relaxed");
+    let depth_dropped = thread.fit_status.contains("regions relaxed");
+    thread
+        .regions
+        .iter()
+        .zip(&thread.region_params)
+        .map(|(r, &s)| {
+            let p = thread.spline.eval(s);
+            let depth_ok = !depth_dropped || (p.z >= r.z_lower - 1e-9 && p.z <= r.z_upper + 1e-9);
+            let pixel_ok = !pixels_dropped || {
+                let (u, v) = thread.camera.project_left(&p);
+                (u - r.u).abs() <= r.eps_px + 1e-9 && (v - r.v).abs() <= r.eps_px + 1e-9
+            };
+            depth_ok && pixel_ok
+        })
+        .collect()
+}
+
+/// The samples in metres, each marked with whether the fit kept the region of the keypoint
+/// nearest it (by spline parameter).
+pub fn samples_m(thread: &ThreadEstimate) -> Vec<SampleM> {
+    let unit = thread.unit_to_m.unwrap_or(1.0);
+    let kept = regions_kept(thread);
+    thread
+        .samples
+        .iter()
+        .map(|s| {
+            let nearest = thread.region_params.iter().enumerate().min_by(|a, b| (a.1 - s.s).abs().total_cmp(&(b.1 - s.s).abs())).map(|(j, _)| j);
+            let region_ok = nearest.map(|j| kept[j]).unwrap_or(true);
+            SampleM { position: s.position * unit, arc_length: s.arc_length * unit, reliability: s.reliability, depth_upper: s.depth_upper * unit, region_ok }
+        })
+        .collect()
+}
+
+/// Writes one candidate's outputs.
+pub(crate) fn write_choice(p: &Ports, ranked: &RankedGrasps, k: usize) -> Result<(), ActionError> {
+    let c = &ranked.selection.candidates[k];
+    let pose = ranked.poses[k].ok_or_else(|| ActionError::failure("grasp point geometry is degenerate (thread along the line of sight)").with_code(reasons::NO_CANDIDATE))?;
+    p.set("grasp", from_isometry(&pose.grasp))?;
+    p.set("pre_grasp", from_isometry(&pose.pre_grasp))?;
+    p.set("arc_length", c.arc_length_m)?;
+    p.set("index", c.index as i64)?;
+    Ok(())
+}
+
+pub(crate) fn outputs(spec: NodeSpec) -> NodeSpec {
+    spec.port(PortSpec::typed("grasp", Direction::Out, PortType::Pose).doc("grasp pose (camera frame)"))
+        .port(PortSpec::typed("pre_grasp", Direction::Out, PortType::Pose).doc("pre-grasp pose (camera frame)"))
+        .port(PortSpec::typed("arc_length", Direction::Out, PortType::Length).doc("thread length from the needle end to the grasp point along the curve"))
+        .port(PortSpec::typed("index", Direction::Out, PortType::Int).doc("the grasp sample's index (0 = needle end)"))
+}
+
+pub(crate) fn exclusions(p: &Ports) -> Result<Shared<GraspExclusions>, ActionError> {
+    Ok(p.get_opt::<Shared<GraspExclusions>>("exclude")?.unwrap_or_else(|| Shared::new(GraspExclusions::default())))
+}
 
 pub fn register(reg: &mut Registry, _ctx: &SkillContext) {
     let d = GraspParams::default();
-    let spec = NodeSpec::condition("select_grasp", "Choose the grasp point on the thread (closest to the needle, far from the tissue, reliable, not steep) and the grasp and pre-grasp poses.")
+    let spec = NodeSpec::condition("select_grasp", "Choose the grasp point on the thread (closest to the needle, far from the tissue, reliable, not steep, not excluded) and the grasp and pre-grasp poses; rank every candidate.")
         .port(PortSpec::typed("thread", Direction::In, Shared::<ThreadEstimate>::port_type()).doc("from reconstruct"))
         .port(PortSpec::typed("tissue", Direction::In, Shared::<TissueEstimate>::port_type()).doc("from reconstruct"))
+        .port(PortSpec::typed("exclude", Direction::In, Shared::<GraspExclusions>::port_type()).optional().unset_ok().doc("stretches and points ruled out (from exclude_grasp)"))
         .port(PortSpec::typed("alpha", Direction::In, PortType::Float).default(&d.alpha.to_string()).doc("weight of the arc length to the needle"))
         .port(PortSpec::typed("beta", Direction::In, PortType::Float).default(&d.beta.to_string()).doc("weight of the distance to the tissue"))
         .port(PortSpec::typed("safety_margin", Direction::In, PortType::Length).default("1mm").doc("δs above the tissue"))
         .port(PortSpec::typed("min_reliability", Direction::In, PortType::Float).default(&d.min_reliability.to_string()).doc("δr"))
-        .port(PortSpec::typed("max_depth_step", Direction::In, PortType::Length).default("0.6mm").doc("δv between neighbouring samples"))
+        .port(PortSpec::typed("max_depth_slope", Direction::In, PortType::Float).default(&d.max_depth_slope.to_string()).doc("δv: largest depth change per unit of arc between neighbouring samples (mm per mm)"))
         .port(PortSpec::typed("offset", Direction::In, PortType::Length).default("20mm").doc("δoffset of the pre-grasp point along the gripper y axis"))
         .port(PortSpec::typed("approach", Direction::In, PortType::Choice(&["view", "normal"])).default("view").doc("gripper y axis: eq. 13 (from the view ray) or along the tissue normal (blades parallel to the tissue)"))
-        .port(PortSpec::typed("reach_depth_bound", Direction::In, PortType::Bool).default("true").doc("tips to the upper depth bound k̄ instead of the estimate"))
-        .port(PortSpec::typed("grasp", Direction::Out, PortType::Pose).doc("grasp pose (camera frame)"))
-        .port(PortSpec::typed("pre_grasp", Direction::Out, PortType::Pose).doc("pre-grasp pose (camera frame)"))
-        .port(PortSpec::typed("arc_length", Direction::Out, PortType::Length).doc("thread length from the needle to the grasp point"))
+        .port(PortSpec::typed("reach_depth_bound", Direction::In, PortType::Bool).default("true").doc("tips to the upper depth bound k̄ instead of the estimate"));
+    let spec = outputs(spec)
+        .port(PortSpec::typed("ranked", Direction::Out, Shared::<RankedGrasps>::port_type()).doc("every candidate, best first, with its poses (for next_grasp)"))
         .port(PortSpec::typed("candidates", Direction::Out, PortType::Int).doc("number of samples that met every constraint"));
     reg.add_condition(spec, |_| {
         Ok(Box::new(|p: &Ports| -> Result<bool, ActionError> {
             let thread: Shared<ThreadEstimate> = p.get("thread")?;
             let tissue: Shared<TissueEstimate> = p.get("tissue")?;
+            let exclude = exclusions(p)?;
             let params = GraspParams {
                 alpha: p.get("alpha")?,
                 beta: p.get("beta")?,
                 safety_margin_m: p.get("safety_margin")?,
                 min_reliability: p.get("min_reliability")?,
-                max_depth_step_m: p.get("max_depth_step")?,
+                max_depth_slope: p.get("max_depth_slope")?,
             };
-            let offset: f64 = p.get("offset")?;
-            let unit = thread.unit_to_m.unwrap_or(1.0);
-            let samples: Vec<SampleM> = thread
-                .samples
-                .iter()
-                .map(|s| SampleM { position: s.position * unit, arc_length: s.arc_length * unit, reliability: s.reliability, depth_upper: s.depth_upper * unit })
-                .collect();
-            let sel = select_grasp(&samples, &tissue.surface, &params).map_err(ActionError::failure)?;
-            let i = sel.best.index;
-            let prev = if i > 0 { samples[i - 1].position } else { 2.0 * samples[i].position - samples[(i + 1).min(samples.len() - 1)].position };
-            let approach: String = p.get("approach")?;
-            let mut pose = if approach == "normal" { crate::manipulation::grasp_pose_normal(samples[i].position, prev, tissue.surface.normal(), offset) } else { grasp_pose(samples[i].position, prev, tissue.surface.normal(), offset) }
-                .ok_or_else(|| ActionError::failure("grasp point geometry is degenerate (thread along the line of sight)"))?;
-            if p.get::<bool>("reach_depth_bound")? {
-                let y = pose.grasp.rotation * Vector3::y();
-                let extra_depth = (samples[i].depth_upper - samples[i].position.z).max(0.0);
-                // Along y until the depth (z) has grown by the bound; y points into the tissue.
-                if y.z > 0.2 {
-                    pose.grasp.translation.vector += y * (extra_depth / y.z);
-                }
-            }
-            p.set("grasp", from_isometry(&pose.grasp))?;
-            p.set("pre_grasp", from_isometry(&pose.pre_grasp))?;
-            p.set("arc_length", sel.best.arc_length_m)?;
-            p.set("candidates", sel.candidates.len() as i64)?;
+            let approach = Approach { along_normal: p.get::<String>("approach")? == "normal", offset_m: p.get("offset")?, reach_depth_bound: p.get("reach_depth_bound")? };
+            let samples = samples_m(&thread);
+            let sel = select_grasp(&samples, &tissue.surface, &params, &exclude).map_err(|e| {
+                let code = if matches!(e, crate::manipulation::GraspSelectionError::InvalidParameter { .. }) { reasons::INVALID_PARAMETER } else { reasons::NO_CANDIDATE };
+                ActionError::failure(e).with_code(code)
+            })?;
+            let normal = tissue.surface.normal();
+            let poses = sel.candidates.iter().map(|c| pose_at(&samples, c.index, normal, approach)).collect();
+            let ranked = RankedGrasps { selection: sel, poses };
+            // The best candidate whose geometry is not degenerate.
+            let k = ranked.poses.iter().position(|p| p.is_some()).unwrap_or(0);
+            write_choice(p, &ranked, k)?;
+            p.set("candidates", ranked.selection.candidates.len() as i64)?;
+            p.set("ranked", Shared::new(ranked))?;
             Ok(true)
         }))
     });

@@ -17,6 +17,16 @@ fn check_reports_errors_with_positions_and_suggestions() {
     assert!(err.contains("      - retyr:"), "the source line is shown: {err}");
 }
 
+#[test]
+fn check_knows_the_skills_reason_codes_and_suggests_the_nearest() {
+    let (code, _, err) = reel(&["check", "tests/data/unknown_reason_code.yaml"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("unknown reason code `empty_grsp`"), "{err}");
+    assert!(err.contains("did you mean `empty_grasp`?"), "{err}");
+    assert!(err.contains("tests/data/unknown_reason_code.yaml:9:"), "{err}");
+    assert!(!err.contains("`slipped`"), "a skill's code is known: {err}");
+}
+
 /// Every tree file under trees/ (idioms and libraries included; substitution rules in `rules/`
 /// and test files and mock scripts in `tests/` folders left out).
 fn shipped_trees() -> Vec<std::path::PathBuf> {

@@ -37,7 +37,7 @@ trees:
         - close_jaw: {arm: "{arm}"}
         - jaw_holds: {name: grasped, arm: "{arm}"}
         - move_arm: {name: lift, arm: "{arm}", goal: "{pre_grasp}"}
-        - jaw_holds: {name: still_holding, arm: "{arm}"}
+        - jaw_holds: {name: still_holding, arm: "{arm}", code: slipped}
         - sequence:
             name: release_and_back_off
             children:

@@ -26,6 +26,7 @@ const BUILTINS: &[fn() -> NodeSpec] = &[
     decorators::retry::spec,
     decorators::repeat::spec,
     decorators::timeout::spec,
+    decorators::failure_reason::spec,
     decorators::delay::spec,
     decorators::run_once::spec,
     decorators::keep_running_until_failure::spec,
@@ -35,6 +36,7 @@ const BUILTINS: &[fn() -> NodeSpec] = &[
     leaves::wait::spec,
     leaves::set::spec,
     leaves::check::spec,
+    leaves::reason_is::spec,
     leaves::log::spec,
 ];
 

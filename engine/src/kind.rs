@@ -10,7 +10,7 @@
 
 use crate::action::Condition;
 use crate::controls::{fallback, if_then_else, parallel, reactive_fallback, reactive_sequence, recovery, sequence, sequence_with_memory, try_catch, while_do_else};
-use crate::decorators::{delay, force_failure, force_success, inverter, keep_running_until_failure, repeat, retry, run_once, subtree, timeout};
+use crate::decorators::{delay, failure_reason, force_failure, force_success, inverter, keep_running_until_failure, repeat, retry, run_once, subtree, timeout};
 use crate::status::Status;
 use crate::tree_core::{ActionSlot, TickResult, TreeCore};
 
@@ -31,6 +31,7 @@ pub(crate) enum Kind {
     Retry(retry::State),
     Repeat(repeat::State),
     Timeout(timeout::State),
+    FailureReason(failure_reason::State),
     Delay(delay::State),
     RunOnce(run_once::State),
     KeepRunningUntilFailure,
@@ -69,6 +70,7 @@ pub(crate) fn tick(tree: &mut TreeCore, id: usize) -> TickResult {
         Kind::Retry(_) => retry::tick(tree, id),
         Kind::Repeat(_) => repeat::tick(tree, id),
         Kind::Timeout(_) => timeout::tick(tree, id),
+        Kind::FailureReason(_) => failure_reason::tick(tree, id),
         Kind::Delay(_) => delay::tick(tree, id),
         Kind::RunOnce(_) => run_once::tick(tree, id),
         Kind::KeepRunningUntilFailure => keep_running_until_failure::tick(tree, id),
@@ -106,6 +108,7 @@ pub(crate) fn reset(tree: &mut TreeCore, id: usize) {
         Kind::Retry(s) => s.reset(),
         Kind::Repeat(s) => s.reset(),
         Kind::Timeout(s) => s.reset(),
+        Kind::FailureReason(s) => s.reset(),
         Kind::Delay(s) => s.reset(),
         // run_once keeps its result for the node's lifetime; the others have no state.
         _ => {}

@@ -53,11 +53,14 @@ pub struct PortSpec {
     /// The node handles this input being unset (as `check` does with `key`): `reel check` does
     /// not warn when it may be read before anything wrote it.
     pub unset_ok: bool,
+    /// Its literals (a text, or a list of texts) are reason codes: `reel check` refuses one the
+    /// registry does not know, suggesting the nearest.
+    pub reason_codes: bool,
 }
 
 impl PortSpec {
     fn new(name: &str, direction: Direction, ty: PortType) -> Self {
-        PortSpec { name: name.into(), direction, ty, default: None, required: true, doc: String::new(), unit: None, unset_ok: false }
+        PortSpec { name: name.into(), direction, ty, default: None, required: true, doc: String::new(), unit: None, unset_ok: false, reason_codes: false }
     }
     /// An input port of Rust type `T`.
     pub fn input<T: PortValue>(name: &str) -> Self {
@@ -90,6 +93,11 @@ impl PortSpec {
     /// Bare numbers written for this port are in `unit` (`mm`, `cm`, `m`, `deg`, `rad`).
     pub fn unit(mut self, unit: &'static str) -> Self {
         self.unit = Some(unit);
+        self
+    }
+    /// Literals of this port are reason codes, checked against the registry at load time.
+    pub fn reason_codes(mut self) -> Self {
+        self.reason_codes = true;
         self
     }
     /// The node handles the input unset (no "may be read before it is written" warning).

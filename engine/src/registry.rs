@@ -142,12 +142,19 @@ impl NodeSpec {
 pub struct Registry {
     pub(crate) specs: BTreeMap<String, NodeSpec>,
     pub(crate) clock: Arc<dyn Clock>,
+    /// The reason codes failures may carry, with what each means (the engine's own and those
+    /// skills register), so a tree naming a code (`reason_is`) is checked at load time.
+    pub(crate) reason_codes: BTreeMap<String, String>,
 }
 
 impl Default for Registry {
     /// The built-in controls, decorators and leaves, on the wall clock.
     fn default() -> Self {
-        Registry { specs: crate::builtins::specs().map(|s| (s.name.clone(), s)).collect(), clock: WallClock::shared() }
+        Registry {
+            specs: crate::builtins::specs().map(|s| (s.name.clone(), s)).collect(),
+            clock: WallClock::shared(),
+            reason_codes: crate::reason::ENGINE_CODES.iter().map(|(c, d)| (c.to_string(), d.to_string())).collect(),
+        }
     }
 }
 
@@ -190,6 +197,25 @@ impl Registry {
 
     pub fn specs(&self) -> impl Iterator<Item = &NodeSpec> {
         self.specs.values()
+    }
+
+    /// Registers reason codes a node may give beside a failure message, each with what it
+    /// means (a code registered twice keeps its first meaning).
+    pub fn add_reason_codes(&mut self, codes: &[(&str, &str)]) -> &mut Self {
+        for (c, d) in codes {
+            self.reason_codes.entry(c.to_string()).or_insert_with(|| d.to_string());
+        }
+        self
+    }
+
+    /// The known reason codes with their meaning, sorted.
+    pub fn reason_codes(&self) -> impl Iterator<Item = (&str, &str)> {
+        self.reason_codes.iter().map(|(c, d)| (c.as_str(), d.as_str()))
+    }
+
+    /// Whether a reason code is known.
+    pub fn has_reason_code(&self, code: &str) -> bool {
+        self.reason_codes.contains_key(code)
     }
 
     /// The closest known type names, for "did you mean".

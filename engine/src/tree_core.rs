@@ -162,6 +162,10 @@ pub(crate) struct TreeCore {
     /// Actions waiting for a resource or their own cleanup: a release wakes the loop only
     /// when someone waits (otherwise a reactive restart-and-halt would spin).
     pub(crate) pending: usize,
+    /// Failures that carried a reason so far, and the latest of them: `failure_reason` reads
+    /// why its child failed from here.
+    pub(crate) failures: u64,
+    pub(crate) last_failure: Option<Reason>,
 }
 
 /// An action whose cleanup is being awaited.
@@ -194,6 +198,8 @@ impl TreeCore {
             epoch: 0,
             retick: false,
             pending: 0,
+            failures: 0,
+            last_failure: None,
         }
     }
 
@@ -215,6 +221,17 @@ impl TreeCore {
         let st = kind::tick(self, id)?;
         let quiet = self.observers.is_empty();
         let n = &mut self.nodes[id];
+        if st == Status::Failure
+            && let Some(r) = &n.reason
+        {
+            // The latest failure with a reason, for `failure_reason` above it.
+            self.failures += 1;
+            self.last_failure = Some((**r).clone());
+            if quiet {
+                // Nobody reports it: the node's copy is done with.
+                n.reason = None;
+            }
+        }
         n.stats.ticks += 1;
         match st {
             Status::Success => n.stats.successes += 1,

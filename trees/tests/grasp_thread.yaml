@@ -32,6 +32,24 @@ cases:
       reason: FAULT
       blackboard: {attempt: 3}
 
+  - name: a close on nothing fails jaw_holds with the reason code empty_grasp
+    backend: {mock: mocks/miss_once.yaml}
+    node:
+      sequence:
+        - open_jaw: {arm: psm1}
+        - close_jaw: {arm: psm1}
+        - jaw_holds: {arm: psm1}
+    expect:
+      status: failure
+      reason: empty_grasp
+
+  - name: a faulted arm's failure carries the reason code arm_fault
+    backend: {mock: mocks/psm1_faults.yaml}
+    node: {move_arm_by: {arm: psm1, offset: [0, 0, 5mm]}}
+    expect:
+      status: failure
+      reason: arm_fault
+
   - name: one attempt alone
     run: grasp_once
     backend: {mock: mocks/easy-7.yaml}

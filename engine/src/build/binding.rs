@@ -106,7 +106,12 @@ impl Builder<'_> {
                             Binding::Unbound
                         } else {
                             match spec.ty.parse_literal_in(v, spec.unit) {
-                                Ok(val) => Binding::Literal(val),
+                                Ok(val) => {
+                                    if spec.reason_codes {
+                                        self.check_reason_codes(file, v, ty, &spec.name);
+                                    }
+                                    Binding::Literal(val)
+                                }
                                 Err(e) => {
                                     self.err(file, spec.ty.error_span(v, spec.unit), format!("port `{}` of `{ty}`: {e}", spec.name));
                                     Binding::Unbound
@@ -136,6 +141,27 @@ impl Builder<'_> {
             out.push(BoundPort { name: spec.name.clone(), direction: spec.direction, ty: spec.ty.clone(), binding });
         }
         out
+    }
+
+    /// Every text of a reason-code literal (one text or a list) is a registered code.
+    fn check_reason_codes(&mut self, file: FileId, v: &Node, ty: &str, port: &str) {
+        let items: Vec<&Node> = match v.as_seq() {
+            Some(items) => items.iter().collect(),
+            None => vec![v],
+        };
+        for item in items {
+            let Some(code) = item.as_str() else { continue };
+            if self.reg.has_reason_code(code) {
+                continue;
+            }
+            let suggestion = crate::registry::suggest(code, self.reg.reason_codes().map(|(c, _)| c));
+            let known: Vec<&str> = self.reg.reason_codes().map(|(c, _)| c).collect();
+            let d = self.err(file, item.span, format!("port `{port}` of `{ty}`: unknown reason code `{code}`"));
+            d.help = Some(match suggestion {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!("known codes: {}", known.join(", ")),
+            });
+        }
     }
 
     fn bind_key(&mut self, file: FileId, span: Span, key: &str, spec: &PortSpec, path: &str, scope: usize) -> Binding {

@@ -320,6 +320,14 @@ impl Walk<'_> {
                 let (s, f) = self.node(ch[0], st);
                 (s, f.join(&self.skip(before, &ch, &format!("when `{me}` times out"))))
             }
+            Kind::FailureReason(_) => {
+                // `code` and `message` are written when the child fails.
+                let (s, mut f) = self.node(ch[0], st);
+                for w in self.writes.get(&id).into_iter().flatten() {
+                    f.write(*w);
+                }
+                (s, f)
+            }
             Kind::KeepRunningUntilFailure => {
                 let (_, f) = self.node(ch[0], st);
                 (State::unreachable(n), f)

@@ -6,6 +6,7 @@ use crate::status::Status;
 use crate::tree_core::{TickResult, TreeCore};
 
 pub(crate) mod delay;
+pub(crate) mod failure_reason;
 pub(crate) mod force_failure;
 pub(crate) mod force_success;
 pub(crate) mod inverter;

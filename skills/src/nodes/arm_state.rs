@@ -1,5 +1,5 @@
 //! Conditions on arms: `jaw_holds` (the jaw stopped above `min_angle` when closed, so it
-//! holds something), `arm_pose` (writes the measured camera-frame pose) and `closest_arm`
+//! holds something; otherwise it fails with reason code `code`, `empty_grasp` by default), `arm_pose` (writes the measured camera-frame pose) and `closest_arm`
 //! (which PSM's base is nearer a target, for choosing the arm that reaches it).
 
 use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, Ports, Registry};
@@ -10,14 +10,20 @@ use super::{ARM, SkillContext, failure};
 pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::condition("jaw_holds", "Succeed when the arm's jaw is stopped above `min_angle` (something between the jaws).")
         .port(PortSpec::typed("arm", Direction::In, ARM).doc("psm1 or psm2"))
-        .port(PortSpec::typed("min_angle", Direction::In, PortType::Angle).default("-10deg").doc("a closed empty jaw goes below this"));
+        .port(PortSpec::typed("min_angle", Direction::In, PortType::Angle).default("-10deg").doc("a closed empty jaw goes below this"))
+        .port(PortSpec::typed("code", Direction::In, PortType::String).default(super::reasons::EMPTY_GRASP).reason_codes().doc("the reason code of the failure when the jaw holds nothing (`slipped` after a lift)"));
     let c = ctx.clone();
     reg.add_condition(spec, move |_| {
         let c = c.clone();
         Ok(Box::new(move |p: &Ports| -> Result<bool, ActionError> {
             let arm = c.arm(p)?;
             let min: f64 = p.get("min_angle")?;
-            Ok(arm.jaw_measured().map_err(failure)? > min)
+            let angle = arm.jaw_measured().map_err(failure)?;
+            if angle > min {
+                return Ok(true);
+            }
+            let code: String = p.get("code")?;
+            Err(ActionError::failure(format!("{}: the jaw is at {:.1}°, below {:.1}°: nothing between the blades", arm.id(), angle.to_degrees(), min.to_degrees())).with_code(code))
         }))
     });
 

@@ -176,14 +176,17 @@ impl MovingArm {
     }
 }
 
-/// Robot errors are failures of the node (a tree may recover), with the reason in the trace.
-pub(crate) fn failure(e: impl std::fmt::Display) -> ActionError {
-    ActionError::failure(e)
+/// Errors are failures of the node (a tree may recover), with the message in the trace and
+/// their reason code ([`reasons`]) beside it.
+pub(crate) fn failure<E: reasons::ReasonCode + std::fmt::Display>(e: E) -> ActionError {
+    let code = e.reason_code();
+    ActionError::failure(e).with_code(code)
 }
 
 /// Registers every skill node, on the robot's clock.
 pub fn register(registry: &mut Registry, ctx: SkillContext) {
     registry.set_clock(ctx.clock());
+    registry.add_reason_codes(reasons::CODES);
     summaries();
     enable_arm::register(registry, &ctx);
     move_arm::register(registry, &ctx);

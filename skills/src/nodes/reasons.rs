@@ -3,7 +3,6 @@
 //! `reason_is`; docs/tree-format.md, "Reason codes"). [`CODES`] is what [`super::register`]
 //! registers, so `reel check` knows them; docs/skills.md lists which node gives which.
 
-use reel_engine::ActionError;
 use reel_robot::RobotError;
 
 pub const NO_CANDIDATE: &str = "no_candidate";
@@ -45,22 +44,35 @@ pub const CODES: &[(&str, &str)] = &[
     (NEEDLE_NOT_REACHED, "fishing ran out of steps before the holder came within reach of the needle"),
 ];
 
-/// The code of a robot error.
-pub fn robot_code(e: &RobotError) -> &'static str {
-    match e {
-        RobotError::Fault { .. } => ARM_FAULT,
-        RobotError::Unreachable { .. } => UNREACHABLE,
-        RobotError::Timeout { .. } => TIMEOUT,
-        RobotError::NotReady { .. } => ARM_NOT_READY,
-        RobotError::Safety(_) => SAFETY_REFUSED,
-        RobotError::NonFinite { .. } => INVALID_PARAMETER,
-        RobotError::Camera(_) => CAMERA,
-        RobotError::Backend { .. } => BACKEND,
+/// What a skill's error says about why it failed, as a code.
+pub trait ReasonCode {
+    fn reason_code(&self) -> &'static str;
+}
+
+impl ReasonCode for RobotError {
+    fn reason_code(&self) -> &'static str {
+        match self {
+            RobotError::Fault { .. } => ARM_FAULT,
+            RobotError::Unreachable { .. } => UNREACHABLE,
+            RobotError::Timeout { .. } => TIMEOUT,
+            RobotError::NotReady { .. } => ARM_NOT_READY,
+            RobotError::Safety(_) => SAFETY_REFUSED,
+            RobotError::NonFinite { .. } => INVALID_PARAMETER,
+            RobotError::Camera(_) => CAMERA,
+            RobotError::Backend { .. } => BACKEND,
+        }
     }
 }
 
-/// A robot error as a node failure with its code.
-pub fn robot_failure(e: RobotError) -> ActionError {
-    let code = robot_code(&e);
-    ActionError::failure(e).with_code(code)
+impl ReasonCode for Box<reel_robot::SafetyViolation> {
+    fn reason_code(&self) -> &'static str {
+        SAFETY_REFUSED
+    }
+}
+
+/// A perception failure, as its message.
+impl ReasonCode for String {
+    fn reason_code(&self) -> &'static str {
+        PERCEPTION
+    }
 }

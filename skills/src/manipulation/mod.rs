@@ -2,9 +2,11 @@
 //!
 //! - [`grasp_selection`]: the grasp point on the thread (docs/method.md §3, eqs. 9–12).
 //! - [`grasp_pose`]: the gripper orientation and pre-grasp point (docs/method.md §4, eq. 13).
+//! - [`lift`]: the circular lift (§5, eqs. 14–16), the direct lift, and lengthening (§6).
 
 pub mod grasp_pose;
 pub mod grasp_selection;
+pub mod lift;
 
 pub use grasp_pose::{GraspPose, grasp_pose, grasp_pose_normal};
 pub use grasp_selection::{GraspCandidate, GraspExclusions, GraspParams, GraspSelection, GraspSelectionError, Rejections, select_grasp};

@@ -16,20 +16,27 @@
 //! | `select_grasp` | [`select_grasp`] |
 //! | `next_grasp` | [`next_grasp`] |
 //! | `exclude_grasp` | [`exclude_grasp`] |
+//! | `circular_lift` | [`circular_lift`] |
+//! | `direct_lift` | [`direct_lift`] |
+//! | `lengthen` | [`lengthen`] |
 
 pub mod arm_state;
 pub mod capture;
+pub mod circular_lift;
 pub mod clock;
 pub mod convert;
+pub mod direct_lift;
 pub mod enable_arm;
 pub mod exclude_grasp;
 pub mod jaw;
+pub mod lengthen;
 pub mod move_arm;
 pub mod next_grasp;
 pub mod reasons;
 pub mod reconstruct;
 pub mod robot_adapters;
 pub mod select_grasp;
+pub mod stream;
 
 use reel_engine::{ActionError, PortType, Ports, Registry};
 
@@ -197,6 +204,9 @@ pub fn register(registry: &mut Registry, ctx: SkillContext) {
     select_grasp::register(registry, &ctx);
     next_grasp::register(registry, &ctx);
     exclude_grasp::register(registry, &ctx);
+    circular_lift::register(registry, &ctx);
+    direct_lift::register(registry, &ctx);
+    lengthen::register(registry, &ctx);
 }
 
 /// How traces and views show the domain values skills put on the blackboard.

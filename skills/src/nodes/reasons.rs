@@ -76,3 +76,12 @@ impl ReasonCode for String {
         PERCEPTION
     }
 }
+
+impl ReasonCode for crate::manipulation::lift::LiftError {
+    fn reason_code(&self) -> &'static str {
+        match self {
+            crate::manipulation::lift::LiftError::InvalidParameter { .. } => INVALID_PARAMETER,
+            _ => DEGENERATE_GEOMETRY,
+        }
+    }
+}

@@ -19,6 +19,7 @@
 //! | `circular_lift` | [`circular_lift`] |
 //! | `direct_lift` | [`direct_lift`] |
 //! | `lengthen` | [`lengthen`] |
+//! | `fishing` | [`fishing`] |
 
 pub mod arm_state;
 pub mod capture;
@@ -28,6 +29,7 @@ pub mod convert;
 pub mod direct_lift;
 pub mod enable_arm;
 pub mod exclude_grasp;
+pub mod fishing;
 pub mod jaw;
 pub mod lengthen;
 pub mod move_arm;
@@ -207,6 +209,7 @@ pub fn register(registry: &mut Registry, ctx: SkillContext) {
     circular_lift::register(registry, &ctx);
     direct_lift::register(registry, &ctx);
     lengthen::register(registry, &ctx);
+    fishing::register(registry, &ctx);
 }
 
 /// How traces and views show the domain values skills put on the blackboard.

@@ -1,0 +1,208 @@
+//! `fishing`: bimanual needle fishing, docs/method.md §7 (Algorithm 2). Holding the thread with
+//! `arm` after the lift, the node walks down the hanging thread with both grippers: for each
+//! goal (p_hold − i·s·n, s = w / tan θ, the thread points i steps below the first hold,
+//! [`crate::manipulation::fishing`]), the free gripper goes open, in R_bi-grasp, to its
+//! pre-approach point `approach_offset` back along its approach axis, moves in to the thread
+//! one step below the holder and closes; if its jaw holds something, the holder opens and
+//! retracts `retract` back along its own approach axis, the new holder lifts the thread and
+//! needle along n back up to the old holder's height, and the roles swap. It is done when the
+//! holder is within `reach` (10 mm) of the needle: the `needle_end` estimate when given (a
+//! needle locator's), else the thread left between the holder and the needle, l_thread less
+//! what the lifts reeled in.
+//!
+//! Holds both arms as resources. Every motion is streamed as `servo_cp` setpoints through the
+//! safety filter (the whole path checked first); a halt holds both arms. A free gripper that
+//! closes on nothing fails the node with `handoff_missed` after reopening and backing off, the
+//! holder still holding.
+
+use nalgebra::Vector3;
+use reel_engine::value::Shared;
+use reel_engine::{ActionError, Direction, FnAction, NodeSpec, PortSpec, PortType, PortValue, Ports, Registry, Status};
+use reel_geometry::frames::Pose;
+use reel_perception::TissueEstimate;
+use reel_robot::{ArmId, SafeArm, SafeRobot};
+
+use super::convert::from_isometry;
+use super::stream::{StreamParams, stream_path};
+use super::{ARM, MovingArm, SkillContext, arm_id, failure, reasons};
+use crate::manipulation::fishing::{FishingPlan, bi_grasp_rotation, fishing_step, pose, pose_path};
+use crate::manipulation::lift::straight_path;
+
+/// The angular speed of the grippers' turns (rad/s).
+const ANGULAR_SPEED_RAD_S: f64 = 0.5;
+
+struct Params {
+    stream: StreamParams,
+    step_m: f64,
+    thread_length_m: f64,
+    h_workspace_m: f64,
+    reach_m: f64,
+    approach_offset_m: f64,
+    retract_m: f64,
+    open_rad: f64,
+    close_rad: f64,
+    min_jaw_rad: f64,
+    needle_end: Option<Vector3<f64>>,
+}
+
+fn params(p: &Ports) -> Result<Params, ActionError> {
+    let w: Option<f64> = p.get_opt("jaw_half_opening")?;
+    let theta: Option<f64> = p.get_opt("cone_half_angle")?;
+    let step_m = match (w, theta) {
+        (Some(w), Some(t)) => fishing_step(w, t).map_err(|e| ActionError::failure(e).with_code(reasons::INVALID_PARAMETER))?,
+        (None, None) => p.get("step")?,
+        _ => return Err(ActionError::fatal(format!("{}: give both `jaw_half_opening` and `cone_half_angle` (s = w / tan θ), or neither", p.node_path()))),
+    };
+    Ok(Params {
+        stream: StreamParams::from_ports(p)?,
+        step_m,
+        thread_length_m: p.get("thread_length")?,
+        h_workspace_m: p.get("h_workspace")?,
+        reach_m: p.get("reach")?,
+        approach_offset_m: p.get("approach_offset")?,
+        retract_m: p.get("retract")?,
+        open_rad: p.get("open_angle")?,
+        close_rad: p.get("close_angle")?,
+        min_jaw_rad: p.get("min_jaw_angle")?,
+        needle_end: p.get_opt::<reel_engine::Pose>("needle_end")?.map(|q| Vector3::from(q.xyz_m)),
+    })
+}
+
+/// One streamed move of `arm` to `goal` (pose path), through the safety filter.
+async fn go(robot: &SafeRobot, arm: &SafeArm, goal: Pose, s: &StreamParams, moving: &MovingArm) -> Result<(), ActionError> {
+    let start = arm.setpoint_cp().map_err(failure)?;
+    let path = pose_path(&start, &goal, s.step_m(), ANGULAR_SPEED_RAD_S / s.rate_hz);
+    stream_path(robot, arm, &path, s, moving).await
+}
+
+/// A straight streamed move of `arm` by `offset`, keeping its orientation.
+async fn go_by(robot: &SafeRobot, arm: &SafeArm, offset: Vector3<f64>, s: &StreamParams, moving: &MovingArm) -> Result<(), ActionError> {
+    let start = arm.setpoint_cp().map_err(failure)?;
+    let path = straight_path(start, offset, s.step_m()).map_err(failure)?;
+    stream_path(robot, arm, &path, s, moving).await
+}
+
+fn position(arm: &SafeArm) -> Result<Vector3<f64>, ActionError> {
+    Ok(arm.measured_cp().map_err(failure)?.translation.vector)
+}
+
+async fn run(robot: SafeRobot, p: Ports, moving: [MovingArm; 2]) -> Result<Status, ActionError> {
+    let prm = params(&p)?;
+    let tissue: Shared<TissueEstimate> = p.get("tissue")?;
+    let n = tissue.surface.normal();
+    let first = arm_id(&p)?;
+    let mut holder = robot.arm(first);
+    let mut free = robot.arm(first.other());
+    let slot = |id: ArmId| &moving[id as usize];
+    let plan = FishingPlan::new(prm.thread_length_m, prm.h_workspace_m, prm.step_m).map_err(|e| ActionError::failure(e).with_code(reasons::INVALID_PARAMETER))?;
+    let p_hold = position(&holder)?;
+    let goals: Vec<reel_engine::Pose> = (1..=plan.depths_m.len()).map(|i| from_isometry(&pose(plan.goal(p_hold, n, i), Default::default()))).collect();
+    p.set("goals", goals)?;
+    let needle_distance = |holder: &SafeArm, reeled: f64| -> Result<f64, ActionError> {
+        Ok(match prm.needle_end {
+            Some(e) => (position(holder)? - e).norm(),
+            None => (prm.thread_length_m - reeled).max(0.0),
+        })
+    };
+    let mut reeled = 0.0;
+    let mut steps = 0i64;
+    for i in 1..=plan.depths_m.len() {
+        if needle_distance(&holder, reeled)? <= prm.reach_m {
+            break;
+        }
+        let hold_at = position(&holder)?;
+        let goal = plan.approach_point(hold_at, n, i, reeled);
+        // The free gripper: open, to the pre-approach point in R_bi-grasp, in to the thread, close.
+        let free_at = position(&free)?;
+        let q = bi_grasp_rotation(n, free_at, goal).map_err(|e| ActionError::failure(e).with_code(reasons::DEGENERATE_GEOMETRY))?;
+        let y = q * Vector3::y();
+        free.jaw_move(prm.open_rad).await.map_err(failure)?;
+        go(&robot, &free, pose(goal - prm.approach_offset_m * y, q), &prm.stream, slot(free.id())).await?;
+        go(&robot, &free, pose(goal, q), &prm.stream, slot(free.id())).await?;
+        free.jaw_move(prm.close_rad).await.map_err(failure)?;
+        let jaw = free.jaw_measured().map_err(failure)?;
+        if jaw <= prm.min_jaw_rad {
+            // Missed: reopen and back off; the holder still holds.
+            free.jaw_move(prm.open_rad).await.map_err(failure)?;
+            go_by(&robot, &free, -prm.approach_offset_m * y, &prm.stream, slot(free.id())).await?;
+            p.set("steps", steps)?;
+            p.set("holder", holder.id().name().to_ascii_lowercase())?;
+            return Err(ActionError::failure(format!(
+                "handoff {i}: {} closed on nothing {:.1} mm below {} (jaw at {:.1}°)",
+                free.id(),
+                (hold_at - goal).norm() * 1e3,
+                holder.id(),
+                jaw.to_degrees()
+            ))
+            .with_code(reasons::HANDOFF_MISSED));
+        }
+        // The holder lets go and backs off along its own approach axis.
+        holder.jaw_move(prm.open_rad).await.map_err(failure)?;
+        let back = holder.measured_cp().map_err(failure)?.rotation * Vector3::y();
+        go_by(&robot, &holder, -prm.retract_m * back, &prm.stream, slot(holder.id())).await?;
+        // The new holder lifts the thread and needle back up to the old holder's height.
+        let rise = (hold_at - position(&free)?).dot(&n);
+        if rise > 1e-6 {
+            go_by(&robot, &free, rise * n, &prm.stream, slot(free.id())).await?;
+        }
+        let left_below = (hold_at - position(&free)?).dot(&n);
+        reeled = plan.depths_m[i - 1] - left_below.max(0.0);
+        std::mem::swap(&mut holder, &mut free);
+        steps += 1;
+    }
+    let d = needle_distance(&holder, reeled)?;
+    p.set("steps", steps)?;
+    p.set("holder", holder.id().name().to_ascii_lowercase())?;
+    p.set("needle_distance", d)?;
+    if d > prm.reach_m {
+        return Err(ActionError::failure(format!("after {steps} handoffs {} is {:.1} mm from the needle (reach {:.1} mm)", holder.id(), d * 1e3, prm.reach_m * 1e3)).with_code(reasons::NEEDLE_NOT_REACHED));
+    }
+    Ok(Status::Success)
+}
+
+pub fn register(reg: &mut Registry, ctx: &SkillContext) {
+    let spec = NodeSpec::action("fishing", "Walk down the hanging thread with both grippers, handing it over, until the holder is within reach of the needle (docs/method.md §7, Algorithm 2).")
+        .port(PortSpec::typed("arm", Direction::In, ARM).doc("the arm holding the thread now"))
+        .port(PortSpec::typed("tissue", Direction::In, Shared::<TissueEstimate>::port_type()).doc("the tissue estimate: its normal n"))
+        .port(PortSpec::typed("thread_length", Direction::In, PortType::Length).doc("l_thread: thread from the holder to the needle (select_grasp's arc_length)"))
+        .port(PortSpec::typed("step", Direction::In, PortType::Length).default("15mm").doc("s, when jaw_half_opening and cone_half_angle are not given"))
+        .port(PortSpec::typed("jaw_half_opening", Direction::In, PortType::Length).optional().doc("w: half the jaw opening at the thread (s = w / tan θ)"))
+        .port(PortSpec::typed("cone_half_angle", Direction::In, PortType::Angle).optional().doc("θ: half-angle of the cone the hanging thread may occupy"))
+        .port(PortSpec::typed("h_workspace", Direction::In, PortType::Length).default("60mm").doc("above this l_thread is taken in steps of s, else in one"))
+        .port(PortSpec::typed("needle_end", Direction::In, PortType::Pose).optional().doc("the needle's position from a locator (else estimated from the thread left)"))
+        .port(PortSpec::typed("reach", Direction::In, PortType::Length).default("10mm").doc("done when the holder is this close to the needle"))
+        .port(PortSpec::typed("approach_offset", Direction::In, PortType::Length).default("20mm").doc("the free gripper's pre-approach distance along its approach axis"))
+        .port(PortSpec::typed("retract", Direction::In, PortType::Length).default("20mm").doc("how far the releasing holder backs off"))
+        .port(PortSpec::typed("open_angle", Direction::In, PortType::Angle).default("60deg").doc("jaw open"))
+        .port(PortSpec::typed("close_angle", Direction::In, PortType::Angle).default("-20deg").doc("jaw closed"))
+        .port(PortSpec::typed("min_jaw_angle", Direction::In, PortType::Angle).default("-10deg").doc("a closed jaw below this holds nothing"))
+        .port(PortSpec::typed("speed_m_s", Direction::In, PortType::Float).default("0.01").doc("gripper speed (m/s)"))
+        .port(PortSpec::typed("rate_hz", Direction::In, PortType::Float).default("100").doc("servo_cp setpoints per second of robot time (at least 100)"))
+        .port(PortSpec::typed("settle", Direction::In, PortType::Duration).default("1s").doc("longest wait for an arm to reach a path's end"))
+        .port(PortSpec::typed("goals", Direction::Out, PortType::List(Box::new(PortType::Pose))).doc("the goals p_hold − i·s·n (camera frame, as the thread hung at the start)"))
+        .port(PortSpec::typed("steps", Direction::Out, PortType::Int).doc("handoffs done"))
+        .port(PortSpec::typed("holder", Direction::Out, ARM).doc("the arm holding the thread at the end"))
+        .port(PortSpec::typed("needle_distance", Direction::Out, PortType::Length).doc("the holder's distance to the needle at the end (estimate)"))
+        .resource("psm1")
+        .resource("psm2");
+    let ctx = ctx.clone();
+    reg.add_action(spec, move |_| {
+        let ctx = ctx.clone();
+        let moving = [MovingArm::default(), MovingArm::default()];
+        let m2 = moving.clone();
+        Ok(Box::new(FnAction::with_cleanup(
+            move |ports: Ports| {
+                let ctx = ctx.clone();
+                let moving = moving.clone();
+                async move { run(ctx.robot(ports.node_path())?, ports, moving).await }
+            },
+            move || {
+                let (a, b) = (m2[0].hold_on_halt(), m2[1].hold_on_halt());
+                async move {
+                    a.await;
+                    b.await;
+                }
+            },
+        )))
+    });
+}

@@ -223,7 +223,9 @@ fn run_records_a_picture_of_every_reconstruction_attempt() {
     assert!(out.contains(&format!("perception: {attempts} picture(s) of reconstruction attempts in {}", rec.display())), "{out}");
     for n in 1..=attempts {
         assert!(is_png(&rec.join(format!("reconstruct_{n:03}.png"))), "picture {n}");
+        assert!(is_png(&rec.join(format!("select_grasp_{n:03}.png"))), "grasp picture {n}");
     }
+    assert!(out.contains(&format!("grasp selection: {attempts} picture(s) of ranked candidates in {}", rec.display())), "{out}");
     // a directory that cannot be made is refused, by name, before the tree starts
     let file = dir.path().join("a-file");
     std::fs::write(&file, "x").unwrap();

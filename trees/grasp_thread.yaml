@@ -29,7 +29,7 @@ trees:
         - set: {key: "{arm}", value: psm1}
         - capture_stereo: {frame: "{frame}"}
         - reconstruct: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", thread_length: "{thread_length}"}
-        - select_grasp: {thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre_grasp}"}
+        - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre_grasp}"}
         - closest_arm: {pose: "{grasp}", arm: "{arm}"}
         - open_jaw: {arm: "{arm}"}
         - move_arm: {name: to_pre_grasp, arm: "{arm}", goal: "{pre_grasp}"}

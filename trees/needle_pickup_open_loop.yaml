@@ -26,7 +26,7 @@ trees:
             children:
               - capture_stereo: {frame: "{frame}"}
               - reconstruct: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}"}
-              - select_grasp: {thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}"}
+              - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}"}
               - closest_arm: {pose: "{grasp}", arm: "{arm}"}
         - sequence:
             name: grasp

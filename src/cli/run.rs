@@ -234,6 +234,9 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     }
     if let (Some(r), false) = (&recording, args.quiet) {
         outln!("perception: {} picture(s) of reconstruction attempts in {}", r.count(), r.dir.display());
+        if r.grasp_count() > 0 {
+            outln!("grasp selection: {} picture(s) of ranked candidates in {}", r.grasp_count(), r.dir.display());
+        }
     }
     let outcome = result.map_err(|e| CliError::msg(format!("tree `{}` stopped: {e}", tree.name())))?;
     if outcome.interrupted {

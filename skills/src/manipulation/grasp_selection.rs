@@ -121,6 +121,8 @@ pub struct GraspSelection {
     pub candidates: Vec<GraspCandidate>,
     pub rejected: Rejections,
     pub samples: usize,
+    /// Every sample's verdict, in sample order (for pictures).
+    pub verdicts: Vec<Verdict>,
 }
 
 impl GraspSelection {
@@ -143,58 +145,82 @@ pub enum GraspSelectionError {
     InvalidParameter { name: &'static str, value: f64 },
 }
 
-/// Selects the grasp point.
-pub fn select_grasp(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParams, exclude: &GraspExclusions) -> Result<GraspSelection, GraspSelectionError> {
+/// What the constraints say about one sample (a sample can fail several).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Verdict {
+    pub below_tissue: bool,
+    pub unreliable: bool,
+    pub relaxed_fit: bool,
+    pub steep: bool,
+    pub excluded: bool,
+    /// d(p_i, Q), the distance to the nearest tissue point (m).
+    pub tissue_distance_m: f64,
+}
+
+impl Verdict {
+    /// The sample meets every constraint.
+    pub fn ok(&self) -> bool {
+        !(self.below_tissue || self.unreliable || self.relaxed_fit || self.steep || self.excluded)
+    }
+}
+
+fn check_params(params: &GraspParams) -> Result<(), GraspSelectionError> {
     for (name, value) in [("alpha", params.alpha), ("beta", params.beta), ("safety_margin_m", params.safety_margin_m), ("max_depth_slope", params.max_depth_slope)] {
         if !value.is_finite() || value < 0.0 {
             return Err(GraspSelectionError::InvalidParameter { name, value });
         }
     }
+    Ok(())
+}
+
+/// Every sample's verdict under eqs. 10–12 and the exclusions.
+pub fn classify(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParams, exclude: &GraspExclusions) -> Vec<Verdict> {
+    let steep = |a: &SampleM, b: &SampleM| (a.position.z - b.position.z).abs() > params.max_depth_slope * (a.arc_length - b.arc_length).abs() + 1e-12;
+    samples
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let nn = tissue.nearest(&s.position);
+            Verdict {
+                below_tissue: !(s.depth_upper + params.safety_margin_m < nn.point_m.z),
+                unreliable: !(s.reliability > params.min_reliability),
+                relaxed_fit: !s.region_ok,
+                steep: (i > 0 && steep(&samples[i - 1], s)) || (i + 1 < samples.len() && steep(&samples[i + 1], s)),
+                excluded: exclude.excludes(&s.position, s.arc_length),
+                tissue_distance_m: nn.distance_m,
+            }
+        })
+        .collect()
+}
+
+/// Selects the grasp point.
+pub fn select_grasp(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParams, exclude: &GraspExclusions) -> Result<GraspSelection, GraspSelectionError> {
+    check_params(params)?;
     if samples.is_empty() {
         return Err(GraspSelectionError::NoThread);
     }
+    let verdicts = classify(samples, tissue, params, exclude);
     let mut rejected = Rejections::default();
     let mut candidates = Vec::new();
-    let steep = |a: &SampleM, b: &SampleM| (a.position.z - b.position.z).abs() > params.max_depth_slope * (a.arc_length - b.arc_length).abs() + 1e-12;
-    for (i, s) in samples.iter().enumerate() {
-        let nn = tissue.nearest(&s.position);
-        let (q, d) = (nn.point_m, nn.distance_m);
-        let mut ok = true;
-        if !(s.depth_upper + params.safety_margin_m < q.z) {
-            rejected.below_tissue += 1;
-            ok = false;
-        }
-        if !(s.reliability > params.min_reliability) {
-            rejected.unreliable += 1;
-            ok = false;
-        }
-        if !s.region_ok {
-            rejected.relaxed_fit += 1;
-            ok = false;
-        }
-        let steep_prev = i > 0 && steep(&samples[i - 1], s);
-        let steep_next = i + 1 < samples.len() && steep(&samples[i + 1], s);
-        if steep_prev || steep_next {
-            rejected.steep += 1;
-            ok = false;
-        }
-        if exclude.excludes(&s.position, s.arc_length) {
-            rejected.excluded += 1;
-            ok = false;
-        }
-        if ok {
+    for (i, (s, v)) in samples.iter().zip(&verdicts).enumerate() {
+        rejected.below_tissue += v.below_tissue as usize;
+        rejected.unreliable += v.unreliable as usize;
+        rejected.relaxed_fit += v.relaxed_fit as usize;
+        rejected.steep += v.steep as usize;
+        rejected.excluded += v.excluded as usize;
+        if v.ok() {
             candidates.push(GraspCandidate {
                 index: i,
                 position_m: [s.position.x, s.position.y, s.position.z],
                 arc_length_m: s.arc_length,
-                tissue_distance_m: d,
-                score: params.alpha * s.arc_length - params.beta * d,
+                tissue_distance_m: v.tissue_distance_m,
+                score: params.alpha * s.arc_length - params.beta * v.tissue_distance_m,
             });
         }
     }
     candidates.sort_by(|a, b| a.score.total_cmp(&b.score).then(a.index.cmp(&b.index)));
     match candidates.first() {
-        Some(best) => Ok(GraspSelection { best: *best, candidates, rejected, samples: samples.len() }),
+        Some(best) => Ok(GraspSelection { best: *best, candidates, rejected, samples: samples.len(), verdicts }),
         None => Err(GraspSelectionError::NoSafeGraspPoint { samples: samples.len(), rejected, min_reliability: params.min_reliability }),
     }
 }

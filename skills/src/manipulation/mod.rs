@@ -11,4 +11,4 @@ pub mod grasp_selection;
 pub mod lift;
 
 pub use grasp_pose::{GraspPose, grasp_pose, grasp_pose_normal};
-pub use grasp_selection::{GraspCandidate, GraspExclusions, GraspParams, GraspSelection, GraspSelectionError, Rejections, select_grasp};
+pub use grasp_selection::{GraspCandidate, GraspExclusions, GraspParams, GraspSelection, GraspSelectionError, Rejections, Verdict, classify, select_grasp};

@@ -29,6 +29,7 @@ pub mod convert;
 pub mod direct_lift;
 pub mod enable_arm;
 pub mod exclude_grasp;
+pub mod grasp_picture;
 pub mod fishing;
 pub mod jaw;
 pub mod lengthen;
@@ -67,17 +68,29 @@ pub struct SkillContext {
 pub struct PerceptionRecording {
     pub dir: std::path::PathBuf,
     written: std::sync::atomic::AtomicUsize,
+    grasps: std::sync::atomic::AtomicUsize,
 }
 
 impl PerceptionRecording {
     pub fn new(dir: impl Into<std::path::PathBuf>) -> Self {
-        PerceptionRecording { dir: dir.into(), written: Default::default() }
+        PerceptionRecording { dir: dir.into(), written: Default::default(), grasps: Default::default() }
     }
 
     /// The next picture's file stem (numbered from 1).
     pub fn next_stem(&self) -> String {
         let n = self.written.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         format!("reconstruct_{n:03}")
+    }
+
+    /// The next grasp-selection picture's file stem (`select_grasp_001`, …).
+    pub fn next_grasp_stem(&self) -> String {
+        let n = self.grasps.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        format!("select_grasp_{n:03}")
+    }
+
+    /// How many grasp selections were recorded.
+    pub fn grasp_count(&self) -> usize {
+        self.grasps.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// How many attempts were recorded.

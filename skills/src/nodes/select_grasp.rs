@@ -10,6 +10,10 @@
 //! Samples where the spline fit needed the QP relaxation (docs/method.md §1, step 5) and does
 //! not stay inside the reliability region of the nearest keypoint are not reliable.
 //!
+//! With `reel run --record DIR`, every selection leaves a picture of the ranked candidates,
+//! the chosen point with its gripper frame and what each constraint removed
+//! ([`super::grasp_picture`]); on the left image when the node is given the `frame`.
+//!
 //! With `reach_depth_bound` (default), the grasp pose's tool tip goes along its approach axis
 //! y to the depth of the point's upper depth bound k̄ rather than to the estimated point: the
 //! thread is then between the blades wherever it lies within its reliability region, and
@@ -117,12 +121,13 @@ pub(crate) fn exclusions(p: &Ports) -> Result<Shared<GraspExclusions>, ActionErr
     Ok(p.get_opt::<Shared<GraspExclusions>>("exclude")?.unwrap_or_else(|| Shared::new(GraspExclusions::default())))
 }
 
-pub fn register(reg: &mut Registry, _ctx: &SkillContext) {
+pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let d = GraspParams::default();
     let spec = NodeSpec::condition("select_grasp", "Choose the grasp point on the thread (closest to the needle, far from the tissue, reliable, not steep, not excluded) and the grasp and pre-grasp poses; rank every candidate.")
         .port(PortSpec::typed("thread", Direction::In, Shared::<ThreadEstimate>::port_type()).doc("from reconstruct"))
         .port(PortSpec::typed("tissue", Direction::In, Shared::<TissueEstimate>::port_type()).doc("from reconstruct"))
         .port(PortSpec::typed("exclude", Direction::In, Shared::<GraspExclusions>::port_type()).optional().unset_ok().doc("stretches and points ruled out (from exclude_grasp)"))
+        .port(PortSpec::typed("frame", Direction::In, Shared::<reel_robot::StereoFrame>::port_type()).optional().doc("the stereo pair the thread came from: the background of the --record picture"))
         .port(PortSpec::typed("alpha", Direction::In, PortType::Float).default(&d.alpha.to_string()).doc("weight of the arc length to the needle"))
         .port(PortSpec::typed("beta", Direction::In, PortType::Float).default(&d.beta.to_string()).doc("weight of the distance to the tissue"))
         .port(PortSpec::typed("safety_margin", Direction::In, PortType::Length).default("1mm").doc("δs above the tissue"))
@@ -134,8 +139,10 @@ pub fn register(reg: &mut Registry, _ctx: &SkillContext) {
     let spec = outputs(spec)
         .port(PortSpec::typed("ranked", Direction::Out, Shared::<RankedGrasps>::port_type()).doc("every candidate, best first, with its poses (for next_grasp)"))
         .port(PortSpec::typed("candidates", Direction::Out, PortType::Int).doc("number of samples that met every constraint"));
-    reg.add_condition(spec, |_| {
-        Ok(Box::new(|p: &Ports| -> Result<bool, ActionError> {
+    let ctx = ctx.clone();
+    reg.add_condition(spec, move |_| {
+        let ctx = ctx.clone();
+        Ok(Box::new(move |p: &Ports| -> Result<bool, ActionError> {
             let thread: Shared<ThreadEstimate> = p.get("thread")?;
             let tissue: Shared<TissueEstimate> = p.get("tissue")?;
             let exclude = exclusions(p)?;
@@ -148,15 +155,34 @@ pub fn register(reg: &mut Registry, _ctx: &SkillContext) {
             };
             let approach = Approach { along_normal: p.get::<String>("approach")? == "normal", offset_m: p.get("offset")?, reach_depth_bound: p.get("reach_depth_bound")? };
             let samples = samples_m(&thread);
-            let sel = select_grasp(&samples, &tissue.surface, &params, &exclude).map_err(|e| {
-                let code = if matches!(e, crate::manipulation::GraspSelectionError::InvalidParameter { .. }) { reasons::INVALID_PARAMETER } else { reasons::NO_CANDIDATE };
-                ActionError::failure(e).with_code(code)
-            })?;
+            let record = |verdicts: &[crate::manipulation::Verdict], ranked: &[usize], chosen: Option<(usize, GraspPose)>, rejected: crate::manipulation::Rejections| {
+                let Some(rec) = &ctx.recording else { return };
+                let frame = p.get_opt::<Shared<reel_robot::StereoFrame>>("frame").ok().flatten();
+                let left = frame.and_then(|f| super::robot_adapters::stereo_pair(&f).ok()).map(|pair| pair.left);
+                let stem = rec.next_grasp_stem();
+                let picture = super::grasp_picture::GraspPicture { thread: &thread, samples: &samples, verdicts, ranked, chosen, rejected, title: format!("{stem} {}", p.node_path()) };
+                if let Err(e) = picture.record(&rec.dir, &stem, left.as_ref()) {
+                    tracing::warn!("{}: {e}", p.node_path());
+                }
+            };
+            let sel = match select_grasp(&samples, &tissue.surface, &params, &exclude) {
+                Ok(sel) => sel,
+                Err(e) => {
+                    if let crate::manipulation::GraspSelectionError::NoSafeGraspPoint { rejected, .. } = &e {
+                        record(&crate::manipulation::classify(&samples, &tissue.surface, &params, &exclude), &[], None, *rejected);
+                    }
+                    let code = if matches!(e, crate::manipulation::GraspSelectionError::InvalidParameter { .. }) { reasons::INVALID_PARAMETER } else { reasons::NO_CANDIDATE };
+                    return Err(ActionError::failure(e).with_code(code));
+                }
+            };
             let normal = tissue.surface.normal();
             let poses = sel.candidates.iter().map(|c| pose_at(&samples, c.index, normal, approach)).collect();
             let ranked = RankedGrasps { selection: sel, poses };
             // The best candidate whose geometry is not degenerate.
             let k = ranked.poses.iter().position(|p| p.is_some()).unwrap_or(0);
+            let order: Vec<usize> = ranked.selection.candidates.iter().map(|c| c.index).collect();
+            let chosen = ranked.poses.get(k).copied().flatten().map(|g| (ranked.selection.candidates[k].index, g));
+            record(&ranked.selection.verdicts, &order, chosen, ranked.selection.rejected);
             write_choice(p, &ranked, k)?;
             p.set("candidates", ranked.selection.candidates.len() as i64)?;
             p.set("ranked", Shared::new(ranked))?;

@@ -91,3 +91,16 @@ fn an_unknown_code_is_a_load_error_with_the_nearest_known_one() {
     let rendered = render_all(&d, &ok.sources);
     assert!(!rendered.contains("unknown reason code"), "{rendered}");
 }
+
+#[test]
+fn a_substitution_scripting_an_unregistered_code_is_warned_about() {
+    let lib = Library::load_str("tree.yaml", "trees:\n  t:\n    sequence: [{fail_with: {code: slipped}}]\n");
+    let mut rule = reel_engine::Substitution::new("fail_with", vec![Status::Failure], std::time::Duration::ZERO);
+    rule.code = Some("slipd".into());
+    let opts = BuildOptions { substitutions: vec![rule], ..Default::default() };
+    let (_, diags) = reel_engine::build(&lib, &registry(), &opts).expect("a warning, not an error");
+    let text = render_all(&diags, &lib.sources);
+    assert!(text.contains("scripts the reason code `slipd`, which no node registers"), "{text}");
+    assert!(text.contains("did you mean `slipped`?"), "{text}");
+    assert!(diags.iter().all(|d| d.severity == reel_engine::Severity::Warning), "{text}");
+}

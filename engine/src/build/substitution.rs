@@ -64,8 +64,22 @@ impl Builder<'_> {
         self.push(Kind::Action(Box::new(slot)), vec![], info, ports)
     }
 
-    /// Errors for the rules that matched no node of the built tree.
+    /// Errors for the rules that matched no node of the built tree; warnings for scripted
+    /// reason codes no node registered (a tree testing for the real code would not see it).
     pub(super) fn unmatched_substitutions(&mut self, tree: &str) {
+        for sub in &self.opts.substitutions {
+            let Some(code) = sub.code.as_deref().filter(|c| !self.reg.has_reason_code(c)) else { continue };
+            let msg = format!("substitution rule `{}` scripts the reason code `{code}`, which no node registers", sub.pattern);
+            let help = match suggest(code, self.reg.reason_codes().map(|(c, _)| c)) {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!("known codes: {}", self.reg.reason_codes().map(|(c, _)| c).collect::<Vec<_>>().join(", ")),
+            };
+            let d = match sub.origin {
+                Some((f, s)) => Diagnostic::warning(f, s, msg),
+                None => Diagnostic { severity: crate::diagnostic::Severity::Warning, ..Diagnostic::global(msg) },
+            };
+            self.diags.push(d.with_help(help));
+        }
         for (i, sub) in self.opts.substitutions.iter().enumerate() {
             if self.sub_hits[i] > 0 {
                 continue;

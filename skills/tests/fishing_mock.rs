@@ -167,3 +167,22 @@ async fn a_halt_mid_fishing_holds_both_arms() {
     assert!(tail.iter().any(|x| matches!(x, Step::Hold(ArmId::Psm2))), "{tail:?}");
     assert!(t.held_resources().is_empty());
 }
+
+#[tokio::test(start_paused = true)]
+async fn a_re_approach_lower_on_the_thread_goes_lower_by_that_much_and_a_missed_handoff_reports_what_is_left() {
+    // After a miss, the holder (PSM1) still holds 50 mm of thread above the needle.
+    let (mock, reg) = setup();
+    mock.mock_arm(ArmId::Psm2).script_jaw([Outcome::Succeed { after_ms: 10 }, Outcome::Empty { after_ms: 10 }]);
+    let mut t = tree("fishing: {arm: psm1, tissue: \"{tissue}\", thread_length: 50mm, h_workspace: 40mm, holder: \"{holder}\", needle_distance: \"{d}\"}", &reg);
+    assert_eq!(t.run().await.unwrap().status, Status::Failure);
+    assert_eq!(get(&t, "holder").display(), "psm1");
+    assert!((get(&t, "d").as_f64().unwrap() - 0.05).abs() < 1e-12);
+    // Fishing again, 5 mm lower: the first grasp 20 mm below the holder, goals 20, 35, 50 mm.
+    let (mock, reg) = setup();
+    let mut t = tree("fishing: {arm: psm1, tissue: \"{tissue}\", thread_length: 50mm, h_workspace: 40mm, lower: 5mm, goals: \"{goals}\"}", &reg);
+    assert_eq!(t.run().await.unwrap().status, Status::Success);
+    let g = grasps(&steps(&mock));
+    assert!((g[0].1.translation.vector - (Vector3::from(HOLD) - 0.02 * Vector3::from(N))).norm() < 1e-9, "{:?}", g[0].1.translation.vector);
+    let Value::List(goals) = get(&t, "goals") else { panic!() };
+    assert_eq!(goals.len(), 3);
+}

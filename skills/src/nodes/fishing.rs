@@ -13,7 +13,8 @@
 //! Holds both arms as resources. Every motion is streamed as `servo_cp` setpoints through the
 //! safety filter (the whole path checked first); a halt holds both arms. A free gripper that
 //! closes on nothing fails the node with `handoff_missed` after reopening and backing off, the
-//! holder still holding.
+//! holder still holding, and writes `holder`, `steps` and `needle_distance` so a recovery can
+//! fish on from there, `lower` on the thread.
 
 use nalgebra::Vector3;
 use reel_engine::value::Shared;
@@ -43,6 +44,7 @@ struct Params {
     close_rad: f64,
     min_jaw_rad: f64,
     needle_end: Option<Vector3<f64>>,
+    lower_m: f64,
 }
 
 fn params(p: &Ports) -> Result<Params, ActionError> {
@@ -65,6 +67,7 @@ fn params(p: &Ports) -> Result<Params, ActionError> {
         close_rad: p.get("close_angle")?,
         min_jaw_rad: p.get("min_jaw_angle")?,
         needle_end: p.get_opt::<reel_engine::Pose>("needle_end")?.map(|q| Vector3::from(q.xyz_m)),
+        lower_m: p.get("lower")?,
     })
 }
 
@@ -94,7 +97,15 @@ async fn run(robot: SafeRobot, p: Ports, moving: [MovingArm; 2]) -> Result<Statu
     let mut holder = robot.arm(first);
     let mut free = robot.arm(first.other());
     let slot = |id: ArmId| &moving[id as usize];
-    let plan = FishingPlan::new(prm.thread_length_m, prm.h_workspace_m, prm.step_m).map_err(|e| ActionError::failure(e).with_code(reasons::INVALID_PARAMETER))?;
+    let mut plan = FishingPlan::new(prm.thread_length_m, prm.h_workspace_m, prm.step_m).map_err(|e| ActionError::failure(e).with_code(reasons::INVALID_PARAMETER))?;
+    if !(prm.lower_m.is_finite() && prm.lower_m >= 0.0) {
+        return Err(ActionError::failure(format!("{}: `lower` must be a non-negative length, got {}", p.node_path(), prm.lower_m)).with_code(reasons::INVALID_PARAMETER));
+    }
+    // A re-approach after a missed handoff: every goal `lower` further down the thread.
+    for d in &mut plan.depths_m {
+        *d = (*d + prm.lower_m).min(prm.thread_length_m);
+    }
+    plan.depths_m.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
     let p_hold = position(&holder)?;
     let goals: Vec<reel_engine::Pose> = (1..=plan.depths_m.len()).map(|i| from_isometry(&pose(plan.goal(p_hold, n, i), Default::default()))).collect();
     p.set("goals", goals)?;
@@ -127,6 +138,7 @@ async fn run(robot: SafeRobot, p: Ports, moving: [MovingArm; 2]) -> Result<Statu
             go_by(&robot, &free, -prm.approach_offset_m * y, &prm.stream, slot(free.id())).await?;
             p.set("steps", steps)?;
             p.set("holder", holder.id().name().to_ascii_lowercase())?;
+            p.set("needle_distance", needle_distance(&holder, reeled)?)?;
             return Err(ActionError::failure(format!(
                 "handoff {i}: {} closed on nothing {:.1} mm below {} (jaw at {:.1}°)",
                 free.id(),
@@ -170,6 +182,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("cone_half_angle", Direction::In, PortType::Angle).optional().doc("θ: half-angle of the cone the hanging thread may occupy"))
         .port(PortSpec::typed("h_workspace", Direction::In, PortType::Length).default("60mm").doc("above this l_thread is taken in steps of s, else in one"))
         .port(PortSpec::typed("needle_end", Direction::In, PortType::Pose).optional().doc("the needle's position from a locator (else estimated from the thread left)"))
+        .port(PortSpec::typed("lower", Direction::In, PortType::Length).default("0").doc("take every goal this much further down the thread (a re-approach after a missed handoff)"))
         .port(PortSpec::typed("reach", Direction::In, PortType::Length).default("10mm").doc("done when the holder is this close to the needle"))
         .port(PortSpec::typed("approach_offset", Direction::In, PortType::Length).default("20mm").doc("the free gripper's pre-approach distance along its approach axis"))
         .port(PortSpec::typed("retract", Direction::In, PortType::Length).default("20mm").doc("how far the releasing holder backs off"))
@@ -182,7 +195,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("goals", Direction::Out, PortType::List(Box::new(PortType::Pose))).doc("the goals p_hold − i·s·n (camera frame, as the thread hung at the start)"))
         .port(PortSpec::typed("steps", Direction::Out, PortType::Int).doc("handoffs done"))
         .port(PortSpec::typed("holder", Direction::Out, ARM).doc("the arm holding the thread at the end"))
-        .port(PortSpec::typed("needle_distance", Direction::Out, PortType::Length).doc("the holder's distance to the needle at the end (estimate)"))
+        .port(PortSpec::typed("needle_distance", Direction::Out, PortType::Length).doc("the holder's distance to the needle at the end, also after a missed handoff (estimate: the thread left below the holder without needle_end)"))
         .resource("psm1")
         .resource("psm2");
     let ctx = ctx.clone();

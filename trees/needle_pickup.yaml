@@ -1,0 +1,113 @@
+# Needle pickup by reeling in the thread (docs/method.md §1–7) with recovery for the failures
+# the skills can tell apart today; trees/needle_pickup_open_loop.yaml is the same pickup
+# without recovery. Each branch changes the situation before trying again:
+#
+# - the jaw closed on nothing (`empty_grasp`), or the thread slipped out during the lift
+#   (`slipped`): open, back off, exclude that point and stretch of thread, re-image (the release
+#   moved the thread) and take the best grasp outside the exclusions: a different point, not
+#   the same one again;
+# - a handoff missed the hanging thread (`handoff_missed`): the free gripper has reopened and
+#   backed off, the holder still holds; fish on from the holder, 5 mm lower on the thread.
+#
+# Not answered yet (they need perception checks no skill has: thread_in_jaw, thread_in_cone,
+# locate_needle): two strands caught, tissue pinched, the thread leaving the cone, and no grasp
+# candidate at all (which needs a skill that changes the scene, e.g. lifting the thread with the
+# other tool); those failures end the run with their reason.
+#
+# run: --scene scenes/easy-7.yaml
+# expect: success
+main: needle_pickup
+trees:
+  needle_pickup:
+    sequence:
+      name: root
+      children:
+        - parallel:
+            name: enable
+            children:
+              - enable_arm: {arm: psm1}
+              - enable_arm: {arm: psm2}
+        # Perceive once; no candidate on this image ends the run (re-imaging an unchanged
+        # scene would give the same answer).
+        - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}"}}
+        - retry:
+            name: grasp_attempts
+            max_attempts: 3
+            attempt: "{attempt}"
+            child:
+              sequence:
+                name: attempt
+                children:
+                  # After a failed attempt: re-image, and select outside the exclusions.
+                  - fallback:
+                      - check: {key: "{attempt}", value: 1}
+                      - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}"}}
+                  - subtree: {tree: grasp_and_lift, ports: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}"}}
+        - subtree:
+            name: fish
+            tree: fish
+            ports: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", holder: "{holder}", needle_distance: "{needle_distance}"}
+        - log: {message: "needle reached: the holder's distance to the needle (estimate)", value: "{needle_distance}"}
+
+  # The thread and tissue from a fresh stereo pair, the best grasp outside the exclusions and
+  # the arm that reaches it.
+  perceive:
+    sequence:
+      name: perceive
+      children:
+        - capture_stereo: {frame: "{frame}"}
+        - reconstruct: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}"}
+        - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}"}
+        - closest_arm: {pose: "{grasp}", arm: "{arm}"}
+
+  # Grasp, lift on the arc, lengthen. A grasp that holds nothing (now or after the lift) is
+  # released and its point (1 mm about it, along the thread and in space) excluded before the
+  # attempt fails. The exclusion is small: safe candidates often lie in one short stretch (on
+  # the Easy scene, the top of the phantom), and the next-best one a millimetre or two away
+  # is a different grasp.
+  grasp_and_lift:
+    fallback:
+      name: grasp_and_lift
+      children:
+        - failure_reason:
+            code: "{why}"
+            child:
+              sequence:
+                name: grasp_lift_lengthen
+                children:
+                  - open_jaw: {arm: "{arm}"}
+                  - move_arm: {name: to_pre_grasp, arm: "{arm}", goal: "{pre_grasp}"}
+                  - move_arm: {name: to_grasp, arm: "{arm}", goal: "{grasp}"}
+                  - close_jaw: {arm: "{arm}"}
+                  - jaw_holds: {name: grasped, arm: "{arm}"}
+                  - circular_lift: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}"}
+                  - jaw_holds: {name: still_holding, arm: "{arm}", code: slipped}
+                  - lengthen: {arm: "{arm}", tissue: "{tissue}", distance: 40mm, h_workspace: 60mm}
+        - force_failure:
+            child:
+              sequence:
+                name: release_and_exclude
+                children:
+                  - reason_is: {code: "{why}", codes: [empty_grasp, slipped]}
+                  - open_jaw: {arm: "{arm}"}
+                  - move_arm_by: {name: back_off, arm: "{arm}", offset: [0, 0, -15mm]}
+                  - exclude_grasp: {exclude: "{exclude}", arc_length: "{thread_length}", half_width: 1mm, point: "{grasp}", radius: 1mm, excluded: "{exclude}"}
+
+  # Algorithm 2; after a missed handoff, fish on from the holder 5 mm lower on the thread.
+  fish:
+    sequence:
+      name: fish
+      children:
+        # before the first handoff the grasping arm holds all of thread_length
+        - set: {key: "{holder}", value: "{arm}"}
+        - set: {key: "{needle_distance}", value: "{thread_length}"}
+        - fallback:
+            - failure_reason:
+                code: "{why}"
+                child:
+                  fishing: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", h_workspace: 60mm, reach: 5mm, holder: "{holder}", needle_distance: "{needle_distance}"}
+            - sequence:
+                name: re_approach_lower
+                children:
+                  - reason_is: {code: "{why}", codes: [handoff_missed]}
+                  - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: 5mm, lower: 5mm, holder: "{holder}", needle_distance: "{needle_distance}"}

@@ -1,0 +1,64 @@
+# Tests of trees/needle_pickup.yaml, the pickup with recovery (run by the test suite): one case
+# per recovery branch, each forcing its failure on the mock (a scripted empty close, slip or
+# missed handoff), and the simulator case.
+tree: ../needle_pickup.yaml
+cases:
+  - name: picks the needle up on the Easy scene at the first attempt
+    backend: {scene: ../../scenes/easy-7.yaml, seed: 0}
+    expect:
+      status: success
+      blackboard: {attempt: 1, holder: psm2, grasp_index: 65}
+      events: {capture: 2, pinch: 0, empty_close: 0}
+
+  - name: an empty grasp is released and excluded, and the next attempt grasps elsewhere
+    backend: {mock: mocks/miss_once.yaml}
+    expect:
+      status: success
+      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 68}
+      commands:
+        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, jaw_move: -20deg}
+        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, move_cp: ~}
+        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, jaw_move: -20deg}
+        - {arm: psm1, servo_cp: ~}
+
+  - name: a thread that slips out during the lift is released and excluded, and grasped elsewhere
+    backend: {mock: mocks/easy-7-slip-once.yaml}
+    expect:
+      status: success
+      blackboard: {attempt: 2, grasp_index: 68}
+      commands:
+        - {arm: psm1, jaw_move: -20deg}
+        - {arm: psm1, servo_cp: ~}
+        - {arm: psm1, slipped: ~}
+        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, jaw_move: -20deg}
+
+  - name: a missed handoff is answered by fishing on from the holder lower on the thread
+    backend: {mock: mocks/easy-7-handoff-missed.yaml}
+    expect:
+      status: success
+      blackboard: {attempt: 1, holder: psm2}
+      commands:
+        - {arm: psm2, jaw_move: 60deg}
+        - {arm: psm2, jaw_move: -20deg}
+        - {arm: psm2, jaw_move: 60deg}
+        - {arm: psm2, jaw_move: 60deg}
+        - {arm: psm2, jaw_move: -20deg}
+        - {arm: psm1, jaw_move: 60deg}
+
+  - name: no grasp candidate on the first image ends the run without retrying it
+    backend: {mock: mocks/no_camera.yaml}
+    substitute:
+      - match: reconstruct
+        status: success
+      - match: select_grasp
+        status: failure
+        reason: no safe grasp point
+        code: no_candidate
+    expect:
+      status: failure
+      reason: no_candidate
+      blackboard: {attempt: ~}

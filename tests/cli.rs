@@ -17,6 +17,16 @@ fn check_reports_errors_with_positions_and_suggestions() {
     assert!(err.contains("      - retyr:"), "the source line is shown: {err}");
 }
 
+#[test]
+fn check_knows_the_skills_reason_codes_and_suggests_the_nearest() {
+    let (code, _, err) = reel(&["check", "tests/data/unknown_reason_code.yaml"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("unknown reason code `empty_grsp`"), "{err}");
+    assert!(err.contains("did you mean `empty_grasp`?"), "{err}");
+    assert!(err.contains("tests/data/unknown_reason_code.yaml:9:"), "{err}");
+    assert!(!err.contains("`slipped`"), "a skill's code is known: {err}");
+}
+
 /// Every tree file under trees/ (idioms and libraries included; substitution rules in `rules/`
 /// and test files and mock scripts in `tests/` folders left out).
 fn shipped_trees() -> Vec<std::path::PathBuf> {
@@ -213,7 +223,9 @@ fn run_records_a_picture_of_every_reconstruction_attempt() {
     assert!(out.contains(&format!("perception: {attempts} picture(s) of reconstruction attempts in {}", rec.display())), "{out}");
     for n in 1..=attempts {
         assert!(is_png(&rec.join(format!("reconstruct_{n:03}.png"))), "picture {n}");
+        assert!(is_png(&rec.join(format!("select_grasp_{n:03}.png"))), "grasp picture {n}");
     }
+    assert!(out.contains(&format!("grasp selection: {attempts} picture(s) of ranked candidates in {}", rec.display())), "{out}");
     // a directory that cannot be made is refused, by name, before the tree starts
     let file = dir.path().join("a-file");
     std::fs::write(&file, "x").unwrap();

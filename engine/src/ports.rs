@@ -59,11 +59,14 @@ pub struct PortSpec {
     /// The only texts a string port accepts, checked when the tree is built for literals and
     /// defaults (the node still checks what it reads from a key).
     pub choices: Option<&'static [&'static str]>,
+    /// Its literals (a text, or a list of texts) are reason codes: `reel check` refuses one the
+    /// registry does not know, suggesting the nearest.
+    pub reason_codes: bool,
 }
 
 impl PortSpec {
     fn new(name: &str, direction: Direction, ty: PortType) -> Self {
-        PortSpec { name: name.into(), direction, ty, default: None, required: true, doc: String::new(), unit: None, unset_ok: false, range: None, choices: None }
+        PortSpec { name: name.into(), direction, ty, default: None, required: true, doc: String::new(), unit: None, unset_ok: false, range: None, choices: None, reason_codes: false }
     }
     /// An input port of Rust type `T`.
     pub fn input<T: PortValue>(name: &str) -> Self {
@@ -96,6 +99,11 @@ impl PortSpec {
     /// Bare numbers written for this port are in `unit` (`mm`, `cm`, `m`, `deg`, `rad`).
     pub fn unit(mut self, unit: &'static str) -> Self {
         self.unit = Some(unit);
+        self
+    }
+    /// Literals of this port are reason codes, checked against the registry at load time.
+    pub fn reason_codes(mut self) -> Self {
+        self.reason_codes = true;
         self
     }
     /// The node handles the input unset (no "may be read before it is written" warning).

@@ -238,6 +238,9 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     }
     if let (Some(r), false) = (&recording, args.quiet) {
         outln!("perception: {} picture(s) of reconstruction attempts in {}", r.count(), r.dir.display());
+        if r.grasp_count() > 0 {
+            outln!("grasp selection: {} picture(s) of ranked candidates in {}", r.grasp_count(), r.dir.display());
+        }
     }
     // A trace that lost lines fails the run, whatever the tree did: the record is part of it.
     if let Some((p, lost)) = trace_health.and_then(|(p, h)| h.lost().map(|l| (p, l))) {

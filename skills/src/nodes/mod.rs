@@ -14,17 +14,32 @@
 //! | `capture_stereo` | [`capture`] |
 //! | `reconstruct` | [`reconstruct`] |
 //! | `select_grasp` | [`select_grasp`] |
+//! | `next_grasp` | [`next_grasp`] |
+//! | `exclude_grasp` | [`exclude_grasp`] |
+//! | `circular_lift` | [`circular_lift`] |
+//! | `direct_lift` | [`direct_lift`] |
+//! | `lengthen` | [`lengthen`] |
+//! | `fishing` | [`fishing`] |
 
 pub mod arm_state;
 pub mod capture;
+pub mod circular_lift;
 pub mod clock;
 pub mod convert;
+pub mod direct_lift;
 pub mod enable_arm;
+pub mod exclude_grasp;
+pub mod grasp_picture;
+pub mod fishing;
 pub mod jaw;
+pub mod lengthen;
 pub mod move_arm;
+pub mod next_grasp;
+pub mod reasons;
 pub mod reconstruct;
 pub mod robot_adapters;
 pub mod select_grasp;
+pub mod stream;
 
 use reel_engine::{ActionError, PortType, Ports, Registry};
 
@@ -53,17 +68,29 @@ pub struct SkillContext {
 pub struct PerceptionRecording {
     pub dir: std::path::PathBuf,
     written: std::sync::atomic::AtomicUsize,
+    grasps: std::sync::atomic::AtomicUsize,
 }
 
 impl PerceptionRecording {
     pub fn new(dir: impl Into<std::path::PathBuf>) -> Self {
-        PerceptionRecording { dir: dir.into(), written: Default::default() }
+        PerceptionRecording { dir: dir.into(), written: Default::default(), grasps: Default::default() }
     }
 
     /// The next picture's file stem (numbered from 1).
     pub fn next_stem(&self) -> String {
         let n = self.written.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         format!("reconstruct_{n:03}")
+    }
+
+    /// The next grasp-selection picture's file stem (`select_grasp_001`, …).
+    pub fn next_grasp_stem(&self) -> String {
+        let n = self.grasps.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        format!("select_grasp_{n:03}")
+    }
+
+    /// How many grasp selections were recorded.
+    pub fn grasp_count(&self) -> usize {
+        self.grasps.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// How many attempts were recorded.
@@ -171,14 +198,17 @@ impl MovingArm {
     }
 }
 
-/// Robot errors are failures of the node (a tree may recover), with the reason in the trace.
-pub(crate) fn failure(e: impl std::fmt::Display) -> ActionError {
-    ActionError::failure(e)
+/// Errors are failures of the node (a tree may recover), with the message in the trace and
+/// their reason code ([`reasons`]) beside it.
+pub(crate) fn failure<E: reasons::ReasonCode + std::fmt::Display>(e: E) -> ActionError {
+    let code = e.reason_code();
+    ActionError::failure(e).with_code(code)
 }
 
 /// Registers every skill node, on the robot's clock.
 pub fn register(registry: &mut Registry, ctx: SkillContext) {
     registry.set_clock(ctx.clock());
+    registry.add_reason_codes(reasons::CODES);
     summaries();
     enable_arm::register(registry, &ctx);
     move_arm::register(registry, &ctx);
@@ -187,6 +217,12 @@ pub fn register(registry: &mut Registry, ctx: SkillContext) {
     capture::register(registry, &ctx);
     reconstruct::register(registry, &ctx);
     select_grasp::register(registry, &ctx);
+    next_grasp::register(registry, &ctx);
+    exclude_grasp::register(registry, &ctx);
+    circular_lift::register(registry, &ctx);
+    direct_lift::register(registry, &ctx);
+    lengthen::register(registry, &ctx);
+    fishing::register(registry, &ctx);
 }
 
 /// How traces and views show the domain values skills put on the blackboard.

@@ -188,10 +188,15 @@ impl DvrkArm {
         let name = self.name.clone();
         loop {
             let r = self
-                .wait_for(deadline, |f, _| {
+                .wait_for(deadline, |f, now| {
                     let op = f.operating.as_ref()?;
                     if op.received > start && op.value.state == "FAULT" {
-                        let why = f.error.as_ref().filter(|e| e.received > start).map(|e| e.value.clone()).unwrap_or_else(|| "the arm went to FAULT".into());
+                        // as in a motion: the error text may come a moment after the state
+                        let why = f.error.as_ref().filter(|e| e.received > start).map(|e| e.value.clone());
+                        if why.is_none() && now < op.received + crate::motion::REASON_GRACE {
+                            return None;
+                        }
+                        let why = why.unwrap_or_else(|| "the arm went to FAULT".into());
                         return Some(Err(RobotError::Fault { arm: name.clone(), command: command.into(), reason: why }));
                     }
                     if f.tool_type_requested.is_some_and(|t| t > start) && !tool_sent {

@@ -48,6 +48,9 @@ impl Wait<'_> {
     }
 }
 
+/// How long a FAULT or DISABLED state waits for the error text that says why.
+pub const REASON_GRACE: Duration = Duration::from_millis(150);
+
 /// A lost link as a robot error (nothing is sent to the arm until it is seen again).
 pub fn link_lost(arm: &str, command: &str, silent: Option<Duration>) -> RobotError {
     let how = match silent {
@@ -72,10 +75,19 @@ pub fn judge(w: &Wait<'_>, f: &FeedState, now: Instant) -> Verdict {
     if let Some(op) = &f.operating
         && after(op.received)
     {
-        match op.value.state.as_str() {
-            "FAULT" => return w.fault(last_text(f, w.start).unwrap_or_else(|| "the arm went to FAULT".into())),
-            "DISABLED" => return w.fault(last_text(f, w.start).unwrap_or_else(|| "the arm went DISABLED".into())),
-            _ => {}
+        let (state, generic) = match op.value.state.as_str() {
+            "FAULT" => (true, "the arm went to FAULT"),
+            "DISABLED" => (true, "the arm went DISABLED"),
+            _ => (false, ""),
+        };
+        if state {
+            // The arm publishes why on its error topic, a connection of its own that can
+            // arrive a little after the state: wait for it that long before saying nothing.
+            return match last_text(f, w.start) {
+                Some(text) => w.fault(text),
+                None if now < op.received + REASON_GRACE => Verdict::Running,
+                None => w.fault(generic),
+            };
         }
     }
     if let Some(e) = &f.error
@@ -171,7 +183,12 @@ mod tests {
         assert!(matches!(judge(&w, &f, now), Verdict::Failed(RobotError::Unreachable { .. })));
         let mut f = f0.clone();
         f.operating = op("FAULT", false, later);
-        assert!(matches!(judge(&w, &f, now), Verdict::Failed(RobotError::Fault { .. })));
+        assert_eq!(judge(&w, &f, now), Verdict::Running, "a FAULT waits a moment for the error text that says why");
+        let after_grace = later + REASON_GRACE + Duration::from_millis(1);
+        f.last_data = Some(after_grace);
+        assert!(matches!(judge(&w, &f, after_grace), Verdict::Failed(RobotError::Fault { ref reason, .. }) if reason == "the arm went to FAULT"));
+        f.error = Some(Stamped { value: "PSM1: encoder/potentiometer consistency check failed".into(), stamp_s: 0.0, received: later + Duration::from_millis(3) });
+        assert!(matches!(judge(&w, &f, now), Verdict::Failed(RobotError::Fault { ref reason, .. }) if reason.contains("consistency")));
         let mut f = f0.clone();
         f.warning = Some(Stamped { value: "PSM1: move_cp, arm not ready".into(), stamp_s: 0.0, received: later });
         assert!(matches!(judge(&w, &f, now), Verdict::Failed(RobotError::NotReady { .. })));

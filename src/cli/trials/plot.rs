@@ -64,6 +64,26 @@ fn err(e: impl std::fmt::Display) -> String {
     e.to_string()
 }
 
+/// A chart with the four setups along x (at 0..3) and `0..y_max` along y.
+fn by_setup<'a, DB: DrawingBackend>(root: &'a DrawingArea<DB, Shift>, caption: &str, y_max: f64, y_desc: &str) -> Result<ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>, String> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(48)
+        .build_cartesian_2d(-0.5..3.5f64, 0.0..y_max)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(4)
+        .x_label_formatter(&|x| if (x - x.round()).abs() < 1e-6 && *x >= 0.0 { SETUPS.get(x.round() as usize).copied().unwrap_or("").to_string() } else { String::new() })
+        .y_desc(y_desc)
+        .draw()
+        .map_err(err)?;
+    Ok(chart)
+}
+
 /// `success`: per setup, each tree's grasp and pickup rates as bars with interval whiskers.
 pub fn success<DB: DrawingBackend>(rows: &[Row], root: &DrawingArea<DB, Shift>) -> Result<(), String> {
     root.fill(&WHITE).map_err(err)?;
@@ -77,21 +97,7 @@ pub fn success<DB: DrawingBackend>(rows: &[Row], root: &DrawingArea<DB, Shift>) 
         t
     };
     let bars = (trees.len() * 2).max(1) as f64;
-    let mut chart = ChartBuilder::on(root)
-        .caption("grasp (light) and pickup (dark) success, Wilson 95 % intervals", ("sans-serif", 18))
-        .margin(12)
-        .x_label_area_size(36)
-        .y_label_area_size(48)
-        .build_cartesian_2d(-0.5..3.5f64, 0.0..100.0f64)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .x_labels(4)
-        .x_label_formatter(&|x| if (x - x.round()).abs() < 1e-6 && *x >= 0.0 { SETUPS.get(x.round() as usize).copied().unwrap_or("").to_string() } else { String::new() })
-        .y_desc("% of trials")
-        .draw()
-        .map_err(err)?;
+    let mut chart = by_setup(root, "grasp (light) and pickup (dark) success, Wilson 95 % intervals", 100.0f64, "% of trials")?;
     for r in rows {
         let Some(si) = SETUPS.iter().position(|s| *s == r.setup) else { continue };
         let ti = trees.iter().position(|t| *t == r.tree).unwrap_or(0);
@@ -123,21 +129,7 @@ pub fn success<DB: DrawingBackend>(rows: &[Row], root: &DrawingArea<DB, Shift>) 
 pub fn drag<DB: DrawingBackend>(records: &[TrialRecord], root: &DrawingArea<DB, Shift>) -> Result<(), String> {
     root.fill(&WHITE).map_err(err)?;
     let max = records.iter().map(|r| r.needle_drag_mm).fold(1.0f64, f64::max) * 1.1;
-    let mut chart = ChartBuilder::on(root)
-        .caption("needle drag per trial (mm)", ("sans-serif", 18))
-        .margin(12)
-        .x_label_area_size(36)
-        .y_label_area_size(48)
-        .build_cartesian_2d(-0.5..3.5f64, 0.0..max)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .x_labels(4)
-        .x_label_formatter(&|x| if (x - x.round()).abs() < 1e-6 && *x >= 0.0 { SETUPS.get(x.round() as usize).copied().unwrap_or("").to_string() } else { String::new() })
-        .y_desc("mm")
-        .draw()
-        .map_err(err)?;
+    let mut chart = by_setup(root, "needle drag per trial (mm)", max, "mm")?;
     let mut trees: Vec<&str> = Vec::new();
     for r in records {
         if !trees.contains(&r.tree.as_str()) {

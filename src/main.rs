@@ -10,8 +10,9 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     let args = cli::Cli::parse();
-    // `reel test` keeps the trees' `log` lines out of its report unless asked (-v).
-    let quiet_logs = matches!(args.command, cli::Command::Test(_));
+    // `reel test` and `reel trials` keep the trees' `log` lines out of their reports unless
+    // asked (-v).
+    let quiet_logs = matches!(args.command, cli::Command::Test(_) | cli::Command::Trials(_));
     cli::init_logging(args.verbose, quiet_logs);
     match cli::dispatch(args.command) {
         Ok(code) => code,

@@ -1,8 +1,9 @@
-//! The whole grasp over a real ROS master: `reel sim serve-ros` publishes the simulated dVRK
-//! as CRTK topics and `reel run trees/grasp_thread.yaml --backend dvrk` drives it through
-//! the dvrk backend; the outcome (success, and what the jaw closed on) is the in-process
-//! simulator's for the same scene and seed. Needs ROS 1 (scripts/setup.sh) and fails
-//! loudly without it.
+//! Whole trees over a real ROS master: `reel sim serve-ros` publishes the simulated dVRK as
+//! CRTK topics and `reel run TREE --backend dvrk` drives it through the dvrk backend; the
+//! outcome (success, and what the jaws closed on) is the in-process simulator's for the same
+//! scene and seed — for the grasp (trees/grasp_thread.yaml) and the whole needle pickup with
+//! its recovery (trees/needle_pickup.yaml). Needs ROS 1 (scripts/setup.sh) and fails loudly
+//! without it.
 
 #[path = "../dvrk/tests/support/mod.rs"]
 mod support;
@@ -25,15 +26,15 @@ fn jaw_events(report: &str) -> String {
     line[start..end].to_string()
 }
 
-#[test]
-fn grasp_thread_over_ros_matches_the_in_process_simulator() {
+/// Runs `tree` in process and over ROS on scenes/easy-7.yaml seed 0 and compares them.
+fn over_ros_matches_in_process(tree: &str) {
     let in_process = Command::new(REEL)
         .current_dir(root())
-        .args(["run", "trees/grasp_thread.yaml", "--scene", "scenes/easy-7.yaml", "--seed", "0"])
+        .args(["run", tree, "--scene", "scenes/easy-7.yaml", "--seed", "0"])
         .output()
         .expect("run reel");
     let local = String::from_utf8_lossy(&in_process.stdout).to_string();
-    assert!(local.contains("finished: success"), "in-process run:\n{local}");
+    assert!(local.contains("finished: success"), "{tree} in-process run:\n{local}");
 
     let master = support::Master::start();
     let mut server = Command::new(REEL)
@@ -48,7 +49,7 @@ fn grasp_thread_over_ros_matches_the_in_process_simulator() {
     let t = Instant::now();
     let over_ros = Command::new(REEL)
         .current_dir(root())
-        .args(["run", "trees/grasp_thread.yaml", "--backend", "dvrk", "--robot", "examples/dvrk-sim.yaml"])
+        .args(["run", tree, "--backend", "dvrk", "--robot", "examples/dvrk-sim.yaml"])
         .envs(master.env())
         .output()
         .expect("run reel over ROS");
@@ -68,6 +69,14 @@ fn grasp_thread_over_ros_matches_the_in_process_simulator() {
     }
     let remote = String::from_utf8_lossy(&over_ros.stdout).to_string();
     let remote_err = String::from_utf8_lossy(&over_ros.stderr).to_string();
-    assert!(remote.contains("finished: success"), "over ROS ({took:?}):\n{remote}\n{remote_err}\nserver:\n{served}");
-    assert_eq!(jaw_events(&served), jaw_events(&local), "the simulated world saw another grasp over ROS:\nserver: {served}\nin-process: {local}");
+    assert!(remote.contains("finished: success"), "{tree} over ROS ({took:?}):\n{remote}\n{remote_err}\nserver:\n{served}");
+    assert_eq!(jaw_events(&served), jaw_events(&local), "{tree}: the simulated world saw other grasps over ROS:\nserver: {served}\nin-process: {local}");
+}
+
+/// One after the other (each starts its own master and server): run together they would share
+/// the machine's two cores with two real-time servers.
+#[test]
+fn grasp_and_needle_pickup_over_ros_match_the_in_process_simulator() {
+    over_ros_matches_in_process("trees/grasp_thread.yaml");
+    over_ros_matches_in_process("trees/needle_pickup.yaml");
 }

@@ -213,6 +213,18 @@ fn is_png(p: &std::path::Path) -> bool {
 }
 
 #[test]
+fn the_pickup_records_the_grasp_selection_and_a_picture_of_the_cone_before_each_handoff() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let (code, out, err) = reel(&["run", "trees/needle_pickup_open_loop.yaml", "--scene", "scenes/easy-7.yaml", "--record", rec.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(out.contains(&format!("fishing: 1 picture(s) of the cone under the holder in {}", rec.display())), "{out}");
+    for name in ["reconstruct_001.png", "select_grasp_001.png", "fishing_001.png"] {
+        assert!(is_png(&rec.join(name)), "{name}");
+    }
+}
+
+#[test]
 fn run_records_a_picture_of_every_reconstruction_attempt() {
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("rec");

@@ -237,6 +237,9 @@ pub fn run(mut args: RunArgs) -> CmdResult {
         if r.grasp_count() > 0 {
             outln!("grasp selection: {} picture(s) of ranked candidates in {}", r.grasp_count(), r.dir.display());
         }
+        if r.named_count("fishing") > 0 {
+            outln!("fishing: {} picture(s) of the cone under the holder in {}", r.named_count("fishing"), r.dir.display());
+        }
     }
     let outcome = result.map_err(|e| CliError::msg(format!("tree `{}` stopped: {e}", tree.name())))?;
     if outcome.interrupted {

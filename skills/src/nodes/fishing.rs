@@ -10,6 +10,9 @@
 //! needle locator's), else the thread left between the holder and the needle, l_thread less
 //! what the lifts reeled in.
 //!
+//! With `reel run --record DIR` each handoff leaves a picture of the cone under the holder
+//! ([`super::fishing_picture`]).
+//!
 //! Holds both arms as resources. Every motion is streamed as `servo_cp` setpoints through the
 //! safety filter (the whole path checked first); a halt holds both arms. A free gripper that
 //! closes on nothing fails the node with `handoff_missed` after reopening and backing off, the
@@ -25,6 +28,7 @@ use reel_robot::{ArmId, SafeArm, SafeRobot};
 
 use super::convert::from_isometry;
 use super::stream::{StreamParams, stream_path};
+use super::fishing_picture::FishingPicture;
 use super::{ARM, MovingArm, SkillContext, arm_id, failure, reasons};
 use crate::manipulation::fishing::{FishingPlan, bi_grasp_rotation, fishing_step, pose, pose_path};
 use crate::manipulation::lift::straight_path;
@@ -32,9 +36,14 @@ use crate::manipulation::lift::straight_path;
 /// The angular speed of the grippers' turns (rad/s).
 const ANGULAR_SPEED_RAD_S: f64 = 0.5;
 
+/// The jaw half-opening the pictures assume when only the step is given (m).
+const PICTURE_W_M: f64 = 0.004;
+
 struct Params {
     stream: StreamParams,
     step_m: f64,
+    jaw_half_opening_m: f64,
+    cone_half_angle_rad: f64,
     thread_length_m: f64,
     h_workspace_m: f64,
     reach_m: f64,
@@ -50,14 +59,20 @@ struct Params {
 fn params(p: &Ports) -> Result<Params, ActionError> {
     let w: Option<f64> = p.get_opt("jaw_half_opening")?;
     let theta: Option<f64> = p.get_opt("cone_half_angle")?;
-    let step_m = match (w, theta) {
-        (Some(w), Some(t)) => fishing_step(w, t).map_err(|e| ActionError::failure(e).with_code(reasons::INVALID_PARAMETER))?,
-        (None, None) => p.get("step")?,
+    let (step_m, jaw_half_opening_m, cone_half_angle_rad) = match (w, theta) {
+        (Some(w), Some(t)) => (fishing_step(w, t).map_err(|e| ActionError::failure(e).with_code(reasons::INVALID_PARAMETER))?, w, t),
+        (None, None) => {
+            // The step given; for the pictures, the cone it implies with a 4 mm half-opening.
+            let s: f64 = p.get("step")?;
+            (s, PICTURE_W_M, (PICTURE_W_M / s).atan())
+        }
         _ => return Err(ActionError::fatal(format!("{}: give both `jaw_half_opening` and `cone_half_angle` (s = w / tan θ), or neither", p.node_path()))),
     };
     Ok(Params {
         stream: StreamParams::from_ports(p)?,
         step_m,
+        jaw_half_opening_m,
+        cone_half_angle_rad,
         thread_length_m: p.get("thread_length")?,
         h_workspace_m: p.get("h_workspace")?,
         reach_m: p.get("reach")?,
@@ -89,7 +104,18 @@ fn position(arm: &SafeArm) -> Result<Vector3<f64>, ActionError> {
     Ok(arm.measured_cp().map_err(failure)?.translation.vector)
 }
 
-async fn run(robot: SafeRobot, p: Ports, moving: [MovingArm; 2]) -> Result<Status, ActionError> {
+/// With `reel run --record`, the picture of the cone under the holder before a handoff.
+async fn record(ctx: &SkillContext, robot: &SafeRobot, p: &Ports, prm: &Params, holder: Vector3<f64>, goal: Vector3<f64>, n: Vector3<f64>) {
+    let Some(rec) = &ctx.recording else { return };
+    let Ok(frame) = robot.latest_frame().await else { return };
+    let stem = rec.next_named("fishing");
+    let picture = FishingPicture { holder_m: holder, goal_m: goal, normal: n, cone_half_angle_rad: prm.cone_half_angle_rad, jaw_half_opening_m: prm.jaw_half_opening_m, title: format!("{stem} {}", p.node_path()) };
+    if let Err(e) = picture.record(&rec.dir, &stem, &frame, &robot.calibration()) {
+        tracing::warn!("{}: {e}", p.node_path());
+    }
+}
+
+async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 2]) -> Result<Status, ActionError> {
     let prm = params(&p)?;
     let tissue: Shared<TissueEstimate> = p.get("tissue")?;
     let n = tissue.surface.normal();
@@ -124,6 +150,7 @@ async fn run(robot: SafeRobot, p: Ports, moving: [MovingArm; 2]) -> Result<Statu
         let hold_at = position(&holder)?;
         let goal = plan.approach_point(hold_at, n, i, reeled);
         // The free gripper: open, to the pre-approach point in R_bi-grasp, in to the thread, close.
+        record(&ctx, &robot, &p, &prm, hold_at, goal, n).await;
         let free_at = position(&free)?;
         let q = bi_grasp_rotation(n, free_at, goal).map_err(|e| ActionError::failure(e).with_code(reasons::DEGENERATE_GEOMETRY))?;
         let y = q * Vector3::y();
@@ -207,7 +234,10 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             move |ports: Ports| {
                 let ctx = ctx.clone();
                 let moving = moving.clone();
-                async move { run(ctx.robot(ports.node_path())?, ports, moving).await }
+                async move {
+                    let robot = ctx.robot(ports.node_path())?;
+                    run(ctx, robot, ports, moving).await
+                }
             },
             move || {
                 let (a, b) = (m2[0].hold_on_halt(), m2[1].hold_on_halt());

@@ -31,6 +31,7 @@ pub mod enable_arm;
 pub mod exclude_grasp;
 pub mod grasp_picture;
 pub mod fishing;
+pub mod fishing_picture;
 pub mod jaw;
 pub mod lengthen;
 pub mod move_arm;
@@ -68,12 +69,13 @@ pub struct SkillContext {
 pub struct PerceptionRecording {
     pub dir: std::path::PathBuf,
     written: std::sync::atomic::AtomicUsize,
-    grasps: std::sync::atomic::AtomicUsize,
+    /// Pictures of other kinds (`select_grasp`, `fishing`), counted per kind.
+    named: std::sync::Mutex<std::collections::BTreeMap<String, usize>>,
 }
 
 impl PerceptionRecording {
     pub fn new(dir: impl Into<std::path::PathBuf>) -> Self {
-        PerceptionRecording { dir: dir.into(), written: Default::default(), grasps: Default::default() }
+        PerceptionRecording { dir: dir.into(), written: Default::default(), named: Default::default() }
     }
 
     /// The next picture's file stem (numbered from 1).
@@ -84,13 +86,25 @@ impl PerceptionRecording {
 
     /// The next grasp-selection picture's file stem (`select_grasp_001`, …).
     pub fn next_grasp_stem(&self) -> String {
-        let n = self.grasps.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        format!("select_grasp_{n:03}")
+        self.next_named("select_grasp")
     }
 
     /// How many grasp selections were recorded.
     pub fn grasp_count(&self) -> usize {
-        self.grasps.load(std::sync::atomic::Ordering::Relaxed)
+        self.named_count("select_grasp")
+    }
+
+    /// The next file stem of a kind of picture (`fishing_001`, …), numbered per kind from 1.
+    pub fn next_named(&self, kind: &str) -> String {
+        let mut c = self.named.lock().unwrap_or_else(|p| p.into_inner());
+        let n = c.entry(kind.to_string()).or_insert(0);
+        *n += 1;
+        format!("{kind}_{:03}", *n)
+    }
+
+    /// How many pictures of a kind were recorded.
+    pub fn named_count(&self, kind: &str) -> usize {
+        self.named.lock().unwrap_or_else(|p| p.into_inner()).get(kind).copied().unwrap_or(0)
     }
 
     /// How many attempts were recorded.

@@ -279,8 +279,23 @@ pub(super) fn sim_report(sim: &reel_sim::SimRobot) -> String {
     let empty = count(|k| matches!(k, EventKind::EmptyClose));
     let pinches = count(|k| matches!(k, EventKind::Pinch { .. }));
     let (t, drag) = sim.with_world(|w| (w.time_s, w.needle_drag_m)).unwrap_or((0.0, 0.0));
+    // The jaw nearest the needle's swage, from ground truth (docs/method.md §8: a pickup
+    // succeeds when a gripper holding the thread is within 10 mm of the needle).
+    let nearest = sim.ground_truth().ok().and_then(|truth| {
+        let swage = truth.needle.swage_camera_m;
+        let dist = |p: [f64; 3]| p.iter().zip(&swage).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+        truth
+            .arms
+            .iter()
+            .map(|a| (dist(a.tip_camera.translation_m), a.name.clone(), !a.held_particles.is_empty()))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    });
+    let nearest = match nearest {
+        Some((d, arm, holding)) => format!("; nearest jaw to the needle's swage: {arm}, {:.1} mm ({})", d * 1e3, if holding { "holding the thread" } else { "holding nothing" }),
+        None => String::new(),
+    };
     format!(
-        "simulation: {t:.2} s simulated; jaw closes on thread {captures} ({double} on two strands), on nothing {empty}; tissue pinched {pinches} times; needle dragged {:.1} mm",
+        "simulation: {t:.2} s simulated; jaw closes on thread {captures} ({double} on two strands), on nothing {empty}; tissue pinched {pinches} times; needle dragged {:.1} mm{nearest}",
         drag * 1e3
     )
 }

@@ -19,7 +19,7 @@ pub fn register(reg: &mut Registry, _ctx: &SkillContext) {
         .port(PortSpec::typed("excluded", Direction::Out, Shared::<GraspExclusions>::port_type()).doc("the exclusions with this one added"));
     reg.add_condition(spec, |_| {
         Ok(Box::new(|p: &Ports| -> Result<bool, ActionError> {
-            let mut ex: GraspExclusions = p.get_opt::<Shared<GraspExclusions>>("exclude").ok().flatten().map(|s| (*s).clone()).unwrap_or_default();
+            let mut ex: GraspExclusions = p.get_opt::<Shared<GraspExclusions>>("exclude")?.map(|s| (*s).clone()).unwrap_or_default();
             let arc: Option<f64> = p.get_opt("arc_length")?;
             let point: Option<reel_engine::Pose> = p.get_opt("point")?;
             if arc.is_none() && point.is_none() {

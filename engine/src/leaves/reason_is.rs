@@ -17,7 +17,7 @@ pub(crate) fn spec() -> NodeSpec {
             Ok(Box::new(|p: &Ports| -> Result<bool, ActionError> {
                 let Some(code) = p.get_opt::<String>("code")? else { return Ok(false) };
                 let codes: Vec<String> = p.get("codes")?;
-                Ok(codes.iter().any(|c| *c == code))
+                Ok(codes.contains(&code))
             }))
         })
 }

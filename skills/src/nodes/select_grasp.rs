@@ -62,25 +62,35 @@ fn pose_at(samples: &[SampleM], i: usize, normal: Vector3<f64>, a: Approach) -> 
     Some(pose)
 }
 
-/// Whether the fit stays inside each keypoint's region, for the constraints a relaxed fit
-/// dropped (`fit_status` says which: "pixel bounds relaxed" or "regions relaxed").
+/// Which region constraints a fit dropped, from its `fit_status` (docs/method.md §1, step 5:
+/// "pixel bounds relaxed" kept only the depth bounds, "regions relaxed" dropped both).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Relaxation {
+    pub pixels_dropped: bool,
+    pub depth_dropped: bool,
+}
+
+impl Relaxation {
+    pub fn of(fit_status: &str) -> Self {
+        Relaxation { pixels_dropped: fit_status.contains("pixel bounds relaxed") || fit_status.contains("regions relaxed"), depth_dropped: fit_status.contains("regions relaxed") }
+    }
+}
+
+/// Whether the curve's point `p` at a keypoint's parameter lies in that keypoint's region, for
+/// the constraints the fit dropped (the ones it kept hold by construction).
+pub fn region_kept(p: &Vector3<f64>, region: &reel_perception::reliability::Region, camera: &reel_perception::RectifiedCamera, relaxed: Relaxation) -> bool {
+    let depth_ok = !relaxed.depth_dropped || (p.z >= region.z_lower - 1e-9 && p.z <= region.z_upper + 1e-9);
+    let pixel_ok = !relaxed.pixels_dropped || {
+        let (u, v) = camera.project_left(p);
+        (u - region.u).abs() <= region.eps_px + 1e-9 && (v - region.v).abs() <= region.eps_px + 1e-9
+    };
+    depth_ok && pixel_ok
+}
+
+/// Whether the fit stays inside each keypoint's region.
 fn regions_kept(thread: &ThreadEstimate) -> Vec<bool> {
-    let pixels_dropped = thread.fit_status.contains("relaxed");
-    let depth_dropped = thread.fit_status.contains("regions relaxed");
-    thread
-        .regions
-        .iter()
-        .zip(&thread.region_params)
-        .map(|(r, &s)| {
-            let p = thread.spline.eval(s);
-            let depth_ok = !depth_dropped || (p.z >= r.z_lower - 1e-9 && p.z <= r.z_upper + 1e-9);
-            let pixel_ok = !pixels_dropped || {
-                let (u, v) = thread.camera.project_left(&p);
-                (u - r.u).abs() <= r.eps_px + 1e-9 && (v - r.v).abs() <= r.eps_px + 1e-9
-            };
-            depth_ok && pixel_ok
-        })
-        .collect()
+    let relaxed = Relaxation::of(&thread.fit_status);
+    thread.regions.iter().zip(&thread.region_params).map(|(r, &s)| region_kept(&thread.spline.eval(s), r, &thread.camera, relaxed)).collect()
 }
 
 /// The samples in metres, each marked with whether the fit kept the region of the keypoint
@@ -189,4 +199,39 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             Ok(true)
         }))
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use reel_perception::RectifiedCamera;
+    use reel_perception::reliability::Region;
+
+    #[test]
+    fn a_relaxed_fit_is_checked_against_the_constraints_it_dropped() {
+        let cam = RectifiedCamera { fx: 600.0, fy: 600.0, cx: 320.0, cy: 240.0, cx_right: 320.0, baseline: 0.005, width: 640, height: 480 };
+        // a keypoint at pixel (320, 240), depth 0.1 ± 1 mm, 2 px
+        let region = Region { u: 320.0, v: 240.0, eps_px: 2.0, z: 0.1, z_lower: 0.099, z_upper: 0.101, measured: true, sigma_z: 1e-3, path_pos: 0.0 };
+        let inside = Vector3::new(0.0, 0.0, 0.1);
+        let too_deep = Vector3::new(0.0, 0.0, 0.103);
+        let off_pixel = Vector3::new(0.001, 0.0, 0.1); // 6 px to the right
+        let none = Relaxation::of("Solved");
+        let pixels = Relaxation::of("Solved (pixel bounds relaxed)");
+        let all = Relaxation::of("AlmostSolved (regions relaxed) after PrimalInfeasible,PrimalInfeasible");
+        assert_eq!(none, Relaxation { pixels_dropped: false, depth_dropped: false });
+        assert_eq!(pixels, Relaxation { pixels_dropped: true, depth_dropped: false });
+        assert_eq!(all, Relaxation { pixels_dropped: true, depth_dropped: true });
+        // (point, relaxation, kept)
+        for (p, rel, want) in [
+            (too_deep, none, true),   // a constrained fit holds its regions
+            (off_pixel, none, true),
+            (inside, all, true),
+            (too_deep, all, false),
+            (off_pixel, all, false),
+            (off_pixel, pixels, false),
+            (too_deep, pixels, true), // the depth bounds were kept
+        ] {
+            assert_eq!(region_kept(&p, &region, &cam, rel), want, "{p:?} {rel:?}");
+        }
+    }
 }

@@ -36,11 +36,12 @@ fn a_summary_names_failures_with_their_reasons_and_codes_and_a_fatal_error() {
     let (_, out, _) = reel(&["trace", "summary", trace.to_str().unwrap()]);
     assert!(out.contains("demo/fallback/work_with_cleanup/timeout: timed out after 200ms [timeout]"), "{out}");
     assert!(out.contains("demo/fallback/work_with_cleanup/timeout/too_slow: `demo/fallback/work_with_cleanup/timeout` timed out after 200ms"), "{out}");
-    // A run stopped by a fatal error: the summary says which.
+    // A run stopped by a fatal error: the summary says which. (A literal unknown op is refused
+    // when the tree is checked; one read from a key is found only when the check runs.)
     let tree = dir.path().join("fatal.yaml");
-    std::fs::write(&tree, "trees:\n  t:\n    check: {key: \"{k}\", value: 1, op: \"~=\"}\n").unwrap();
+    std::fs::write(&tree, "trees:\n  t:\n    check: {key: \"{k}\", value: 1, op: \"{o}\"}\n").unwrap();
     std::fs::write(dir.path().join("set.yaml"), "").unwrap();
-    let (code, _, err) = reel(&["run", tree.to_str().unwrap(), "--backend", "none", "--set", "k=1", "--trace", trace.to_str().unwrap()]);
+    let (code, _, err) = reel(&["run", tree.to_str().unwrap(), "--backend", "none", "--set", "k=1", "--set", "o=~=", "--trace", trace.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     let (_, out, _) = reel(&["trace", "summary", trace.to_str().unwrap()]);
     assert!(out.contains("result: stopped with an error") && out.contains("fatal error: t: unknown op `~=` (use ==, !=, <, <=, >, >=)"), "{out}");

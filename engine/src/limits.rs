@@ -17,7 +17,7 @@ pub const MAX_YAML_ALIASES: usize = 10_000;
 pub const MAX_YAML_NODES: usize = 5_000_000;
 
 /// Values that aliases may copy in one YAML document (the "billion laughs" limit).
-pub const MAX_YAML_ALIAS_COPIES: usize = 100_000;
+pub const MAX_YAML_ALIAS_COPIES: usize = 10_000;
 
 /// Lists and mappings nested in one another in a YAML document.
 pub const MAX_YAML_DEPTH: usize = 200;
@@ -28,7 +28,7 @@ pub const MAX_SUBTREE_DEPTH: usize = 32;
 /// YAML values (nodes, their ports and names) that the subtree calls of one tree may add to
 /// it, every call counted with all of its tree's values (and theirs); checked before anything
 /// is built. What a tree file writes itself is bounded by the limits above.
-pub const MAX_SUBTREE_VALUES: usize = 50_000;
+pub const MAX_SUBTREE_VALUES: usize = 10_000;
 
 /// Nodes nested in one another in a built tree, subtree calls included (the builder, the
 /// ticks and the halts walk this deep).

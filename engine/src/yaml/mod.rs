@@ -378,7 +378,7 @@ mod tests {
         let too_many: String = format!("a: &a x\nb: [{}]\n", vec!["*a"; crate::limits::MAX_YAML_ALIASES + 1].join(", "));
         let deep = format!("{}{}", "[".repeat(crate::limits::MAX_YAML_DEPTH + 1), "]".repeat(crate::limits::MAX_YAML_DEPTH + 1));
         let cases: &[(&str, &str, u32)] = &[
-            (&laughs, "aliases expand to more than", 6),
+            (&laughs, "aliases expand to more than", 5),
             (&too_many, "aliases in one document", 2),
             (&deep, "nested more than", 1),
         ];

@@ -53,6 +53,16 @@ pub fn read_text(path: &Path) -> Result<String, ReadError> {
 
 /// [`read_text`] with another byte limit.
 pub fn read_text_limited(path: &Path, limit: u64) -> Result<String, ReadError> {
+    let bytes = read_bytes_limited(path, limit)?;
+    let mut text = String::from_utf8(bytes).map_err(|e| ReadError::NotUtf8 { path: path.to_path_buf(), offset: e.utf8_error().valid_up_to() })?;
+    if text.starts_with('\u{feff}') {
+        text.drain(..'\u{feff}'.len_utf8());
+    }
+    Ok(text)
+}
+
+/// The bytes of a regular file of at most `limit` bytes (a data file: an array, an image).
+pub fn read_bytes_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
     let io = |source| ReadError::Io { path: path.to_path_buf(), source };
     // The file type from the path before opening: opening a FIFO blocks until a writer comes.
     let meta = std::fs::metadata(path).map_err(io)?;
@@ -69,11 +79,7 @@ pub fn read_text_limited(path: &Path, limit: u64) -> Result<String, ReadError> {
     if bytes.len() as u64 > limit {
         return Err(ReadError::TooLarge { path: path.to_path_buf(), limit });
     }
-    let mut text = String::from_utf8(bytes).map_err(|e| ReadError::NotUtf8 { path: path.to_path_buf(), offset: e.utf8_error().valid_up_to() })?;
-    if text.starts_with('\u{feff}') {
-        text.drain(..'\u{feff}'.len_utf8());
-    }
-    Ok(text)
+    Ok(bytes)
 }
 
 impl ReadError {

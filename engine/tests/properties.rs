@@ -102,6 +102,24 @@ proptest! {
         let _ = check(&lib, &reel_engine::Registry::default(), &BuildOptions::default());
     }
 
+    /// Substitution rules (`--substitute`) of arbitrary shape: diagnostics, never a panic.
+    #[test]
+    fn substitution_rules_never_panic(
+        lines in prop::collection::vec(
+            (0usize..4, prop::sample::select(vec!["substitute:", "- ", "match:", "status:", "statuses:", "after:", "outputs:", "reason:", "code:", "&a", "*a", "---", "{", "["]), prop::sample::select(vec!["", " failure", " [success, failure]", " 1e30s", " -1s", " \"**\"", " \"a/**/b\"", " {x: 1}", " ~", " \"{k}\""])),
+            0..12
+        )
+    ) {
+        let text: String = lines.iter().map(|(ind, k, v)| format!("{}{}{}\n", "  ".repeat(*ind), k, v)).collect();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("rules.yaml");
+        std::fs::write(&path, &text).unwrap();
+        let mut lib = Library::load_str("t.yaml", "trees:\n  t: {sequence: [always_success, {wait: {name: w, duration: 1ms}}]}\n");
+        if let Ok(subs) = reel_engine::Substitution::load_into(&mut lib.sources, &path) {
+            let _ = build(&lib, &reel_engine::Registry::default(), &BuildOptions { substitutions: subs, ..Default::default() });
+        }
+    }
+
     #[test]
     fn loader_never_panics_on_yaml_shaped_text(
         lines in prop::collection::vec(

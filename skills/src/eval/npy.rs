@@ -83,6 +83,9 @@ pub fn parse_npy(bytes: &[u8], path: &Path) -> Result<NpyArray, NpyError> {
         };
         (little, kind, size)
     };
+    if !matches!((kind, size), ('f', 8 | 4) | ('i', 8 | 4)) {
+        return Err(fmt(&format!("unsupported dtype `{descr}`")));
+    }
     let body = &bytes[hend..];
     let need = count.checked_mul(size).ok_or_else(|| fmt("size overflows"))?;
     if body.len() < need {
@@ -137,7 +140,9 @@ pub fn parse_npy(bytes: &[u8], path: &Path) -> Result<NpyArray, NpyError> {
 /// Read a `.npy` file.
 pub fn read_npy(path: impl AsRef<Path>) -> Result<NpyArray, NpyError> {
     let p = path.as_ref();
-    let bytes = std::fs::read(p).map_err(|source| NpyError::Io { path: p.to_path_buf(), source })?;
+    // A ground-truth array is small: a regular file within the input limit (docs/limits.md).
+    let bytes = reel_engine::read::read_bytes_limited(p, reel_engine::limits::MAX_FILE_BYTES)
+        .map_err(|e| NpyError::Io { path: p.to_path_buf(), source: e.into_io() })?;
     parse_npy(&bytes, p)
 }
 
@@ -172,13 +177,32 @@ mod tests {
         assert_eq!(a.data, vec![7.0, -1.0]);
     }
 
+    proptest::proptest! {
+        /// Arbitrary bytes, and headers with arbitrary dtype and shape, are an error or an
+        /// array, never a panic (a zero-size dtype once divided the data by zero).
+        #[test]
+        fn arbitrary_files_never_panic(bytes in proptest::collection::vec(proptest::num::u8::ANY, 0..256),
+                                       descr in "[<>=|]?[a-z]?[0-9]{0,3}", shape in "[0-9, ]{0,12}", fortran in proptest::bool::ANY) {
+            let _ = parse_npy(&bytes, Path::new("x.npy"));
+            let header = format!("{{'descr': '{descr}', 'fortran_order': {}, 'shape': ({shape}), }}", if fortran { "True" } else { "False" });
+            let _ = parse_npy(&npy(&header, &bytes), Path::new("x.npy"));
+        }
+    }
+
+    #[test]
+    fn a_device_is_refused_before_it_is_read() {
+        let e = read_npy("/dev/zero").unwrap_err().to_string();
+        assert!(e.contains("/dev/zero") && e.contains("it is a device, not a regular file"), "{e}");
+    }
+
     #[test]
     fn rejects_malformed_files() {
-        let table: [(&str, Vec<u8>); 4] = [
+        let table: [(&str, Vec<u8>); 5] = [
             ("no magic", b"hello world, not numpy".to_vec()),
             ("truncated data", npy("{'descr': '<f8', 'fortran_order': False, 'shape': (3, 3), }", &[0u8; 16])),
             ("bad dtype", npy("{'descr': '<c16', 'fortran_order': False, 'shape': (1,), }", &[0u8; 16])),
             ("no shape", npy("{'descr': '<f8', 'fortran_order': False, }", &[0u8; 8])),
+            ("zero-size dtype", npy("{'descr': '<f0', 'fortran_order': False, 'shape': (2,), }", &[0u8; 8])),
         ];
         for (what, bytes) in table {
             let e = parse_npy(&bytes, Path::new("x.npy")).unwrap_err();

@@ -406,6 +406,23 @@ mod tests {
         assert!((cam.disparity_from_depth(z) - 8.889).abs() < 1e-9);
     }
 
+    proptest::proptest! {
+        /// The dataset's calibration with one number replaced by anything, or cut anywhere:
+        /// a calibration or a typed error, never a panic or a raw OpenCV assertion.
+        #[test]
+        fn damaged_calibrations_are_typed_errors(cut in 0usize..GOOD.len(), value in "[-0-9.eEnaif]{0,8}", which in 0usize..40) {
+            let dir = tempfile::tempdir().unwrap();
+            let mut n = 0;
+            let replaced: String = GOOD.split(", ").map(|part| { n += 1; if n == which { value.clone() } else { part.to_string() } }).collect::<Vec<_>>().join(", ");
+            for (name, text) in [("replaced.yaml", replaced), ("cut.yaml", GOOD[..cut].to_string())] {
+                let p = write(&dir, name, &text);
+                if let Err(e) = Calibration::from_opencv_yaml(&p) {
+                    proptest::prop_assert!(e.to_string().contains(name), "{e}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn malformed_files_give_typed_errors() {
         let dir = tempfile::tempdir().unwrap();

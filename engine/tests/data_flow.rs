@@ -170,6 +170,27 @@ fn a_substitution_rule_that_matches_nothing_is_an_error() {
     assert!(err.contains("rules.yaml:2:12") && err.contains("did you mean `grasp_thread`?"), "{err}");
 }
 
+/// A rule that replaces the writer of a key without scripting it is the cause of its readers
+/// finding it unset: the warning names the rule, the port and the key, at the rule.
+#[test]
+fn a_rule_that_drops_a_written_key_is_named_as_the_cause() {
+    let reg = registry(&Log::default());
+    // (the node replaced, the help expected)
+    let cases = [
+        ("retry: {name: r, max_attempts: 2, attempt: \"{n}\", child: always_success}", "`retry` is not a leaf, so its outputs cannot be scripted"),
+        ("act: {name: r, id: c, out: \"{n}\"}", "script the value with `outputs: {out: VALUE}`"),
+    ];
+    for (node, help) in cases {
+        let mut lib = Library::load_str("tree.yaml", &format!("trees:\n  t:\n    sequence:\n      - {node}\n      - check: {{key: \"{{n}}\", op: \">=\", value: 1}}\n"));
+        let substitutions = rules("substitute:\n  - match: r\n    status: success\n", &mut lib);
+        let (_, warnings) = reel_engine::build(&lib, &reg, &BuildOptions { substitutions, ..Default::default() }).unwrap();
+        let text = render_all(&warnings, &lib.sources);
+        let port = if node.starts_with("retry") { "attempt" } else { "out" };
+        assert!(text.contains(&format!("substitution rule `r` replaces `t/r`, whose port `{port}` writes key `n`: the stand-in does not write it")), "{node}:\n{text}");
+        assert!(text.contains("rules.yaml:2:") && text.contains(help), "{node}:\n{text}");
+    }
+}
+
 #[tokio::test(start_paused = true)]
 async fn a_substituted_node_writes_its_outputs_for_the_nodes_that_read_them() {
     let log = Log::default();

@@ -58,6 +58,24 @@ impl Builder<'_> {
                 Err(e) => self.diags.push(Diagnostic::error(rf, literal.span, format!("output `{port}` of `{path}` ({}): {e}", p.ty))),
             }
         }
+        // Keys the replaced node would have written and the stand-in does not: their readers
+        // find them unset, and the rule (not the tree) is the cause.
+        if let Some(spec) = &spec {
+            for port in spec.ports.iter().filter(|p| p.direction.writes()) {
+                let Some((key, _)) = body.and_then(|b| b.get(&port.name)).and_then(super::binding::key_ref) else { continue };
+                if sub.outputs.iter().any(|(o, ..)| *o == port.name) {
+                    continue;
+                }
+                let (rf, rs) = sub.origin.unwrap_or((file, ty_span));
+                let msg = format!("substitution rule `{}` replaces `{path}`, whose port `{}` writes key `{key}`: the stand-in does not write it", sub.pattern, port.name);
+                let help = if leaf {
+                    format!("script the value with `outputs: {{{}: VALUE}}`", port.name)
+                } else {
+                    format!("`{ty}` is not a leaf, so its outputs cannot be scripted: nodes that read `{key}` will find it unset")
+                };
+                self.diags.push(Diagnostic::warning(rf, rs, msg).with_help(help).with_related(file, ty_span, "the replaced node"));
+            }
+        }
         let info = self.info(file, ty, ty_span, path, name, depth);
         let action = sub.action(self.reg.clock.clone(), outputs);
         let slot = self.core.new_action_slot(action, vec![], self.halt_timeout);

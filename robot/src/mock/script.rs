@@ -466,6 +466,35 @@ mod tests {
         png
     }
 
+    proptest::proptest! {
+        /// Mock scripts of arbitrary shape: a script or positioned errors, never a panic.
+        #[test]
+        fn arbitrary_scripts_never_panic(
+            lines in proptest::collection::vec(
+                (0usize..4, proptest::sample::select(vec!["arms:", "psm1:", "psm2:", "start:", "moves:", "then:", "jaw:", "state:", "registration:", "camera:", "frames:", "- ", "{", "[", "&a", "*a", "---"]),
+                 proptest::sample::select(vec!["", " succeed", " [succeed, busy]", " {fault: 1e30s}", " {slip: -1s}", " [0, 0, 100mm]", " [1e308m, 0, 0]", " holds", " ~", " {left: /dev/zero, right: x.png}"])),
+                0..12
+            )
+        ) {
+            let text: String = lines.iter().map(|(ind, k, v)| format!("{}{}{}\n", "  ".repeat(*ind), k, v)).collect();
+            let _ = MockScript::parse(Path::new("mock.yaml"), &text);
+        }
+
+        /// Arbitrary bytes, and a real header followed by arbitrary bytes, as a PNG.
+        #[test]
+        fn arbitrary_pngs_never_panic(tail in proptest::collection::vec(proptest::num::u8::ANY, 0..200), w in 0u32..2048, h in 0u32..2048) {
+            let dir = tempfile::tempdir().unwrap();
+            let p = dir.path().join("x.png");
+            std::fs::write(&p, &tail).unwrap();
+            let _ = read_png(&p);
+            let mut bytes = png_header_only(w, h);
+            bytes.truncate(33);
+            bytes.extend(&tail);
+            std::fs::write(&p, &bytes).unwrap();
+            let _ = read_png(&p);
+        }
+    }
+
     #[test]
     fn an_image_too_large_is_refused_from_its_header() {
         let dir = tempfile::tempdir().unwrap();

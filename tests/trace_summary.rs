@@ -13,13 +13,13 @@ fn a_summary_tells_the_run_from_its_trace() {
     let (code, out, err) = reel(&["trace", "summary", trace.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     for want in [
-        "tree `grasp_thread` from trees/grasp_thread.yaml (22 nodes)",
+        "tree `grasp_thread` from trees/grasp_thread.yaml (23 nodes)",
         "backend: mock, scene trees/tests/mocks/../../../scenes/easy-7.yaml seed 0, mock script trees/tests/mocks/miss_once.yaml",
         "clock mock (simulated)",
         "result: success at",
         "phases (mock time, s):",
         "success  grasp_thread/attempts  (2 attempts)",
-        "failure  attempts/subtree/grasp_once/grasped",
+        "failure  attempts/subtree/grasp_once/approach/grasped",
         "backend events: mock",
         "last value of each key:",
     ] {

@@ -58,3 +58,22 @@ cases:
         - {arm: psm1, move_cp: [-5mm, 0, 95mm], tolerance: 0.1mm}
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, move_cp: [-5mm, 0, 80mm], tolerance: 0.1mm}
+
+  - name: a missed grasp backs off along the approach, to the pre-grasp point
+    run: grasp_once
+    backend: {mock: mocks/no_camera_miss.yaml}
+    substitute:
+      - match: reconstruct
+        status: success
+        outputs: {thread_length: 48mm}
+      - match: select_grasp
+        status: success
+        outputs: {grasp: [-5mm, 0, 95mm], pre_grasp: [-5mm, 0, 75mm]}
+    expect:
+      status: failure
+      commands:
+        - {arm: psm1, move_cp: [-5mm, 0, 75mm], tolerance: 0.1mm}
+        - {arm: psm1, move_cp: [-5mm, 0, 95mm], tolerance: 0.1mm}
+        - {arm: psm1, jaw_move: -20deg}
+        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, move_cp: [-5mm, 0, 75mm], tolerance: 0.1mm}

@@ -13,8 +13,12 @@ fn a_trace_on_a_full_disk_fails_the_run_and_says_what_was_lost() {
     // The tree succeeds; the record of it does not.
     let (code, out, err) = reel(&["run", "tests/data/recovering.yaml", "--backend", "none", "--trace", "/dev/full"]);
     assert!(code != 0 && code != 101, "exit {code}\n{out}{err}");
-    assert!(err.contains("--trace `/dev/full`: writing the trace failed after 0 line(s): No space left on device"), "{err}");
+    assert!(err.contains("--trace `/dev/full`: writing failed after 0 line(s): No space left on device"), "{err}");
     assert!(err.contains("everything after is lost") && err.contains("(the tree finished: success)"), "{err}");
+    // The mock robot's command log likewise.
+    let (code, out, err) = reel(&["run", "trees/grasp_thread.yaml", "--mock", "trees/tests/mocks/miss_once.yaml", "--quiet", "--mock-log", "/dev/full"]);
+    assert!(code != 0 && code != 101, "exit {code}\n{out}{err}");
+    assert!(err.contains("--mock-log `/dev/full`: writing failed after 0 line(s): No space left on device"), "{err}");
 }
 
 #[test]

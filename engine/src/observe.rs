@@ -96,8 +96,9 @@ pub struct TraceWriter<W: std::io::Write + Send> {
     health: TraceHealth,
 }
 
-/// Whether a [`TraceWriter`] wrote everything, readable after the writer went to the tree: a
-/// trace that could not be written (a full disk) is an error of the run, not a silent loss.
+/// Whether a [`TraceWriter`] (or another writer of a run's records) wrote everything, readable
+/// after the writer went to the tree: a record that could not be written (a full disk) is an
+/// error of the run, not a silent loss.
 #[derive(Clone, Debug, Default)]
 pub struct TraceHealth(std::sync::Arc<std::sync::Mutex<TraceState>>);
 
@@ -110,7 +111,7 @@ struct TraceState {
 
 /// A trace that lost lines: how many were written before the first error, and the error.
 #[derive(Debug, thiserror::Error)]
-#[error("writing the trace failed after {lines} line(s): {error}; everything after is lost")]
+#[error("writing failed after {lines} line(s): {error}; everything after is lost")]
 pub struct TraceLost {
     pub lines: u64,
     pub error: std::io::Error,
@@ -123,10 +124,12 @@ impl TraceHealth {
         let error = st.error.take()?;
         Some(TraceLost { lines: st.lines, error })
     }
-    fn failed(&self) -> bool {
+    /// True once a write failed (later lines are not attempted).
+    pub fn failed(&self) -> bool {
         self.0.lock().map(|s| s.error.is_some()).unwrap_or(true)
     }
-    fn record(&self, result: std::io::Result<()>, line: bool) {
+    /// Records the result of writing a line (`line`) or of a flush.
+    pub fn record(&self, result: std::io::Result<()>, line: bool) {
         if let Ok(mut st) = self.0.lock() {
             match result {
                 Ok(()) if line => st.lines += 1,

@@ -6,6 +6,7 @@ use std::io::Write;
 use std::sync::Arc;
 use std::time::Duration;
 
+use reel_engine::observe::TraceHealth;
 use reel_engine::{BackendEvent, EventSource, Observer, RunEnd, Transition};
 use reel_robot::mock::MockRobot;
 use reel_sim::SimRobot;
@@ -93,32 +94,36 @@ impl EventSource for MockCommands {
 /// the tree's time), flushed every cycle.
 pub struct MockLog<W: Write + Send> {
     out: W,
-    error: Option<std::io::Error>,
+    health: TraceHealth,
 }
 
 impl<W: Write + Send> MockLog<W> {
     pub fn new(out: W) -> Self {
-        MockLog { out, error: None }
+        MockLog { out, health: TraceHealth::default() }
+    }
+    /// Whether every line was written (see [`TraceHealth::lost`]).
+    pub fn health(&self) -> TraceHealth {
+        self.health.clone()
     }
 }
 
 impl<W: Write + Send> Observer for MockLog<W> {
     fn on_transition(&mut self, _t: &Transition<'_>) {}
     fn on_event(&mut self, e: &BackendEvent) {
-        if e.source != "mock" || self.error.is_some() {
+        if e.source != "mock" || self.health.failed() {
             return;
         }
         let mut line = serde_json::json!({"t": (e.time_s * 1e6).round() / 1e6, "command": e.kind});
         if let (J::Object(l), J::Object(d)) = (&mut line, &e.data) {
             l.extend(d.clone());
         }
-        if let Err(err) = writeln!(self.out, "{line}") {
-            self.error = Some(err);
-        }
+        let r = writeln!(self.out, "{line}");
+        self.health.record(r, true);
     }
     fn on_cycle(&mut self) {
-        if let Err(e) = self.out.flush() {
-            self.error.get_or_insert(e);
+        if !self.health.failed() {
+            let r = self.out.flush();
+            self.health.record(r, false);
         }
     }
     fn on_finish(&mut self, _end: &RunEnd<'_>) {

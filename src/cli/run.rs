@@ -187,11 +187,12 @@ pub fn run(mut args: RunArgs) -> CmdResult {
             return Err(CliError::msg(format!("{flag} `{}` is `{}`, an input of this run: writing it would destroy it", out.display(), input.display())));
         }
     }
-    let mut trace_health = None;
+    // The files that record the run, each with whether everything reached it.
+    let mut records = Vec::new();
     if let Some(p) = &args.trace {
         let f = File::create(p).map_err(|source| CliError::Write { path: p.display().to_string(), source })?;
         let mut w = TraceWriter::new(LineWriter::new(f));
-        trace_health = Some((p.clone(), w.health()));
+        records.push(("--trace", p.clone(), w.health()));
         let mut extra = serde_json::Map::new();
         extra.insert("time_scale".into(), time_scale.map(Into::into).unwrap_or(serde_json::Value::Null));
         extra.insert("inputs".into(), args.set.clone().into());
@@ -203,7 +204,9 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     }
     if let Some(p) = &args.mock_log {
         let f = File::create(p).map_err(|source| CliError::Write { path: p.display().to_string(), source })?;
-        tree.add_observer(Box::new(MockLog::new(LineWriter::new(f))));
+        let log = MockLog::new(LineWriter::new(f));
+        records.push(("--mock-log", p.clone(), log.health()));
+        tree.add_observer(Box::new(log));
     }
     if args.watch {
         let paths = tree.structure().into_iter().map(|(i, _)| i.path.to_string()).collect();
@@ -239,14 +242,15 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     if let (Some(r), false) = (&recording, args.quiet) {
         outln!("perception: {} picture(s) of reconstruction attempts in {}", r.count(), r.dir.display());
     }
-    // A trace that lost lines fails the run, whatever the tree did: the record is part of it.
-    if let Some((p, lost)) = trace_health.and_then(|(p, h)| h.lost().map(|l| (p, l))) {
+    // A record that lost lines fails the run, whatever the tree did: the record is part of it.
+    let lost: Vec<String> = records.iter().filter_map(|(flag, p, h)| h.lost().map(|l| format!("{flag} `{}`: {l}", p.display()))).collect();
+    if !lost.is_empty() {
         let status = match &result {
             Ok(o) if o.interrupted => "was interrupted".to_string(),
             Ok(o) => format!("finished: {}", o.status),
             Err(e) => format!("stopped: {e}"),
         };
-        return Err(CliError::msg(format!("--trace `{}`: {lost} (the tree {status})", p.display())));
+        return Err(CliError::msg(format!("{} (the tree {status})", lost.join("\n"))));
     }
     let outcome = result.map_err(|e| CliError::msg(format!("tree `{}` stopped: {e}", tree.name())))?;
     if outcome.interrupted {

@@ -136,7 +136,11 @@ pub fn out_of_range(value: &Value, range: Option<(f64, f64)>) -> Option<String> 
     if x >= lo && x <= hi {
         return None;
     }
-    let shown = value.display();
+    // `1e30`, not thirty-one digits.
+    let shown = match value {
+        Value::Float(f) if f.abs() >= 1e15 || (*f != 0.0 && f.abs() < 1e-6) => format!("{f:e}"),
+        _ => value.display(),
+    };
     Some(if hi == f64::INFINITY || hi >= i64::MAX as f64 {
         format!("must be at least {lo}, found {shown}")
     } else {

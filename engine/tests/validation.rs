@@ -8,7 +8,7 @@ use reel_engine::{BuildOptions, Library, Registry, check};
 fn out_of_range_values_are_errors_at_the_value() {
     // (the node, the expected message, the text the error points at)
     let cases = [
-        ("retry: {max_attempts: 3, delay: 1ms, backoff: 1e30, child: always_failure}", "port `backoff` of `retry`: must be between 0 and 1000000, found", "1e30"),
+        ("retry: {max_attempts: 3, delay: 1ms, backoff: 1e30, child: always_failure}", "port `backoff` of `retry`: must be between 0 and 1000000, found 1e30", "1e30"),
         ("retry: {max_attempts: 3, delay: 1ms, backoff: -2, child: always_failure}", "port `backoff` of `retry`: must be between 0 and 1000000, found -2", "-2"),
         ("retry: {max_attempts: -5, child: always_failure}", "port `max_attempts` of `retry`: must be at least -1, found -5", "-5"),
         ("repeat: {num_cycles: -7, child: always_success}", "port `num_cycles` of `repeat`: must be at least -1, found -7", "-7"),

@@ -13,13 +13,13 @@ fn a_summary_tells_the_run_from_its_trace() {
     let (code, out, err) = reel(&["trace", "summary", trace.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     for want in [
-        "tree `grasp_thread` from trees/grasp_thread.yaml (22 nodes)",
+        "tree `grasp_thread` from trees/grasp_thread.yaml (23 nodes)",
         "backend: mock, scene trees/tests/mocks/../../../scenes/easy-7.yaml seed 0, mock script trees/tests/mocks/miss_once.yaml",
         "clock mock (simulated)",
         "result: success at",
         "phases (mock time, s):",
         "success  grasp_thread/attempts  (2 attempts)",
-        "failure  attempts/subtree/grasp_once/grasped",
+        "failure  attempts/subtree/grasp_once/approach/grasped",
         "backend events: mock",
         "last value of each key:",
     ] {
@@ -36,14 +36,15 @@ fn a_summary_names_failures_with_their_reasons_and_codes_and_a_fatal_error() {
     let (_, out, _) = reel(&["trace", "summary", trace.to_str().unwrap()]);
     assert!(out.contains("demo/fallback/work_with_cleanup/timeout: timed out after 200ms [timeout]"), "{out}");
     assert!(out.contains("demo/fallback/work_with_cleanup/timeout/too_slow: `demo/fallback/work_with_cleanup/timeout` timed out after 200ms"), "{out}");
-    // A run stopped by a fatal error (a key holding a text where a duration is read): the
-    // summary says which.
+    // A run stopped by a fatal error: the summary says which. (A literal unknown op is refused
+    // when the tree is checked; one read from a key is found only when the check runs.)
     let tree = dir.path().join("fatal.yaml");
-    std::fs::write(&tree, "trees:\n  t:\n    sequence:\n      - set: {key: \"{d}\", value: \"abc\"}\n      - wait: {duration: \"{d}\"}\n").unwrap();
-    let (code, _, err) = reel(&["run", tree.to_str().unwrap(), "--backend", "none", "--trace", trace.to_str().unwrap()]);
+    std::fs::write(&tree, "trees:\n  t:\n    check: {key: \"{k}\", value: 1, op: \"{o}\"}\n").unwrap();
+    std::fs::write(dir.path().join("set.yaml"), "").unwrap();
+    let (code, _, err) = reel(&["run", tree.to_str().unwrap(), "--backend", "none", "--set", "k=1", "--set", "o=~=", "--trace", trace.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     let (_, out, _) = reel(&["trace", "summary", trace.to_str().unwrap()]);
-    assert!(out.contains("result: stopped with an error") && out.contains("fatal error: t/wait: port `duration` (key `d`): expected duration"), "{out}");
+    assert!(out.contains("result: stopped with an error") && out.contains("fatal error: t: unknown op `~=` (use ==, !=, <, <=, >, >=)"), "{out}");
 }
 
 #[test]

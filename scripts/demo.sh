@@ -6,4 +6,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 cargo build --release --bin reel
-exec ./target/release/reel run trees/grasp_thread.yaml --scene scenes/easy-7.yaml "$@"
+exec ./target/release/reel run trees/needle_pickup.yaml --scene scenes/easy-7.yaml "$@"

@@ -148,7 +148,7 @@ impl SkillContext {
 
     /// The robot, or a fatal error naming the node.
     pub fn robot(&self, node: &str) -> Result<SafeRobot, ActionError> {
-        self.robot.clone().ok_or_else(|| ActionError::fatal(format!("{node}: no robot backend (run the tree with `reel run`, which starts one)")))
+        self.robot.clone().ok_or_else(|| ActionError::fatal(format!("{node}: this skill needs a robot and the run has none (`--backend none`, or skills registered without a robot): run it on the simulator (`reel run`'s default), `--mock FILE` or `--backend dvrk`")))
     }
 
     /// The arm named by the node's `arm` port.

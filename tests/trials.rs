@@ -109,4 +109,18 @@ fn bad_trial_arguments_are_refused_with_the_value() {
     assert_ne!(code, 0);
     assert!(err.contains("hardest"), "{err}");
     assert!(!out.join("trials.jsonl").exists(), "nothing was started");
+    let (code, _, err) = reel(&["trials", "--tree", TREE, "--ablate", "circular-lift", "--out", out.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(err.contains("does not read `lift`"), "an ablation a tree cannot take is refused: {err}");
+}
+
+#[test]
+fn an_ablation_runs_beside_its_tree_on_the_same_seeds() {
+    let d = tempfile::tempdir().unwrap();
+    let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/trees/needle_pickup_open_loop.yaml");
+    let (code, out, err) = reel(&["trials", "--tree", tree, "--ablate", "pinch", "--setup", "easy", "--n", "1", "--quiet", "--out", d.path().to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(out.lines().any(|l| l.starts_with("needle_pickup_open_loop ") && l.contains("easy")), "{out}");
+    assert!(out.lines().any(|l| l.starts_with("needle_pickup_open_loop -pinch") && l.contains("easy")), "{out}");
+    assert!(out.contains("needle_pickup_open_loop vs needle_pickup_open_loop -pinch: 1 seeds"), "{out}");
 }

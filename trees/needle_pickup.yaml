@@ -16,6 +16,13 @@
 #
 # run: --scene scenes/easy-7.yaml
 # expect: success
+# The settings the ablations of docs/trials.md change (`reel trials --ablate …`, or `--set`):
+# δr and eq. 10's depth bound (reliability-aware selection), δs (pinch avoidance), the lift.
+blackboard:
+  min_reliability: 0.4
+  use_depth_bound: true
+  safety_margin: 1mm
+  lift: circular
 main: needle_pickup
 trees:
   needle_pickup:
@@ -29,7 +36,7 @@ trees:
               - enable_arm: {arm: psm2}
         # Perceive once; no candidate on this image ends the run (re-imaging an unchanged
         # scene would give the same answer).
-        - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}"}}
+        - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}"}}
         - retry:
             name: grasp_attempts
             max_attempts: 3
@@ -41,8 +48,8 @@ trees:
                   # After a failed attempt: re-image, and select outside the exclusions.
                   - fallback:
                       - check: {key: "{attempt}", value: 1}
-                      - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}"}}
-                  - subtree: {tree: grasp_and_lift, ports: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}"}}
+                      - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}"}}
+                  - subtree: {tree: grasp_and_lift, ports: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", lift: "{lift}"}}
         - subtree:
             name: fish
             tree: fish
@@ -57,7 +64,7 @@ trees:
       children:
         - capture_stereo: {frame: "{frame}"}
         - reconstruct: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}"}
-        - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}"}
+        - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}"}
         - closest_arm: {pose: "{grasp}", arm: "{arm}"}
 
   # Grasp, lift on the arc, lengthen. A grasp that holds nothing (now or after the lift) is
@@ -80,7 +87,12 @@ trees:
                   - move_arm: {name: to_grasp, arm: "{arm}", goal: "{grasp}"}
                   - close_jaw: {arm: "{arm}"}
                   - jaw_holds: {name: grasped, arm: "{arm}"}
-                  - circular_lift: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}"}
+                  - if_then_else:
+                      name: lift
+                      children:
+                        - check: {key: "{lift}", value: direct}
+                        - direct_lift: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}"}
+                        - circular_lift: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}"}
                   - jaw_holds: {name: still_holding, arm: "{arm}", code: slipped}
                   - lengthen: {arm: "{arm}", tissue: "{tissue}", distance: 40mm, h_workspace: 60mm}
         - force_failure:

@@ -10,6 +10,13 @@
 #
 # run: --scene scenes/easy-7.yaml
 # expect: success
+# The settings the ablations of docs/trials.md change (`reel trials --ablate …`, or `--set`):
+# δr and eq. 10's depth bound (reliability-aware selection), δs (pinch avoidance), the lift.
+blackboard:
+  min_reliability: 0.4
+  use_depth_bound: true
+  safety_margin: 1mm
+  lift: circular
 main: needle_pickup_open_loop
 trees:
   needle_pickup_open_loop:
@@ -26,7 +33,7 @@ trees:
             children:
               - capture_stereo: {frame: "{frame}"}
               - reconstruct: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}"}
-              - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}"}
+              - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}"}
               - closest_arm: {pose: "{grasp}", arm: "{arm}"}
         - sequence:
             name: grasp
@@ -39,7 +46,12 @@ trees:
         - sequence:
             name: lift
             children:
-              - circular_lift: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", radius: "{lift_radius}"}
+              - if_then_else:
+                  name: lift
+                  children:
+                    - check: {key: "{lift}", value: direct}
+                    - direct_lift: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}"}
+                    - circular_lift: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", radius: "{lift_radius}"}
               - jaw_holds: {name: still_holding, arm: "{arm}", code: slipped}
               - lengthen: {arm: "{arm}", tissue: "{tissue}", distance: 40mm, h_workspace: 60mm, height: "{height}"}
         - fishing:

@@ -50,11 +50,14 @@ pub struct GraspParams {
     /// δv as a slope: the largest depth change per unit of arc length between neighbouring
     /// samples (m/m, i.e. mm of depth per mm of arc).
     pub max_depth_slope: f64,
+    /// Eq. 10 with the thread's upper depth bound k̄ (the paper's reliability-aware selection);
+    /// false takes the depth estimate itself (the reliability ablation, with δr = 0).
+    pub use_depth_bound: bool,
 }
 
 impl Default for GraspParams {
     fn default() -> Self {
-        GraspParams { alpha: 0.7, beta: 1.0, safety_margin_m: 1e-3, min_reliability: 0.4, max_depth_slope: 0.6 }
+        GraspParams { alpha: 0.7, beta: 1.0, safety_margin_m: 1e-3, min_reliability: 0.4, max_depth_slope: 0.6, use_depth_bound: true }
     }
 }
 
@@ -182,7 +185,7 @@ pub fn classify(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParam
         .map(|(i, s)| {
             let nn = tissue.nearest(&s.position);
             Verdict {
-                below_tissue: !(s.depth_upper + params.safety_margin_m < nn.point_m.z),
+                below_tissue: !((if params.use_depth_bound { s.depth_upper } else { s.position.z }) + params.safety_margin_m < nn.point_m.z),
                 unreliable: !(s.reliability > params.min_reliability),
                 relaxed_fit: !s.region_ok,
                 steep: (i > 0 && steep(&samples[i - 1], s)) || (i + 1 < samples.len() && steep(&samples[i + 1], s)),
@@ -351,5 +354,18 @@ mod tests {
         // the same from the ranking, without selecting again
         assert_eq!(sel.best_outside(&point.with_arc_range(0.0, 7.5e-3)).map(|c| c.index), Some(13));
         assert_eq!(sel.best_outside(&GraspExclusions::default().with_arc_range(0.0, 1.0)), None);
+    }
+
+    #[test]
+    fn without_the_depth_bound_a_point_whose_bound_reaches_the_tissue_is_a_candidate() {
+        // The estimate is 5 mm in front of the tissue, its upper bound 0.5 mm: eq. 10 with the
+        // bound rejects it (δs = 1 mm), the ablation with the estimate accepts it.
+        let t: Vec<SampleM> = (0..20)
+            .map(|i| SampleM { position: Vector3::new(i as f64 * 1e-3, 0.0, 0.105), arc_length: i as f64 * 1e-3, reliability: 0.9, depth_upper: 0.1095, region_ok: true })
+            .collect();
+        let with = select_grasp(&t, &plane(0.11), &GraspParams::default(), &GraspExclusions::default());
+        assert!(with.is_err());
+        let without = select_grasp(&t, &plane(0.11), &GraspParams { use_depth_bound: false, ..Default::default() }, &GraspExclusions::default());
+        assert!(without.is_ok());
     }
 }

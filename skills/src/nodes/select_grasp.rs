@@ -145,7 +145,8 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("max_depth_slope", Direction::In, PortType::Float).default(&d.max_depth_slope.to_string()).doc("δv: largest depth change per unit of arc between neighbouring samples (mm per mm)"))
         .port(PortSpec::typed("offset", Direction::In, PortType::Length).default("20mm").doc("δoffset of the pre-grasp point along the gripper y axis"))
         .port(PortSpec::typed("approach", Direction::In, PortType::Choice(&["view", "normal"])).default("view").doc("gripper y axis: eq. 13 (from the view ray) or along the tissue normal (blades parallel to the tissue)"))
-        .port(PortSpec::typed("reach_depth_bound", Direction::In, PortType::Bool).default("true").doc("tips to the upper depth bound k̄ instead of the estimate"));
+        .port(PortSpec::typed("reach_depth_bound", Direction::In, PortType::Bool).default("true").doc("tips to the upper depth bound k̄ instead of the estimate"))
+        .port(PortSpec::typed("use_depth_bound", Direction::In, PortType::Bool).default("true").doc("eq. 10 with the upper depth bound k̄; false takes the estimate (the reliability ablation, with min_reliability 0)"));
     let spec = outputs(spec)
         .port(PortSpec::typed("ranked", Direction::Out, Shared::<RankedGrasps>::port_type()).doc("every candidate, best first, with its poses (for next_grasp)"))
         .port(PortSpec::typed("candidates", Direction::Out, PortType::Int).doc("number of samples that met every constraint"));
@@ -162,6 +163,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
                 safety_margin_m: p.get("safety_margin")?,
                 min_reliability: p.get("min_reliability")?,
                 max_depth_slope: p.get("max_depth_slope")?,
+                use_depth_bound: p.get("use_depth_bound")?,
             };
             let approach = Approach { along_normal: p.get::<String>("approach")? == "normal", offset_m: p.get("offset")?, reach_depth_bound: p.get("reach_depth_bound")? };
             let samples = samples_m(&thread);

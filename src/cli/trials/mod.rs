@@ -46,6 +46,36 @@ impl SetupChoice {
     }
 }
 
+/// The paper's ablations (Table II), as the tree inputs the pickup trees take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Ablation {
+    /// Selection without reliability: δr = 0 and eq. 10 with the depth estimate, not its bound.
+    Reliability,
+    /// Selection without pinch avoidance: δs = 0.
+    Pinch,
+    /// The direct lift instead of the circular one.
+    CircularLift,
+}
+
+impl Ablation {
+    /// The `--set` inputs that make it.
+    pub fn inputs(self) -> &'static [&'static str] {
+        match self {
+            Ablation::Reliability => &["min_reliability=0", "use_depth_bound=false"],
+            Ablation::Pinch => &["safety_margin=0mm"],
+            Ablation::CircularLift => &["lift=direct"],
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Ablation::Reliability => "reliability",
+            Ablation::Pinch => "pinch",
+            Ablation::CircularLift => "circular-lift",
+        }
+    }
+}
+
 /// `reel trials` and `reel trials merge`.
 #[derive(Debug, clap::Args)]
 #[command(args_conflicts_with_subcommands = true)]
@@ -95,6 +125,11 @@ pub struct RunTrials {
     /// Continue the run in --out (the same trees, setups and seeds) after its last finished trial.
     #[arg(long)]
     pub resume: bool,
+    /// Also run each tree without one of the paper's ideas, on the same seeds (repeat for
+    /// several): the summary pairs each with its tree. The trees take these as inputs
+    /// (docs/trials.md, "Ablations").
+    #[arg(long, value_enum)]
+    pub ablate: Vec<Ablation>,
     /// Give every trial's tree a key's value: `--set min_reliability=0` (typed by the ports
     /// that use it) — how an ablation reaches a tree that takes the setting as an input.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -122,7 +157,16 @@ fn parse_shard(s: &str) -> Result<(u64, u64), CliError> {
 fn plan(a: &RunTrials) -> Result<Vec<TrialSpec>, CliError> {
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
     let mut specs = Vec::new();
+    let mut variants: Vec<(PathBuf, String, Vec<String>)> = Vec::new();
     for tree in &a.trees {
+        variants.push((tree.clone(), tree_name(tree), a.set.clone()));
+        for ab in &a.ablate {
+            let mut inputs = a.set.clone();
+            inputs.extend(ab.inputs().iter().map(|s| s.to_string()));
+            variants.push((tree.clone(), format!("{} -{}", tree_name(tree), ab.name()), inputs));
+        }
+    }
+    for (tree, label, inputs) in &variants {
         for setup in a.setup.setups() {
             for k in 0..a.n {
                 if let Some((i, n)) = shard
@@ -131,7 +175,7 @@ fn plan(a: &RunTrials) -> Result<Vec<TrialSpec>, CliError> {
                     continue;
                 }
                 let seed = a.seed.checked_add(k).ok_or_else(|| CliError::msg(format!("--seed {} + --n {}: the seeds overflow", a.seed, a.n)))?;
-                specs.push(TrialSpec { tree: tree.clone(), setup, seed, inputs: a.set.clone() });
+                specs.push(TrialSpec { tree: tree.clone(), setup, seed, inputs: inputs.clone(), label: label.clone() });
             }
         }
     }
@@ -148,6 +192,7 @@ fn header(a: &RunTrials) -> serde_json::Value {
         "seed": a.seed,
         "shard": a.shard,
         "set": a.set,
+        "ablate": a.ablate.iter().map(|x| x.name()).collect::<Vec<_>>(),
     })
 }
 
@@ -239,10 +284,22 @@ fn run_trials(a: RunTrials) -> CmdResult {
     if let Some(dup) = names.iter().enumerate().find(|(i, n)| names[..*i].contains(n)).map(|(_, n)| n) {
         return Err(CliError::msg(format!("two --tree files are both named `{dup}` in the tables; rename one")));
     }
+    // An ablation is a tree input: a tree that never reads it would run unchanged.
+    for t in &a.trees {
+        let text = std::fs::read_to_string(t).map_err(|e| CliError::msg(format!("--tree {}: {e}", t.display())))?;
+        for ab in &a.ablate {
+            for input in ab.inputs() {
+                let key = input.split_once('=').map(|(k, _)| k).unwrap_or(input);
+                if !text.contains(&format!("{{{key}}}")) {
+                    return Err(CliError::msg(format!("--ablate {}: {} does not read `{key}`, so the ablation would change nothing (docs/trials.md, Ablations)", ab.name(), t.display())));
+                }
+            }
+        }
+    }
     // Check every tree before the first trial, so a typo costs nothing.
     for t in &a.trees {
         let mut lib = reel_engine::Library::load_files(&[t.as_path()]);
-        for s in &a.set {
+        for s in a.set.iter().map(String::as_str).chain(a.ablate.iter().flat_map(|x| x.inputs().iter().copied())) {
             lib.add_input("--set", s);
         }
         let diags = reel_engine::check(&lib, &super::registry(), &reel_engine::BuildOptions::default());
@@ -269,8 +326,8 @@ fn run_trials(a: RunTrials) -> CmdResult {
     }
     for (k, r) in done.iter().enumerate() {
         let s = specs.get(k).ok_or_else(|| CliError::msg(format!("--resume: {} holds more trials than this run has", jsonl.display())))?;
-        if r.tree != tree_name(&s.tree) || r.setup != s.setup.to_string() || r.seed != s.seed {
-            return Err(CliError::msg(format!("--resume: trial {} in {} is {} {} seed {}, expected {} {} seed {}", k + 1, jsonl.display(), r.tree, r.setup, r.seed, tree_name(&s.tree), s.setup, s.seed)));
+        if r.tree != s.label || r.setup != s.setup.to_string() || r.seed != s.seed {
+            return Err(CliError::msg(format!("--resume: trial {} in {} is {} {} seed {}, expected {} {} seed {}", k + 1, jsonl.display(), r.tree, r.setup, r.seed, s.label, s.setup, s.seed)));
         }
     }
     std::fs::create_dir_all(&out).map_err(|source| CliError::Write { path: out.display().to_string(), source })?;
@@ -321,7 +378,7 @@ fn run_trials(a: RunTrials) -> CmdResult {
                         }
                         Err(e) => {
                             if s.error.is_none() {
-                                s.error = Some(CliError::msg(format!("trial {} {} seed {}: {e}", tree_name(&spec.tree), spec.setup, spec.seed)));
+                                s.error = Some(CliError::msg(format!("trial {} {} seed {}: {e}", spec.label, spec.setup, spec.seed)));
                             }
                             interrupted.store(true, Ordering::Relaxed);
                             return;

@@ -30,8 +30,10 @@ pub struct TrialSpec {
     pub tree: PathBuf,
     pub setup: Setup,
     pub seed: u64,
-    /// `KEY=VALUE` inputs given to the tree (`--set`).
+    /// `KEY=VALUE` inputs given to the tree (`--set`, and an ablation's settings).
     pub inputs: Vec<String>,
+    /// The name in the tables: the tree's, with its ablation (`needle_pickup -reliability`).
+    pub label: String,
 }
 
 /// The outcome of one trial, one JSON line of `trials.jsonl`.
@@ -162,7 +164,7 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
         (_, Some((code, first)), Some((_, last))) => (code.clone(), Some(first.clone()), Some(last.clone())),
     };
     Ok(TrialRecord {
-        tree: tree_name(&spec.tree),
+        tree: spec.label.clone(),
         setup: spec.setup.to_string(),
         seed: spec.seed,
         status: if outcome.status == Status::Success { "success".into() } else { "failure".into() },

@@ -17,6 +17,16 @@ fn check_reports_errors_with_positions_and_suggestions() {
     assert!(err.contains("      - retyr:"), "the source line is shown: {err}");
 }
 
+#[test]
+fn check_knows_the_skills_reason_codes_and_suggests_the_nearest() {
+    let (code, _, err) = reel(&["check", "tests/data/unknown_reason_code.yaml"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("unknown reason code `empty_grsp`"), "{err}");
+    assert!(err.contains("did you mean `empty_grasp`?"), "{err}");
+    assert!(err.contains("tests/data/unknown_reason_code.yaml:9:"), "{err}");
+    assert!(!err.contains("`slipped`"), "a skill's code is known: {err}");
+}
+
 /// Every tree file under trees/ (idioms and libraries included; substitution rules in `rules/`
 /// and test files and mock scripts in `tests/` folders left out).
 fn shipped_trees() -> Vec<std::path::PathBuf> {
@@ -119,7 +129,7 @@ fn run_exit_code_is_the_final_status() {
 fn bad_flags_are_explained() {
     let (code, _, err) = reel(&["run", "tests/data/recovering.yaml", "--max-rate", "0"]);
     assert_eq!(code, 2);
-    assert!(err.contains("--max-rate must be a positive number"), "{err}");
+    assert!(err.contains("--max-rate must be between"), "{err}");
     let (code, _, err) = reel(&["run", "tests/data/recovering.yaml", "--substitute", "tests/data/bad.yaml"]);
     assert_ne!(code, 0);
     assert!(err.contains("expected `substitute:`"), "{err}");
@@ -203,6 +213,18 @@ fn is_png(p: &std::path::Path) -> bool {
 }
 
 #[test]
+fn the_pickup_records_the_grasp_selection_and_a_picture_of_the_cone_before_each_handoff() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let (code, out, err) = reel(&["run", "trees/needle_pickup_open_loop.yaml", "--scene", "scenes/easy-7.yaml", "--record", rec.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(out.contains(&format!("fishing: 1 picture(s) of the cone under the holder in {}", rec.display())), "{out}");
+    for name in ["reconstruct_001.png", "select_grasp_001.png", "fishing_001.png"] {
+        assert!(is_png(&rec.join(name)), "{name}");
+    }
+}
+
+#[test]
 fn run_records_a_picture_of_every_reconstruction_attempt() {
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("rec");
@@ -213,7 +235,9 @@ fn run_records_a_picture_of_every_reconstruction_attempt() {
     assert!(out.contains(&format!("perception: {attempts} picture(s) of reconstruction attempts in {}", rec.display())), "{out}");
     for n in 1..=attempts {
         assert!(is_png(&rec.join(format!("reconstruct_{n:03}.png"))), "picture {n}");
+        assert!(is_png(&rec.join(format!("select_grasp_{n:03}.png"))), "grasp picture {n}");
     }
+    assert!(out.contains(&format!("grasp selection: {attempts} picture(s) of ranked candidates in {}", rec.display())), "{out}");
     // a directory that cannot be made is refused, by name, before the tree starts
     let file = dir.path().join("a-file");
     std::fs::write(&file, "x").unwrap();

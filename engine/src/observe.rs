@@ -93,12 +93,62 @@ fn round6(x: f64) -> f64 {
 /// everything so far on disk. The format is in docs/tree-format.md ("Observing a run").
 pub struct TraceWriter<W: std::io::Write + Send> {
     out: W,
+    health: TraceHealth,
+}
+
+/// Whether a [`TraceWriter`] (or another writer of a run's records) wrote everything, readable
+/// after the writer went to the tree: a record that could not be written (a full disk) is an
+/// error of the run, not a silent loss.
+#[derive(Clone, Debug, Default)]
+pub struct TraceHealth(std::sync::Arc<std::sync::Mutex<TraceState>>);
+
+#[derive(Debug, Default)]
+struct TraceState {
+    /// Lines written (and, at the last flush, on disk) before the first error.
+    lines: u64,
     error: Option<std::io::Error>,
+}
+
+/// A trace that lost lines: how many were written before the first error, and the error.
+#[derive(Debug, thiserror::Error)]
+#[error("writing failed after {lines} line(s): {error}; everything after is lost")]
+pub struct TraceLost {
+    pub lines: u64,
+    pub error: std::io::Error,
+}
+
+impl TraceHealth {
+    /// The first write error and how far the trace got, if it failed.
+    pub fn lost(&self) -> Option<TraceLost> {
+        let mut st = self.0.lock().ok()?;
+        let error = st.error.take()?;
+        Some(TraceLost { lines: st.lines, error })
+    }
+    /// True once a write failed (later lines are not attempted).
+    pub fn failed(&self) -> bool {
+        self.0.lock().map(|s| s.error.is_some()).unwrap_or(true)
+    }
+    /// Records the result of writing a line (`line`) or of a flush.
+    pub fn record(&self, result: std::io::Result<()>, line: bool) {
+        if let Ok(mut st) = self.0.lock() {
+            match result {
+                Ok(()) if line => st.lines += 1,
+                Ok(()) => {}
+                Err(e) => {
+                    st.error.get_or_insert(e);
+                }
+            }
+        }
+    }
 }
 
 impl<W: std::io::Write + Send> TraceWriter<W> {
     pub fn new(out: W) -> Self {
-        TraceWriter { out, error: None }
+        TraceWriter { out, health: TraceHealth::default() }
+    }
+    /// A handle on whether the writing succeeded (see [`TraceHealth::lost`]).
+    pub fn health(&self) -> TraceHealth {
+        self.health.clone()
     }
     /// Writes the header line: `{"event": "header", "format": 2, "engine": VERSION, ...fields}`.
     pub fn header(&mut self, fields: serde_json::Map<String, serde_json::Value>) {
@@ -112,15 +162,14 @@ impl<W: std::io::Write + Send> TraceWriter<W> {
     }
     /// The first write error, if any.
     pub fn take_error(&mut self) -> Option<std::io::Error> {
-        self.error.take()
+        self.health.lost().map(|l| l.error)
     }
     fn line(&mut self, v: &serde_json::Value) {
-        if self.error.is_some() {
+        if self.health.failed() {
             return;
         }
-        if let Err(e) = writeln!(self.out, "{v}") {
-            self.error = Some(e);
-        }
+        let r = writeln!(self.out, "{v}");
+        self.health.record(r, true);
     }
 }
 
@@ -165,9 +214,11 @@ impl<W: std::io::Write + Send> Observer for TraceWriter<W> {
         self.line(&line);
     }
     fn on_cycle(&mut self) {
-        if let Err(e) = self.out.flush() {
-            self.error.get_or_insert(e);
+        if self.health.failed() {
+            return;
         }
+        let r = self.out.flush();
+        self.health.record(r, false);
     }
     fn on_finish(&mut self, end: &RunEnd<'_>) {
         let mut line = serde_json::json!({"event": "end"});
@@ -204,15 +255,52 @@ pub struct StatsRow {
     pub running_s: f64,
 }
 
-/// Formats statistics as an aligned table.
+/// Formats statistics as an aligned table; a path longer than
+/// [`STATS_PATH_CHARS`](crate::limits::STATS_PATH_CHARS) is cut in the middle (`…`), so the
+/// table stays readable and the column width within what the formatter allows.
 pub fn format_stats(rows: &[StatsRow]) -> String {
-    let w = rows.iter().map(|r| r.path.len()).max().unwrap_or(4).max(4);
+    let paths: Vec<String> = rows.iter().map(|r| cut_middle(&r.path, crate::limits::STATS_PATH_CHARS)).collect();
+    let w = paths.iter().map(|p| p.chars().count()).max().unwrap_or(4).max(4);
     let mut s = format!("{:<w$}  {:>8}  {:>8}  {:>8}  {:>10}\n", "node", "ticks", "success", "failure", "running s");
-    for r in rows {
+    for (r, path) in rows.iter().zip(&paths) {
         s.push_str(&format!(
             "{:<w$}  {:>8}  {:>8}  {:>8}  {:>10.3}\n",
-            r.path, r.ticks, r.successes, r.failures, r.running_s
+            path, r.ticks, r.successes, r.failures, r.running_s
         ));
     }
     s
+}
+
+/// `text` if at most `max` characters, else its start and end around `…`.
+fn cut_middle(text: &str, max: usize) -> String {
+    let n = text.chars().count();
+    if n <= max {
+        return text.to_string();
+    }
+    let head = (max - 1) / 2;
+    let tail = max - 1 - head;
+    let mut out: String = text.chars().take(head).collect();
+    out.push('…');
+    out.extend(text.chars().skip(n - tail));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_paths_are_cut_in_the_middle_of_the_statistics_table() {
+        let row = |path: String| StatsRow { path, depth: 0, ticks: 1, successes: 1, failures: 0, running_s: 0.0 };
+        let max = crate::limits::STATS_PATH_CHARS;
+        for len in [1, max, max + 1, 64 * 1024, 1 << 20] {
+            let path = format!("a{}z", "é".repeat(len.saturating_sub(2)));
+            let table = format_stats(&[row(path.clone()), row("main".into())]);
+            let first = table.lines().nth(1).unwrap();
+            let shown: String = first.chars().take_while(|c| *c != ' ').collect();
+            assert!(shown.chars().count() <= max, "{len}: {} characters", shown.chars().count());
+            assert!(shown.starts_with('a') && shown.ends_with('z'), "{len}: {shown}");
+            assert_eq!(shown == path, path.chars().count() <= max, "{len}");
+        }
+    }
 }

@@ -470,10 +470,18 @@ impl SceneError {
     }
 }
 
+/// Pixels of one camera image: the renderer's buffers grow with them (an 8192 × 8192 camera
+/// needed 2.7 GB).
+pub const MAX_CAMERA_PIXELS: u64 = 4_194_304;
+/// Blur radius in pixels: the blur costs its square per pixel.
+pub const MAX_BLUR_PX: u32 = 25;
+/// Bumps of the tissue surface: each is evaluated at every height query.
+pub const MAX_BUMPS: usize = 1_000;
+
 impl SceneConfig {
     /// Reads and validates a scene file.
     pub fn from_file(path: &Path) -> Result<SceneConfig, SceneError> {
-        let src = std::fs::read_to_string(path).map_err(|source| SceneError::Read { path: path.display().to_string(), source })?;
+        let src = reel_engine::read::read_text_io(path).map_err(|source| SceneError::Read { path: path.display().to_string(), source })?;
         Self::from_yaml(&src, &path.display().to_string())
     }
 
@@ -495,7 +503,8 @@ impl SceneConfig {
         crate::yaml_out::to_yaml(self).unwrap_or_else(|_| serde_yaml_ng::to_string(self).unwrap_or_default())
     }
 
-    /// Semantic checks. On failure returns the path of the offending value and a message.
+    /// Semantic checks (with the scene limits of docs/limits.md). On failure returns the path
+    /// of the offending value and a message.
     pub fn validate(&self) -> Result<(), (Vec<String>, String)> {
         fn p(parts: &[&str]) -> Vec<String> {
             parts.iter().map(|s| s.to_string()).collect()
@@ -542,6 +551,9 @@ impl SceneConfig {
         if tissue.size_m[0] / tissue.cell_m > 2000.0 || tissue.size_m[1] / tissue.cell_m > 2000.0 {
             return Err((p(&["tissue", "cell_m"]), "more than 2000 cells per side".into()));
         }
+        if tissue.bumps.len() > MAX_BUMPS {
+            return Err((p(&["tissue", "bumps"]), format!("{} bumps, more than the limit of {MAX_BUMPS} (see docs/limits.md)", tissue.bumps.len())));
+        }
         for (i, b) in tissue.bumps.iter().enumerate() {
             positive(&["tissue", "bumps", &i.to_string(), "radius_m"], b.radius_m)?;
         }
@@ -572,10 +584,28 @@ impl SceneConfig {
         }
         for (i, pr) in self.props.iter().enumerate() {
             positive(&["props", &i.to_string(), "radius_m"], pr.radius_m)?;
+            // A thread point inside the rod is pushed out at once: metres of thread from nothing.
+            let (a, b) = (nalgebra::Vector3::from(pr.from_m), nalgebra::Vector3::from(pr.to_m));
+            for (k, q) in t.path_m.iter().enumerate() {
+                let q = nalgebra::Vector3::from(*q);
+                let ab = b - a;
+                let s = if ab.norm_squared() > 0.0 { ((q - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
+                let d = (q - (a + ab * s)).norm();
+                if d < pr.radius_m {
+                    let msg = format!("point {k} of the thread is inside prop {i} ({d:.4} m from its axis, radius {} m)", pr.radius_m);
+                    return Err((p(&["thread", "path_m", &k.to_string()]), msg));
+                }
+            }
         }
         for (i, g) in self.gauze.iter().enumerate() {
             positive(&["gauze", &i.to_string(), "size_m", "0"], g.size_m[0])?;
             positive(&["gauze", &i.to_string(), "size_m", "1"], g.size_m[1])?;
+            for k in 0..2 {
+                if g.size_m[k] > tissue.size_m[k] {
+                    let msg = format!("{} m, larger than the tissue ({} m; see docs/limits.md)", g.size_m[k], tissue.size_m[k]);
+                    return Err((p(&["gauze", &i.to_string(), "size_m", &k.to_string()]), msg));
+                }
+            }
             if !g.lift_m.is_finite() || g.lift_m < 0.0 {
                 return Err((p(&["gauze", &i.to_string(), "lift_m"]), format!("must be non-negative, got {}", g.lift_m)));
             }
@@ -586,8 +616,19 @@ impl SceneConfig {
         if c.width_px == 0 || c.height_px == 0 || c.width_px > 8192 || c.height_px > 8192 {
             return Err((p(&["camera", "width_px"]), "image size must be between 1 and 8192 px".into()));
         }
+        if u64::from(c.width_px) * u64::from(c.height_px) > MAX_CAMERA_PIXELS {
+            let msg = format!("{} × {} px is more than the limit of {MAX_CAMERA_PIXELS} pixels per image (see docs/limits.md)", c.width_px, c.height_px);
+            return Err((p(&["camera", "width_px"]), msg));
+        }
+        if c.blur_px > MAX_BLUR_PX {
+            return Err((p(&["camera", "blur_px"]), format!("must be at most {MAX_BLUR_PX} px (its cost grows with its square; see docs/limits.md), got {}", c.blur_px)));
+        }
         if !(c.noise_std.is_finite() && c.noise_std >= 0.0) {
             return Err((p(&["camera", "noise_std"]), "must be non-negative".into()));
+        }
+        if c.eye_m[2] <= hf.height(c.eye_m[0], c.eye_m[1]) {
+            let msg = format!("the camera is below the tissue surface (eye z = {} m, surface at {:.4} m)", c.eye_m[2], hf.height(c.eye_m[0], c.eye_m[1]));
+            return Err((p(&["camera", "eye_m"]), msg));
         }
         if reel_geometry::frames::look_at_camera(c.eye_m.into(), c.target_m.into(), nalgebra::Vector3::y()).is_none() {
             return Err((p(&["camera", "target_m"]), "camera eye and target coincide or look along world y".into()));
@@ -628,7 +669,8 @@ impl SceneConfig {
             return Err((p(&["sim", "settle_s"]), "must be within [0, 60] s".into()));
         }
         if let Some(ts) = s.time_scale {
-            positive(&["sim", "time_scale"], ts)?;
+            reel_engine::limits::check_range("time_scale", ts, &reel_engine::limits::TIME_SCALE, " (times real time, see docs/limits.md)")
+                .map_err(|m| (p(&["sim", "time_scale"]), m))?;
         }
         if let Some(sf) = &self.safety {
             sf.validate().map_err(|m| (p(&["safety"]), m))?;
@@ -670,6 +712,14 @@ mod tests {
             (OK.replace("  length_m: 0.1\n", "  length_m: 0.1\n  lenght_m: 2\n"), 3, 3, "unknown field `lenght_m`"),
             (format!("{OK}jaw:\n  slip_probability: 1.5\n"), 7, 21, "slip_probability"),
             (format!("{OK}gauze:\n  - center_m: [0, 0]\n    size_m: [0.02, -0.01]\n"), 8, 20, "gauze.0.size_m.1"),
+            // Unaffordable sizes and costs (docs/limits.md).
+            (format!("{OK}camera:\n  width_px: 8192\n  height_px: 8192\n"), 7, 13, "8192 × 8192 px is more than the limit"),
+            (format!("{OK}camera:\n  blur_px: 500\n"), 7, 12, "must be at most 25 px"),
+            (format!("{OK}gauze:\n  - center_m: [0, 0]\n    size_m: [10, 0.01]\n"), 8, 14, "larger than the tissue"),
+            (format!("{OK}tissue:\n  bumps:\n{}", "    - {center_m: [0, 0], height_m: 0.001, radius_m: 0.01}\n".repeat(MAX_BUMPS + 1)), 8, 5, "1001 bumps, more than the limit"),
+            (format!("{OK}sim:\n  time_scale: 1e-300\n"), 7, 15, "time_scale must be between 0.001 and 1000000"),
+            (format!("{OK}camera:\n  eye_m: [0, 0, -0.1]\n"), 7, 10, "the camera is below the tissue surface"),
+            (format!("{OK}props:\n  - {{from_m: [-0.01, 0, 0], to_m: [0.01, 0, 0], radius_m: 0.005}}\n"), 4, 7, "point 0 of the thread is inside prop 0"),
         ];
         for (src, line, col, text) in cases {
             let err = SceneConfig::from_yaml(&src, "s.yaml").unwrap_err();

@@ -1,7 +1,9 @@
 //! `reel run FILE`: run a tree, printing what happens (or a live view with `--watch`),
 //! with an optional JSON-lines trace, substitution rules, a picture of every reconstruction
 //! attempt (`--record DIR`), and per-node statistics and the blackboard at the end.
-//! Ctrl-C halts the tree cleanly (running actions halted, cleanups run) before exiting.
+//! SIGINT (Ctrl-C), SIGTERM and SIGHUP halt the tree cleanly (running actions halted, cleanups
+//! run, the trace and statistics written) before exiting with 130, 143 or 129 (see
+//! `signals.rs`).
 //!
 //! The tree runs on the backend's clock: simulated time on the simulator (`--time-scale` only
 //! paces the run against wall time), virtual time on the mock, wall time with no robot.
@@ -12,6 +14,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use reel_engine::diagnostic::render_all;
+use reel_engine::limits::{MAX_RATE_HZ, TIME_SCALE, check_range};
 use reel_engine::observe::format_stats;
 use reel_engine::{BuildOptions, Library, RunOptions, Status, Substitution, TraceWriter};
 
@@ -110,14 +113,10 @@ fn backend(args: &RunArgs, rt: &tokio::runtime::Runtime) -> Result<Started, CliE
 
 pub fn run(mut args: RunArgs) -> CmdResult {
     if let Some(r) = args.max_rate {
-        if !(r.is_finite() && r > 0.0) {
-            return Err(CliError::msg(format!("--max-rate must be a positive number of ticks per second, got {r}")));
-        }
+        check_range("--max-rate", r, &MAX_RATE_HZ, " ticks per second (see docs/limits.md)").map_err(CliError::msg)?;
     }
     if let Some(t) = args.time_scale {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(CliError::msg(format!("--time-scale must be a positive number, got {t}")));
-        }
+        check_range("--time-scale", t, &TIME_SCALE, " times real time (see docs/limits.md)").map_err(CliError::msg)?;
     }
     if args.mock.is_some() {
         args.backend = Backend::Mock;
@@ -159,6 +158,9 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     }
     .map_err(|e| CliError::msg(format!("cannot start the async runtime: {e}")))?;
     let _in_runtime = rt.enter();
+    // Before the backend starts, so that a signal while the scene settles is not lost.
+    let signals = super::signals::Signals::install().map_err(|e| CliError::msg(format!("cannot install the signal handlers: {e}")))?;
+    let stopped_by = signals.got.clone();
     let started = backend(&args, &rt)?;
     let mut ctx = started.ctx.clone();
     if let Some(dir) = &args.record {
@@ -171,9 +173,26 @@ pub fn run(mut args: RunArgs) -> CmdResult {
         eprint!("{}", render_all(&warnings, &lib.sources));
     }
     let time_scale = args.time_scale.or(started.scene_time_scale);
+    // Every file this run reads: an output must not be written over one of them.
+    let inputs: Vec<PathBuf> = lib
+        .sources
+        .paths()
+        .map(PathBuf::from)
+        .chain([&args.substitute, &args.mock, &args.scene, &args.perception, &args.robot].into_iter().flatten().cloned())
+        .collect();
+    for (flag, out) in [("--trace", &args.trace), ("--mock-log", &args.mock_log)] {
+        if let Some(out) = out
+            && let Some(input) = same_file_as(out, &inputs)
+        {
+            return Err(CliError::msg(format!("{flag} `{}` is `{}`, an input of this run: writing it would destroy it", out.display(), input.display())));
+        }
+    }
+    // The files that record the run, each with whether everything reached it.
+    let mut records = Vec::new();
     if let Some(p) = &args.trace {
         let f = File::create(p).map_err(|source| CliError::Write { path: p.display().to_string(), source })?;
         let mut w = TraceWriter::new(LineWriter::new(f));
+        records.push(("--trace", p.clone(), w.health()));
         let mut extra = serde_json::Map::new();
         extra.insert("time_scale".into(), time_scale.map(Into::into).unwrap_or(serde_json::Value::Null));
         extra.insert("inputs".into(), args.set.clone().into());
@@ -185,7 +204,9 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     }
     if let Some(p) = &args.mock_log {
         let f = File::create(p).map_err(|source| CliError::Write { path: p.display().to_string(), source })?;
-        tree.add_observer(Box::new(MockLog::new(LineWriter::new(f))));
+        let log = MockLog::new(LineWriter::new(f));
+        records.push(("--mock-log", p.clone(), log.health()));
+        tree.add_observer(Box::new(log));
     }
     if args.watch {
         let paths = tree.structure().into_iter().map(|(i, _)| i.path.to_string()).collect();
@@ -202,21 +223,7 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     if let Some(mock) = &started.mock {
         tree.add_event_source(Box::new(MockCommands::new(mock.clone())));
     }
-    let result = rt.block_on(async {
-        let ctrl_c = async {
-            if tokio::signal::ctrl_c().await.is_err() {
-                std::future::pending::<()>().await
-            }
-            eprintln!("\ninterrupted: halting the tree (cleanup runs; Ctrl-C again to abort)");
-            tokio::spawn(async {
-                if tokio::signal::ctrl_c().await.is_ok() {
-                    eprintln!("aborted during cleanup");
-                    std::process::exit(130);
-                }
-            });
-        };
-        tree.run_with(RunOptions { max_rate_hz: args.max_rate, time_scale, ..Default::default() }, ctrl_c).await
-    });
+    let result = rt.block_on(tree.run_with(RunOptions { max_rate_hz: args.max_rate, time_scale, ..Default::default() }, signals.first()));
     if let Some(d) = &started.dvrk {
         // However the run ended (success, failure, Ctrl-C): every reachable arm holds.
         d.hold_all();
@@ -234,14 +241,37 @@ pub fn run(mut args: RunArgs) -> CmdResult {
     }
     if let (Some(r), false) = (&recording, args.quiet) {
         outln!("perception: {} picture(s) of reconstruction attempts in {}", r.count(), r.dir.display());
+        if r.grasp_count() > 0 {
+            outln!("grasp selection: {} picture(s) of ranked candidates in {}", r.grasp_count(), r.dir.display());
+        }
+        if r.named_count("fishing") > 0 {
+            outln!("fishing: {} picture(s) of the cone under the holder in {}", r.named_count("fishing"), r.dir.display());
+        }
+    }
+    // A record that lost lines fails the run, whatever the tree did: the record is part of it.
+    let lost: Vec<String> = records.iter().filter_map(|(flag, p, h)| h.lost().map(|l| format!("{flag} `{}`: {l}", p.display()))).collect();
+    if !lost.is_empty() {
+        let status = match &result {
+            Ok(o) if o.interrupted => "was interrupted".to_string(),
+            Ok(o) => format!("finished: {}", o.status),
+            Err(e) => format!("stopped: {e}"),
+        };
+        return Err(CliError::msg(format!("{} (the tree {status})", lost.join("\n"))));
     }
     let outcome = result.map_err(|e| CliError::msg(format!("tree `{}` stopped: {e}", tree.name())))?;
     if outcome.interrupted {
-        outln!("interrupted after {} ticks", outcome.ticks);
-        return Ok(ExitCode::from(130));
+        let stop = stopped_by.get().copied().unwrap_or(super::signals::Stop::Interrupt);
+        outln!("interrupted by {} after {} ticks", stop.name(), outcome.ticks);
+        return Ok(ExitCode::from(stop.exit_code()));
     }
     outln!("tree `{}` finished: {} ({} ticks, {:.3} s on the {} clock)", tree.name(), outcome.status, outcome.ticks, tree.elapsed_s(), tree.clock().name());
     Ok(if outcome.status == Status::Success { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+/// The input that `out` is (the same file, by another name too), if it is one.
+fn same_file_as<'a>(out: &std::path::Path, inputs: &'a [PathBuf]) -> Option<&'a PathBuf> {
+    let out = out.canonicalize().ok()?; // an output that does not exist yet is no input
+    inputs.iter().find(|i| i.canonicalize().is_ok_and(|i| i == out))
 }
 
 /// The blackboard at the end: every key with a value, private keys of subtree calls included.
@@ -273,8 +303,23 @@ pub(super) fn sim_report(sim: &reel_sim::SimRobot) -> String {
     let empty = count(|k| matches!(k, EventKind::EmptyClose));
     let pinches = count(|k| matches!(k, EventKind::Pinch { .. }));
     let (t, drag) = sim.with_world(|w| (w.time_s, w.needle_drag_m)).unwrap_or((0.0, 0.0));
+    // The jaw nearest the needle's swage, from ground truth (docs/method.md §8: a pickup
+    // succeeds when a gripper holding the thread is within 10 mm of the needle).
+    let nearest = sim.ground_truth().ok().and_then(|truth| {
+        let swage = truth.needle.swage_camera_m;
+        let dist = |p: [f64; 3]| p.iter().zip(&swage).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+        truth
+            .arms
+            .iter()
+            .map(|a| (dist(a.tip_camera.translation_m), a.name.clone(), !a.held_particles.is_empty()))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    });
+    let nearest = match nearest {
+        Some((d, arm, holding)) => format!("; nearest jaw to the needle's swage: {arm}, {:.1} mm ({})", d * 1e3, if holding { "holding the thread" } else { "holding nothing" }),
+        None => String::new(),
+    };
     format!(
-        "simulation: {t:.2} s simulated; jaw closes on thread {captures} ({double} on two strands), on nothing {empty}; tissue pinched {pinches} times; needle dragged {:.1} mm",
+        "simulation: {t:.2} s simulated; jaw closes on thread {captures} ({double} on two strands), on nothing {empty}; tissue pinched {pinches} times; needle dragged {:.1} mm{nearest}",
         drag * 1e3
     )
 }

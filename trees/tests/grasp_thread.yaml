@@ -32,6 +32,24 @@ cases:
       reason: FAULT
       blackboard: {attempt: 3}
 
+  - name: a close on nothing fails jaw_holds with the reason code empty_grasp
+    backend: {mock: mocks/miss_once.yaml}
+    node:
+      sequence:
+        - open_jaw: {arm: psm1}
+        - close_jaw: {arm: psm1}
+        - jaw_holds: {arm: psm1}
+    expect:
+      status: failure
+      reason: empty_grasp
+
+  - name: a faulted arm's failure carries the reason code arm_fault
+    backend: {mock: mocks/psm1_faults.yaml}
+    node: {move_arm_by: {arm: psm1, offset: [0, 0, 5mm]}}
+    expect:
+      status: failure
+      reason: arm_fault
+
   - name: one attempt alone
     run: grasp_once
     backend: {mock: mocks/easy-7.yaml}
@@ -58,3 +76,22 @@ cases:
         - {arm: psm1, move_cp: [-5mm, 0, 95mm], tolerance: 0.1mm}
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, move_cp: [-5mm, 0, 80mm], tolerance: 0.1mm}
+
+  - name: a missed grasp backs off along the approach, to the pre-grasp point
+    run: grasp_once
+    backend: {mock: mocks/no_camera_miss.yaml}
+    substitute:
+      - match: reconstruct
+        status: success
+        outputs: {thread_length: 48mm}
+      - match: select_grasp
+        status: success
+        outputs: {grasp: [-5mm, 0, 95mm], pre_grasp: [-5mm, 0, 75mm]}
+    expect:
+      status: failure
+      commands:
+        - {arm: psm1, move_cp: [-5mm, 0, 75mm], tolerance: 0.1mm}
+        - {arm: psm1, move_cp: [-5mm, 0, 95mm], tolerance: 0.1mm}
+        - {arm: psm1, jaw_move: -20deg}
+        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, move_cp: [-5mm, 0, 75mm], tolerance: 0.1mm}

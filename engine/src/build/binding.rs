@@ -7,7 +7,7 @@ use std::collections::{HashMap, HashSet};
 use super::Builder;
 use crate::blackboard::SlotId;
 use crate::diagnostic::FileId;
-use crate::ports::{Binding, BoundPort, Direction, PortSpec};
+use crate::ports::{Binding, BoundPort, Direction, PortSpec, refused};
 use crate::value::PortType;
 use crate::yaml::{Node, NodeKind, Span};
 
@@ -106,7 +106,19 @@ impl Builder<'_> {
                             Binding::Unbound
                         } else {
                             match spec.ty.parse_literal_in(v, spec.unit) {
-                                Ok(val) => Binding::Literal(val),
+                                Ok(val) => match refused(&val, spec) {
+                                    None => {
+                                        if spec.reason_codes {
+                                            self.check_reason_codes(file, v, ty, &spec.name);
+                                        }
+                                        Binding::Literal(val)
+                                    }
+                                    Some(e) => {
+                                        self.err(file, v.span, format!("port `{}` of `{ty}`: {e}", spec.name)).help =
+                                            (!spec.doc.is_empty()).then(|| format!("`{}`: {}", spec.name, spec.doc));
+                                        Binding::Unbound
+                                    }
+                                },
                                 Err(e) => {
                                     self.err(file, spec.ty.error_span(v, spec.unit), format!("port `{}` of `{ty}`: {e}", spec.name));
                                     Binding::Unbound
@@ -133,9 +145,30 @@ impl Builder<'_> {
                     None => Binding::Unbound,
                 },
             };
-            out.push(BoundPort { name: spec.name.clone(), direction: spec.direction, ty: spec.ty.clone(), binding });
+            out.push(BoundPort { name: spec.name.clone(), direction: spec.direction, ty: spec.ty.clone(), binding, range: spec.range });
         }
         out
+    }
+
+    /// Every text of a reason-code literal (one text or a list) is a registered code.
+    fn check_reason_codes(&mut self, file: FileId, v: &Node, ty: &str, port: &str) {
+        let items: Vec<&Node> = match v.as_seq() {
+            Some(items) => items.iter().collect(),
+            None => vec![v],
+        };
+        for item in items {
+            let Some(code) = item.as_str() else { continue };
+            if self.reg.has_reason_code(code) {
+                continue;
+            }
+            let suggestion = crate::registry::suggest(code, self.reg.reason_codes().map(|(c, _)| c));
+            let known: Vec<&str> = self.reg.reason_codes().map(|(c, _)| c).collect();
+            let d = self.err(file, item.span, format!("port `{port}` of `{ty}`: unknown reason code `{code}`"));
+            d.help = Some(match suggestion {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!("known codes: {}", known.join(", ")),
+            });
+        }
     }
 
     fn bind_key(&mut self, file: FileId, span: Span, key: &str, spec: &PortSpec, path: &str, scope: usize) -> Binding {
@@ -151,7 +184,13 @@ impl Builder<'_> {
                 return Binding::Unbound;
             }
             return match spec.ty.parse_literal_in(&n, spec.unit) {
-                Ok(v) => Binding::Literal(v),
+                Ok(v) => match refused(&v, spec) {
+                    None => Binding::Literal(v),
+                    Some(e) => {
+                        self.err(lf, n.span, format!("`{key}` (read by `{path}` port `{}`): {e}", spec.name));
+                        Binding::Unbound
+                    }
+                },
                 Err(e) => {
                     self.err(lf, n.span, format!("`{key}` (read by `{path}` port `{}`): {e}", spec.name));
                     Binding::Unbound

@@ -10,9 +10,13 @@ use crate::ports::{BoundPort, Ports};
 use crate::registry::{Category, Factory, NodeConfig, suggest};
 use crate::status::Status;
 use crate::kind::Kind;
+use crate::limits::MAX_TREE_DEPTH;
 use crate::tree_core::{Node as RtNode, NodeInfo};
 use crate::value::{PortType, Value};
 use crate::yaml::{Node, NodeKind, Span};
+
+/// Characters with a meaning in node paths (`a/b`, `wait#2`) and substitution patterns (`**`).
+const PATH_CHARS: &[char] = &['/', '#', '*'];
 
 impl Builder<'_> {
     /// The (type, type span, body) of a node.
@@ -58,6 +62,10 @@ impl Builder<'_> {
     /// Builds a node and its subtree; returns its index in the arena.
     pub(super) fn build_node(&mut self, file: FileId, node: &Node, parent_path: &str, segment: &str, depth: usize, scope: usize) -> Option<usize> {
         let (ty, ty_span, body) = self.split(file, node)?;
+        if depth > MAX_TREE_DEPTH {
+            self.err(file, ty_span, format!("nodes nested more than {MAX_TREE_DEPTH} deep, subtree calls included (see docs/limits.md)"));
+            return None;
+        }
         let path = if depth == 0 { parent_path.to_string() } else { format!("{parent_path}/{segment}") };
         let name = body.and_then(|b| b.get("name")).and_then(|n| n.as_str()).map(|s| s.to_string());
         if let Some(rule) = self.substitution_for(&path, name.as_deref()) {
@@ -115,10 +123,19 @@ impl Builder<'_> {
                 }
             }
         }
-        if let Some(n) = map.and_then(|m| m.get("name"))
-            && n.as_str().is_none() {
-                self.err(file, n.span, "`name` must be text");
+        if let Some(n) = map.and_then(|m| m.get("name")) {
+            match n.as_str() {
+                None => {
+                    self.err(file, n.span, "`name` must be text");
+                }
+                Some(text) => {
+                    if let Some(c) = text.chars().find(|c| PATH_CHARS.contains(c)) {
+                        self.err(file, n.span, format!("node name `{text}` contains `{c}`, which node paths and substitution patterns use"))
+                            .help = Some("`/` separates path segments, `#` numbers siblings of the same name, `*` matches in patterns; use `_` or `-`".into());
+                    }
+                }
             }
+        }
         let ports = self.bind_ports(file, ty, ty_span, &spec.ports, map, &path, scope);
         let info = self.info(file, ty, ty_span, &path, name.clone(), depth);
         // Children.
@@ -187,6 +204,12 @@ impl Builder<'_> {
             if let Some(id) = self.build_node(file, c, &path, seg, depth + 1, scope) {
                 children.push(id);
             }
+        }
+        if let Some(check) = spec.children_check
+            && let Err((port, msg)) = check(&ports, child_nodes.len())
+        {
+            let at = map.and_then(|m| m.get(port)).map(|v| v.span).unwrap_or(ty_span);
+            self.err(file, at, format!("port `{port}` of `{ty}`: {msg}"));
         }
         let kind = match spec.factory.clone() {
             Factory::Builtin(make) => make(children.len()),

@@ -14,17 +14,33 @@
 //! | `capture_stereo` | [`capture`] |
 //! | `reconstruct` | [`reconstruct`] |
 //! | `select_grasp` | [`select_grasp`] |
+//! | `next_grasp` | [`next_grasp`] |
+//! | `exclude_grasp` | [`exclude_grasp`] |
+//! | `circular_lift` | [`circular_lift`] |
+//! | `direct_lift` | [`direct_lift`] |
+//! | `lengthen` | [`lengthen`] |
+//! | `fishing` | [`fishing`] |
 
 pub mod arm_state;
 pub mod capture;
+pub mod circular_lift;
 pub mod clock;
 pub mod convert;
+pub mod direct_lift;
 pub mod enable_arm;
+pub mod exclude_grasp;
+pub mod grasp_picture;
+pub mod fishing;
+pub mod fishing_picture;
 pub mod jaw;
+pub mod lengthen;
 pub mod move_arm;
+pub mod next_grasp;
+pub mod reasons;
 pub mod reconstruct;
 pub mod robot_adapters;
 pub mod select_grasp;
+pub mod stream;
 
 use reel_engine::{ActionError, PortType, Ports, Registry};
 
@@ -53,17 +69,42 @@ pub struct SkillContext {
 pub struct PerceptionRecording {
     pub dir: std::path::PathBuf,
     written: std::sync::atomic::AtomicUsize,
+    /// Pictures of other kinds (`select_grasp`, `fishing`), counted per kind.
+    named: std::sync::Mutex<std::collections::BTreeMap<String, usize>>,
 }
 
 impl PerceptionRecording {
     pub fn new(dir: impl Into<std::path::PathBuf>) -> Self {
-        PerceptionRecording { dir: dir.into(), written: Default::default() }
+        PerceptionRecording { dir: dir.into(), written: Default::default(), named: Default::default() }
     }
 
     /// The next picture's file stem (numbered from 1).
     pub fn next_stem(&self) -> String {
         let n = self.written.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         format!("reconstruct_{n:03}")
+    }
+
+    /// The next grasp-selection picture's file stem (`select_grasp_001`, …).
+    pub fn next_grasp_stem(&self) -> String {
+        self.next_named("select_grasp")
+    }
+
+    /// How many grasp selections were recorded.
+    pub fn grasp_count(&self) -> usize {
+        self.named_count("select_grasp")
+    }
+
+    /// The next file stem of a kind of picture (`fishing_001`, …), numbered per kind from 1.
+    pub fn next_named(&self, kind: &str) -> String {
+        let mut c = self.named.lock().unwrap_or_else(|p| p.into_inner());
+        let n = c.entry(kind.to_string()).or_insert(0);
+        *n += 1;
+        format!("{kind}_{:03}", *n)
+    }
+
+    /// How many pictures of a kind were recorded.
+    pub fn named_count(&self, kind: &str) -> usize {
+        self.named.lock().unwrap_or_else(|p| p.into_inner()).get(kind).copied().unwrap_or(0)
     }
 
     /// How many attempts were recorded.
@@ -107,7 +148,7 @@ impl SkillContext {
 
     /// The robot, or a fatal error naming the node.
     pub fn robot(&self, node: &str) -> Result<SafeRobot, ActionError> {
-        self.robot.clone().ok_or_else(|| ActionError::fatal(format!("{node}: no robot backend (run the tree with `reel run`, which starts one)")))
+        self.robot.clone().ok_or_else(|| ActionError::fatal(format!("{node}: this skill needs a robot and the run has none (`--backend none`, or skills registered without a robot): run it on the simulator (`reel run`'s default), `--mock FILE` or `--backend dvrk`")))
     }
 
     /// The arm named by the node's `arm` port.
@@ -171,14 +212,17 @@ impl MovingArm {
     }
 }
 
-/// Robot errors are failures of the node (a tree may recover), with the reason in the trace.
-pub(crate) fn failure(e: impl std::fmt::Display) -> ActionError {
-    ActionError::failure(e)
+/// Errors are failures of the node (a tree may recover), with the message in the trace and
+/// their reason code ([`reasons`]) beside it.
+pub(crate) fn failure<E: reasons::ReasonCode + std::fmt::Display>(e: E) -> ActionError {
+    let code = e.reason_code();
+    ActionError::failure(e).with_code(code)
 }
 
 /// Registers every skill node, on the robot's clock.
 pub fn register(registry: &mut Registry, ctx: SkillContext) {
     registry.set_clock(ctx.clock());
+    registry.add_reason_codes(reasons::CODES);
     summaries();
     enable_arm::register(registry, &ctx);
     move_arm::register(registry, &ctx);
@@ -187,6 +231,12 @@ pub fn register(registry: &mut Registry, ctx: SkillContext) {
     capture::register(registry, &ctx);
     reconstruct::register(registry, &ctx);
     select_grasp::register(registry, &ctx);
+    next_grasp::register(registry, &ctx);
+    exclude_grasp::register(registry, &ctx);
+    circular_lift::register(registry, &ctx);
+    direct_lift::register(registry, &ctx);
+    lengthen::register(registry, &ctx);
+    fishing::register(registry, &ctx);
 }
 
 /// How traces and views show the domain values skills put on the blackboard.

@@ -16,7 +16,7 @@ mod wilson;
 use std::io::{BufRead, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use reel_sim::generate::Setup;
@@ -153,20 +153,62 @@ fn parse_shard(s: &str) -> Result<(u64, u64), CliError> {
     Ok((i, n))
 }
 
-/// The trials of a run, in their order in trials.jsonl.
-fn plan(a: &RunTrials) -> Result<Vec<TrialSpec>, CliError> {
-    let shard = a.shard.as_deref().map(parse_shard).transpose()?;
-    let mut specs = Vec::new();
-    let mut variants: Vec<(PathBuf, String, Vec<String>)> = Vec::new();
+/// A tree as the trials run it: loaded once with its inputs (`--set`, an ablation's), checked,
+/// and shared by every trial.
+struct Variant {
+    tree: PathBuf,
+    label: String,
+    library: Arc<reel_engine::Library>,
+}
+
+/// Loads and checks every tree and its ablations before the first trial, so a typo costs
+/// nothing; an ablation whose keys a tree never reads would run unchanged and is refused.
+fn variants(a: &RunTrials) -> Result<Vec<Variant>, CliError> {
+    let mut out = Vec::new();
     for tree in &a.trees {
-        variants.push((tree.clone(), tree_name(tree), a.set.clone()));
+        let base = {
+            let mut lib = reel_engine::Library::load_files(&[tree.as_path()]);
+            for s in &a.set {
+                lib.add_input("--set", s);
+            }
+            lib
+        };
+        let read_anywhere = |key: &str| {
+            let needle = format!("{{{key}}}");
+            base.sources.paths().enumerate().any(|(i, _)| base.sources.text(reel_engine::diagnostic::FileId(i)).contains(&needle))
+        };
         for ab in &a.ablate {
-            let mut inputs = a.set.clone();
-            inputs.extend(ab.inputs().iter().map(|s| s.to_string()));
-            variants.push((tree.clone(), format!("{} -{}", tree_name(tree), ab.name()), inputs));
+            for input in ab.inputs() {
+                let key = input.split_once('=').map(|(k, _)| k).unwrap_or(input);
+                if !read_anywhere(key) {
+                    return Err(CliError::msg(format!("--ablate {}: {} does not read `{key}`, so the ablation would change nothing (docs/trials.md, Ablations)", ab.name(), tree.display())));
+                }
+            }
+        }
+        let mut made = vec![(tree_name(tree), base.clone())];
+        for ab in &a.ablate {
+            let mut lib = base.clone();
+            for input in ab.inputs() {
+                lib.add_input("--set", input);
+            }
+            made.push((format!("{} -{}", tree_name(tree), ab.name()), lib));
+        }
+        for (label, lib) in made {
+            let diags = reel_engine::check(&lib, &super::registry(), &reel_engine::BuildOptions::default());
+            if diags.iter().any(|d| d.severity == reel_engine::Severity::Error) {
+                return Err(CliError::Rendered(reel_engine::diagnostic::render_all(&diags, &lib.sources).trim_end().to_string()));
+            }
+            out.push(Variant { tree: tree.clone(), label, library: Arc::new(lib) });
         }
     }
-    for (tree, label, inputs) in &variants {
+    Ok(out)
+}
+
+/// The trials of a run, in their order in trials.jsonl.
+fn plan(a: &RunTrials, variants: &[Variant]) -> Result<Vec<TrialSpec>, CliError> {
+    let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+    let mut specs = Vec::new();
+    for v in variants {
         for setup in a.setup.setups() {
             for k in 0..a.n {
                 if let Some((i, n)) = shard
@@ -175,7 +217,7 @@ fn plan(a: &RunTrials) -> Result<Vec<TrialSpec>, CliError> {
                     continue;
                 }
                 let seed = a.seed.checked_add(k).ok_or_else(|| CliError::msg(format!("--seed {} + --n {}: the seeds overflow", a.seed, a.n)))?;
-                specs.push(TrialSpec { tree: tree.clone(), setup, seed, inputs: inputs.clone(), label: label.clone() });
+                specs.push(TrialSpec { tree: v.tree.clone(), library: v.library.clone(), setup, seed, label: v.label.clone() });
             }
         }
     }
@@ -284,30 +326,8 @@ fn run_trials(a: RunTrials) -> CmdResult {
     if let Some(dup) = names.iter().enumerate().find(|(i, n)| names[..*i].contains(n)).map(|(_, n)| n) {
         return Err(CliError::msg(format!("two --tree files are both named `{dup}` in the tables; rename one")));
     }
-    // An ablation is a tree input: a tree that never reads it would run unchanged.
-    for t in &a.trees {
-        let text = std::fs::read_to_string(t).map_err(|e| CliError::msg(format!("--tree {}: {e}", t.display())))?;
-        for ab in &a.ablate {
-            for input in ab.inputs() {
-                let key = input.split_once('=').map(|(k, _)| k).unwrap_or(input);
-                if !text.contains(&format!("{{{key}}}")) {
-                    return Err(CliError::msg(format!("--ablate {}: {} does not read `{key}`, so the ablation would change nothing (docs/trials.md, Ablations)", ab.name(), t.display())));
-                }
-            }
-        }
-    }
-    // Check every tree before the first trial, so a typo costs nothing.
-    for t in &a.trees {
-        let mut lib = reel_engine::Library::load_files(&[t.as_path()]);
-        for s in a.set.iter().map(String::as_str).chain(a.ablate.iter().flat_map(|x| x.inputs().iter().copied())) {
-            lib.add_input("--set", s);
-        }
-        let diags = reel_engine::check(&lib, &super::registry(), &reel_engine::BuildOptions::default());
-        if diags.iter().any(|d| d.severity == reel_engine::Severity::Error) {
-            return Err(CliError::Rendered(reel_engine::diagnostic::render_all(&diags, &lib.sources).trim_end().to_string()));
-        }
-    }
-    let specs = plan(&a)?;
+    let variants = variants(&a)?;
+    let specs = plan(&a, &variants)?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("trials-out"));
     let jsonl = out.join("trials.jsonl");
     let head = header(&a);

@@ -25,13 +25,13 @@ use serde::{Deserialize, Serialize};
 pub const PICKUP_DISTANCE_M: f64 = 0.010;
 
 /// What one trial asks for.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct TrialSpec {
     pub tree: PathBuf,
+    /// The tree loaded once, with its `--set` and ablation inputs, shared by the trials.
+    pub library: Arc<Library>,
     pub setup: Setup,
     pub seed: u64,
-    /// `KEY=VALUE` inputs given to the tree (`--set`, and an ablation's settings).
-    pub inputs: Vec<String>,
     /// The name in the tables: the tree's, with its ablation (`needle_pickup -reliability`).
     pub label: String,
 }
@@ -95,11 +95,7 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
     let sim = SimRobot::from_scene(scene, spec.seed);
     sim.set_time_scale(None);
     let ctx = SkillContext::new(SafeRobot::new(Arc::new(sim.clone()))).with_perception(perception.clone());
-    let mut lib = Library::load_files(&[spec.tree.as_path()]);
-    for s in &spec.inputs {
-        lib.add_input("--set", s);
-    }
-    let (mut tree, _warnings) = reel_engine::build(&lib, &super::super::registry_with(ctx), &BuildOptions::default()).map_err(|e| format!("{}: {e}", spec.tree.display()))?;
+    let (mut tree, _warnings) = reel_engine::build(&spec.library, &super::super::registry_with(ctx), &BuildOptions::default()).map_err(|e| format!("{}: {e}", spec.tree.display()))?;
     // The thread as it lies before the tree touches it (camera frame), to find the point the
     // tree's grasp pose aims at; read from the world directly (a render would draw camera
     // noise from the trial's random stream).

@@ -4,45 +4,20 @@
 //! Medium and Hard scenes, where the thread lies on the tissue, the jaw still pinches or misses
 //! (a reconstruction depth bias of about 1 mm; see the issue notes).
 
-use std::sync::Arc;
-
 use nalgebra::Vector3;
-use reel_engine::{Registry, Status, tree_from_str};
-use reel_skills::nodes::{SkillContext, register};
-use reel_perception::ReconstructConfig;
-use reel_robot::SafeRobot;
+use reel_engine::{Status, tree_from_str};
 use reel_sim::{EventKind, SimRobot};
 
-fn sim_perception() -> ReconstructConfig {
-    ReconstructConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/reconstruct-sim.yaml")).expect("config/reconstruct-sim.yaml")
-}
-
-fn scene(name: &str) -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes").join(name)
-}
+mod common;
+use common::{GRASP_STEPS, registry_on, scene};
 
 #[tokio::test]
 async fn grasp_point_lies_on_the_true_thread_and_the_jaw_captures_it() {
     let sim = SimRobot::from_scene_file(scene("easy-7.yaml"), 0).expect("scene");
     let truth = sim.ground_truth().unwrap();
-    let robot = SafeRobot::new(Arc::new(sim.clone()));
-    let mut reg = Registry::default();
-    register(&mut reg, SkillContext::new(robot).with_perception(sim_perception()));
-    let src = r#"
-trees:
-  t:
-    sequence:
-      - enable_arm: {arm: psm1}
-      - enable_arm: {arm: psm2}
-      - reconstruct: {thread: "{thread}", tissue: "{tissue}"}
-      - select_grasp: {thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre}"}
-      - closest_arm: {pose: "{grasp}", arm: "{arm}"}
-      - open_jaw: {arm: "{arm}"}
-      - move_arm: {arm: "{arm}", goal: "{pre}"}
-      - move_arm: {arm: "{arm}", goal: "{grasp}"}
-      - close_jaw: {arm: "{arm}"}
-"#;
-    let mut tree = tree_from_str(src, &reg).unwrap();
+    let reg = registry_on(&sim);
+    let src = format!("trees:\n  t:\n    sequence:\n{GRASP_STEPS}");
+    let mut tree = tree_from_str(&src, &reg).unwrap();
     let out = tree.run().await.unwrap();
     assert_eq!(out.status, Status::Success);
     let bb = tree.blackboard();

@@ -5,39 +5,18 @@
 //! total minus what the grasp alone caused. Both figures are printed in millimetres
 //! (`cargo test -p reel-skills --test lift_sim -- --nocapture`).
 
-use std::sync::Arc;
-
-use reel_engine::{Registry, Status, tree_from_str};
-use reel_perception::ReconstructConfig;
-use reel_robot::SafeRobot;
+use reel_engine::{Status, tree_from_str};
 use reel_sim::SimRobot;
-use reel_skills::nodes::{SkillContext, register};
 
-fn scene(name: &str) -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes").join(name)
-}
-
-const GRASP: &str = r#"
-      - enable_arm: {arm: psm1}
-      - enable_arm: {arm: psm2}
-      - reconstruct: {thread: "{thread}", tissue: "{tissue}"}
-      - select_grasp: {thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre}"}
-      - closest_arm: {pose: "{grasp}", arm: "{arm}"}
-      - open_jaw: {arm: "{arm}"}
-      - move_arm: {arm: "{arm}", goal: "{pre}"}
-      - move_arm: {arm: "{arm}", goal: "{grasp}"}
-      - close_jaw: {arm: "{arm}"}
-      - jaw_holds: {arm: "{arm}"}
-"#;
+mod common;
+use common::{GRASP_STEPS, registry_on, scene};
 
 /// Runs the grasp and then `lift` (a node, or nothing) on a fresh simulator; the needle drag
 /// (m) at the end, and the distance from the thread estimate's needle end to the true swage.
 async fn drag_after(scene_file: &str, seed: u64, lift: Option<&str>) -> (f64, f64) {
     let sim = SimRobot::from_scene_file(scene(scene_file), seed).expect("scene");
-    let perception = ReconstructConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/reconstruct-sim.yaml")).expect("config");
-    let mut reg = Registry::default();
-    register(&mut reg, SkillContext::new(SafeRobot::new(Arc::new(sim.clone()))).with_perception(perception));
-    let mut src = format!("trees:\n  t:\n    sequence:\n{GRASP}");
+    let reg = registry_on(&sim);
+    let mut src = format!("trees:\n  t:\n    sequence:\n{GRASP_STEPS}      - jaw_holds: {{arm: \"{{arm}}\"}}\n");
     if let Some(l) = lift {
         src.push_str(&format!("      - {l}\n      - jaw_holds: {{arm: \"{{arm}}\"}}\n"));
     }

@@ -17,9 +17,11 @@ import argparse
 import os
 import random
 import resource
+import struct
 import subprocess
 import sys
 import tempfile
+import zlib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FINE = {0, 1, 2, 129, 130, 143}
@@ -128,7 +130,6 @@ def main():
         case("CLI flags", "flag", None, lambda p, f=f: ["trials", "--tree", "trees/demo.yaml", "--out", p + ".trials"] + f, names_file=False)
     # PNG headers claiming huge images, and garbage, as mock camera frames.
     for w, h in [(30000, 30000), (0, 0), (1, 1 << 31)]:
-        import struct, zlib
         def chunk(kind, data):
             return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
         png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)) + chunk(b"IDAT", b"") + chunk(b"IEND", b"")

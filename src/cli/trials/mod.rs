@@ -414,8 +414,8 @@ fn run_trials(a: RunTrials) -> CmdResult {
                             interrupted.store(true, Ordering::Relaxed);
                         }
                         s.next_index += 1;
-                        bar.tick(&r);
                         s.records.push(r);
+                        bar.tick(s.records.len() as u64, &s.records[s.records.len() - 1]);
                     }
                 }
             });
@@ -439,7 +439,6 @@ fn run_trials(a: RunTrials) -> CmdResult {
 struct Progress {
     bar: Option<indicatif::ProgressBar>,
     total: u64,
-    done: AtomicUsize,
     quiet: bool,
 }
 
@@ -452,12 +451,12 @@ fn progress(total: u64, done: u64, quiet: bool) -> Progress {
         b.set_position(done);
         b
     });
-    Progress { bar, total, done: AtomicUsize::new(done as usize), quiet }
+    Progress { bar, total, quiet }
 }
 
 impl Progress {
-    fn tick(&self, r: &TrialRecord) {
-        let d = self.done.fetch_add(1, Ordering::SeqCst) as u64 + 1;
+    /// `d` trials of the run are finished, `r` the last.
+    fn tick(&self, d: u64, r: &TrialRecord) {
         match &self.bar {
             Some(b) => {
                 b.set_position(d);

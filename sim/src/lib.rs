@@ -43,6 +43,7 @@ pub mod generate;
 pub mod ground_truth;
 pub mod jaw;
 pub mod needle;
+pub mod particle_sleep;
 pub mod render;
 pub mod rod;
 pub mod scene;

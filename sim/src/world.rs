@@ -24,6 +24,7 @@ use crate::environment::Environment;
 pub use crate::events::{EventKind, SimEvent, SlipCause, count_strands};
 use crate::jaw::{self, Grip};
 use crate::needle::Needle;
+use crate::particle_sleep::{self, ParticleSleep};
 use crate::scene::SceneConfig;
 use crate::thread::Thread;
 use crate::tissue::HeightField;
@@ -78,6 +79,8 @@ pub struct World {
     planes: Vec<crate::rod::ContactPlane>,
     /// The thread and needle are asleep (not integrated) until a tool comes near or a jaw acts.
     pub asleep: bool,
+    /// Which particles of the awake thread sleep on their supports (`particle_sleep`).
+    pub particle_sleep: ParticleSleep,
     episodes: Episodes,
 }
 
@@ -129,6 +132,7 @@ impl World {
             rest_s: 0.0,
             planes: Vec::new(),
             asleep: false,
+            particle_sleep: ParticleSleep::default(),
             episodes: Episodes::default(),
         }
     }
@@ -147,10 +151,11 @@ impl World {
         }
     }
 
-    /// Wakes the thread (after changing the world from outside).
+    /// Wakes the thread, every particle of it (after changing the world from outside).
     pub fn wake(&mut self) {
         self.asleep = false;
         self.rest_s = 0.0;
+        self.particle_sleep.wake_all(&mut self.thread.rod);
     }
 
     /// Whether arm `a` holds anything (thread or needle).
@@ -177,7 +182,9 @@ impl World {
         }
         let shapes = [self.arms[0].shape(), self.arms[1].shape()];
         if self.asleep && (!self.grips.is_empty() || self.needle.held.is_some() || self.tools_near_thread(&shapes)) {
-            self.wake();
+            // the particles still asleep on their supports stay so until something moves them
+            self.asleep = false;
+            self.rest_s = 0.0;
         }
         if !self.asleep {
             self.physics(dt, &shapes);
@@ -246,6 +253,12 @@ impl World {
         let speed = rod.max_speed();
         self.thread.self_contact.resolve(&mut rod.x, &rod.x_start, &pinned, radius, props.self_friction, speed, dt);
         rod.finish(dt);
+        if self.scene.sim.sleep {
+            let mut held_any: Vec<bool> = (0..n).map(|i| held[0][i] || held[1][i]).collect();
+            // the swage's particles follow the needle, which is integrated whenever the thread is
+            held_any.iter_mut().take(particle_sleep::CHAIN_REACH).for_each(|h| *h = true);
+            self.particle_sleep.update(rod, &held_any, &self.planes, shapes, GRAVITY.norm(), dt);
+        }
         // Rest and sleep.
         let held = !self.grips.is_empty() || self.needle.held.is_some();
         if !held && self.scene.sim.sleep && self.thread.max_speed() < 1e-3 && self.needle.v.norm() < 1e-3 && !self.tools_near_thread(shapes) {

@@ -382,3 +382,40 @@ fn the_shipped_scenes_settle_without_gaining_energy() {
         assert!(w.needle.v.norm() < 0.01 && w.needle.w.norm() < 0.5, "{name}: the needle still moves: v {:.4} m/s, w {:.3} rad/s", w.needle.v.norm(), w.needle.w.norm());
     }
 }
+
+/// Grasps a 30 cm thread lying on the tissue 2 cm from the needle and pulls it 6 cm along itself
+/// away from the tail, then lifts it 3 cm: the thread comes along as a whole. Returns the world.
+fn pull_along(sleep: bool) -> World {
+    let mut s = scene(0.3, straight(0.3, 0.0003));
+    s.sim.sleep = sleep;
+    let mut w = World::new(s, 4);
+    w.run_for(0.6);
+    let p = w.thread.centerline()[10];
+    let ev = close_at(&mut w, 0, p - Vector3::new(0.0, 0.0, 0.0005));
+    assert!(ev.iter().any(|e| matches!(e, EventKind::Capture { .. })), "{ev:?}");
+    move_to(&mut w, 0, p + Vector3::new(-0.06, 0.0, 0.002));
+    move_to(&mut w, 0, p + Vector3::new(-0.06, 0.0, 0.03));
+    w.run_for(0.5);
+    w
+}
+
+#[test]
+fn particles_asleep_on_the_tissue_are_dragged_along_as_if_awake() {
+    // Sleeping particles are fixed in the solve; they must wake when static friction could no
+    // longer hold them, so a pulled thread drags its resting tail instead of being anchored
+    // by it: the tail ends where it ends with sleeping off, within a millimetre.
+    let mut quiet = World::new({ let mut s = scene(0.3, straight(0.3, 0.0003)); s.sim.sleep = true; s }, 4);
+    quiet.run_for(0.6);
+    let n = quiet.thread.centerline().len();
+    assert!(quiet.particle_sleep.sleeping() > n * 9 / 10 || quiet.asleep, "{} of {n} particles asleep at rest", quiet.particle_sleep.sleeping());
+    let awake = pull_along(false);
+    let asleep = pull_along(true);
+    let (a, b) = (awake.thread.centerline(), asleep.thread.centerline());
+    let tail = (a[n - 1] - b[n - 1]).norm();
+    let worst = a.iter().zip(b).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max);
+    eprintln!("tail moved {:.1} mm awake, {:.1} mm with sleeping; largest difference {:.2} mm; {} asleep at the end",
+        (a[n - 1] - Vector3::new(0.26, 0.0, 0.0)).norm() * 1e3, (b[n - 1] - Vector3::new(0.26, 0.0, 0.0)).norm() * 1e3, worst * 1e3, asleep.particle_sleep.sleeping());
+    assert!(a[n - 1].x < 0.26 - 0.03, "the tail was not dragged with sleeping off: {:?}", a[n - 1]);
+    assert!(tail < 0.001, "the tail ends {:.2} mm apart with and without sleeping", tail * 1e3);
+    assert!(worst < 0.002, "the thread differs by up to {:.2} mm with sleeping", worst * 1e3);
+}

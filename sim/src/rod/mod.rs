@@ -20,8 +20,11 @@
 //! particles at most two apart, so each iteration is one banded Cholesky solve ([`banded`]),
 //! linear in the number of particles: stiff bending and near-inextensibility converge in one or
 //! two iterations where Gauss–Seidel sweeps would need hundreds. Pinned particles (held by a
-//! jaw with the needle, asleep) are fixed unknowns. Contacts are resolved after the solve, in
-//! position (the contact module of the world).
+//! jaw with the needle, asleep at rest on a support) are fixed and left out of the system: the
+//! unknowns are the free particles in chain order, which keeps the band (two particles apart in
+//! the chain are at most two apart among the free ones), so a step costs in proportion to the
+//! particles that move. Contacts are resolved after the solve, in position (the contact module
+//! of the world).
 
 pub mod banded;
 pub mod friction;
@@ -36,6 +39,9 @@ type V3 = Vector3<f64>;
 
 /// Half-bandwidth of the system: 3 coordinates × 2 particles + 2.
 const BAND: usize = 8;
+
+/// The unknown index of a particle left out of the system.
+const FIXED: usize = usize::MAX;
 
 /// The most Gauss–Newton iterations of one step.
 const MAX_ITERATIONS: usize = 8;
@@ -123,6 +129,9 @@ pub struct Rod {
     k_bend: f64,
     matrix: Banded<BAND>,
     rhs: Vec<f64>,
+    /// First unknown of each particle in the system, [`FIXED`] for a pinned one (particle 0,
+    /// which the needle's body couples to, always has unknowns; pinned, they are fixed rows).
+    dof: Vec<usize>,
 }
 
 /// Rotation of `b` by the smallest rotation taking unit `from` to unit `to`.
@@ -165,6 +174,7 @@ impl Rod {
             k_bend: material.bending_stiffness_n_m2 / (l * l * l),
             matrix: Banded::zeros(3 * n),
             rhs: vec![0.0; 3 * n],
+            dof: vec![FIXED; n],
         }
     }
 
@@ -217,7 +227,6 @@ impl Rod {
                 self.x[i] = self.x_start[i] + self.v[i] * dt;
             }
         }
-        let o = if body.is_some() { BODY_DOFS } else { 0 };
         // At least `iterations` Gauss–Newton steps, more (up to MAX_ITERATIONS) until the update
         // is below 10 nm: a step with an impact or a new contact needs them, a resting or
         // freely moving thread converges in one or two.
@@ -247,7 +256,8 @@ impl Rod {
                     if self.pinned[i] {
                         continue;
                     }
-                    let d = V3::new(self.rhs[o + 3 * i], self.rhs[o + 3 * i + 1], self.rhs[o + 3 * i + 2]) * alpha;
+                    let k = self.dof[i];
+                    let d = V3::new(self.rhs[k], self.rhs[k + 1], self.rhs[k + 2]) * alpha;
                     largest = largest.max(d.norm());
                     self.x[i] = x_before[i] + d;
                 }
@@ -273,11 +283,19 @@ impl Rod {
                 e += 0.5 * self.mass[i] * h2 * (self.x[i] - y[i]).norm_squared();
             }
         }
+        // Terms among pinned particles only are constants of the step: left out.
+        let p = &self.pinned;
         for j in 1..n - 1 {
+            if p[j - 1] && p[j] && p[j + 1] {
+                continue;
+            }
             let c = self.x[j - 1] - self.x[j] * 2.0 + self.x[j + 1] - self.rest_bend[j];
             e += 0.5 * self.k_bend * c.norm_squared();
         }
         for i in 0..n - 1 {
+            if p[i] && p[i + 1] {
+                continue;
+            }
             let l = (self.x[i + 1] - self.x[i]).norm() - self.material.segment_m;
             e += 0.5 * self.k_stretch * l * l;
         }
@@ -298,38 +316,60 @@ impl Rod {
         e
     }
 
-    /// The Gauss–Newton system H·Δ = −∇ at the current positions.
+    /// The Gauss–Newton system H·Δ = −∇ at the current positions, over the free particles.
     fn assemble(&mut self, dt: f64, y: &[V3], attachments: &[Attachment], contacts: &[ContactPlane], body: Option<&RigidEnd>) {
         let n = self.x.len();
         let o = if body.is_some() { BODY_DOFS } else { 0 };
-        self.matrix.reset(o + 3 * n);
+        let mut size = o;
+        for i in 0..n {
+            if i == 0 || !self.pinned[i] {
+                self.dof[i] = size;
+                size += 3;
+            } else {
+                self.dof[i] = FIXED;
+            }
+        }
+        self.matrix.reset(size);
         self.rhs.clear();
-        self.rhs.resize(o + 3 * n, 0.0);
+        self.rhs.resize(size, 0.0);
+        let (dof, matrix, rhs) = (&self.dof, &mut self.matrix, &mut self.rhs);
         let h2 = 1.0 / (dt * dt);
         // Inertia.
         for i in 0..n {
+            if dof[i] == FIXED {
+                continue;
+            }
             let m = self.mass[i] * h2;
             let g = (self.x[i] - y[i]) * m;
             for a in 0..3 {
-                self.matrix.add(o + 3 * i + a, o + 3 * i + a, m);
-                self.rhs[o + 3 * i + a] -= g[a];
+                matrix.add(dof[i] + a, dof[i] + a, m);
+                rhs[dof[i] + a] -= g[a];
             }
         }
         // Bending: constant Hessian k_b·[1 −2 1]ᵀ[1 −2 1] ⊗ I₃ per joint.
         let kb = self.k_bend;
         let w = [1.0, -2.0, 1.0];
         for j in 1..n - 1 {
+            if dof[j - 1] == FIXED && dof[j] == FIXED && dof[j + 1] == FIXED {
+                continue;
+            }
             let c = self.x[j - 1] - self.x[j] * 2.0 + self.x[j + 1] - self.rest_bend[j];
             for (p, wp) in w.iter().enumerate() {
-                let ip = j - 1 + p;
+                let dp = dof[j - 1 + p];
+                if dp == FIXED {
+                    continue;
+                }
                 for a in 0..3 {
-                    self.rhs[o + 3 * ip + a] -= kb * wp * c[a];
+                    rhs[dp + a] -= kb * wp * c[a];
                 }
                 for (q, wq) in w.iter().enumerate().take(p + 1) {
-                    let iq = j - 1 + q;
+                    let dq = dof[j - 1 + q];
+                    if dq == FIXED {
+                        continue;
+                    }
                     let v = kb * wp * wq;
                     for a in 0..3 {
-                        self.matrix.add(o + 3 * ip + a, o + 3 * iq + a, v);
+                        matrix.add(dp + a, dq + a, v);
                     }
                 }
             }
@@ -338,6 +378,10 @@ impl Rod {
         // stretched segment across it.
         let (ks, l) = (self.k_stretch, self.material.segment_m);
         for i in 0..n - 1 {
+            let (di, dn) = (dof[i], dof[i + 1]);
+            if di == FIXED && dn == FIXED {
+                continue;
+            }
             let e = self.x[i + 1] - self.x[i];
             let len = e.norm();
             if len < 1e-15 {
@@ -354,12 +398,24 @@ impl Rod {
                 }
             }
             for a in 0..3 {
-                self.rhs[o + 3 * (i + 1) + a] -= f[a];
-                self.rhs[o + 3 * i + a] += f[a];
-                for b in 0..3 {
-                    self.matrix.add(o + 3 * i + a, o + 3 * i + b, if b <= a { k[a][b] } else { 0.0 });
-                    self.matrix.add(o + 3 * (i + 1) + a, o + 3 * (i + 1) + b, if b <= a { k[a][b] } else { 0.0 });
-                    self.matrix.add(o + 3 * (i + 1) + a, o + 3 * i + b, -k[a][b]);
+                if dn != FIXED {
+                    rhs[dn + a] -= f[a];
+                }
+                if di != FIXED {
+                    rhs[di + a] += f[a];
+                }
+                for b in 0..=a {
+                    if di != FIXED {
+                        matrix.add(di + a, di + b, k[a][b]);
+                    }
+                    if dn != FIXED {
+                        matrix.add(dn + a, dn + b, k[a][b]);
+                    }
+                }
+                if di != FIXED && dn != FIXED {
+                    for b in 0..3 {
+                        matrix.add(dn + a, di + b, -k[a][b]);
+                    }
                 }
             }
         }
@@ -367,15 +423,18 @@ impl Rod {
         for att in attachments {
             let (j, t, k) = (att.segment, att.t, att.stiffness_n_m);
             let r = att.point(&self.x) - att.target;
-            let ws = [(j, 1.0 - t), (j + 1, t)];
-            for &(ip, wp) in &ws {
-                for a in 0..3 {
-                    self.rhs[o + 3 * ip + a] -= k * wp * r[a];
+            let ws = [(dof[j], 1.0 - t), (dof[j + 1], t)];
+            for &(dp, wp) in &ws {
+                if dp == FIXED {
+                    continue;
                 }
-                for &(iq, wq) in &ws {
-                    if iq <= ip {
+                for a in 0..3 {
+                    rhs[dp + a] -= k * wp * r[a];
+                }
+                for &(dq, wq) in &ws {
+                    if dq != FIXED && dq <= dp {
                         for a in 0..3 {
-                            self.matrix.add(o + 3 * ip + a, o + 3 * iq + a, k * wp * wq);
+                            matrix.add(dp + a, dq + a, k * wp * wq);
                         }
                     }
                 }
@@ -384,8 +443,12 @@ impl Rod {
         // Contacts: a one-sided push along the normal while pressing, and Coulomb friction
         // against the slip since the start of the step (`friction`).
         for c in contacts {
-            let pen = c.penetration(&self.x[c.particle]);
-            let (i, nrm, k) = (c.particle, c.normal, c.stiffness_n_m);
+            let i = c.particle;
+            if dof[i] == FIXED || self.pinned[i] {
+                continue;
+            }
+            let pen = c.penetration(&self.x[i]);
+            let (nrm, k) = (c.normal, c.stiffness_n_m);
             let r = self.x[i] - c.anchor;
             let rt = r - nrm * r.dot(&nrm);
             // friction whenever the contact pressed in the step before (a fixed set of terms
@@ -396,21 +459,20 @@ impl Rod {
                 continue;
             }
             for a in 0..3 {
-                self.rhs[o + 3 * i + a] += kn * pen * nrm[a] - grad_t[a];
+                rhs[dof[i] + a] += kn * pen * nrm[a] - grad_t[a];
                 for b in 0..=a {
-                    self.matrix.add(o + 3 * i + a, o + 3 * i + b, kn * nrm[a] * nrm[b] + hess_t[(a, b)]);
+                    matrix.add(dof[i] + a, dof[i] + b, kn * nrm[a] * nrm[b] + hess_t[(a, b)]);
                 }
             }
         }
         if let Some(b) = body {
-            b.assemble(&mut self.matrix, &mut self.rhs, &self.x[0], dt);
+            // particle 0's unknowns follow the body's (`dof[0] == BODY_DOFS`)
+            b.assemble(matrix, rhs, &self.x[0], dt);
         }
-        for i in 0..n {
-            if self.pinned[i] {
-                for a in 0..3 {
-                    self.matrix.pin(o + 3 * i + a);
-                    self.rhs[o + 3 * i + a] = 0.0;
-                }
+        if self.pinned[0] {
+            for a in 0..3 {
+                matrix.pin(dof[0] + a);
+                rhs[dof[0] + a] = 0.0;
             }
         }
     }
@@ -432,6 +494,34 @@ impl Rod {
             };
             self.rest_bend[j] = transport(&self.rest_bend[j], &from, &to);
         }
+    }
+
+    /// The elastic force (stretch and bending) on particle `i` from its neighbours (N).
+    pub fn elastic_force(&self, i: usize) -> V3 {
+        let n = self.x.len();
+        let mut f = V3::zeros();
+        let l = self.material.segment_m;
+        for (a, b) in [(i.wrapping_sub(1), i), (i, i + 1)] {
+            if a >= n || b >= n {
+                continue;
+            }
+            let e = self.x[b] - self.x[a];
+            let len = e.norm();
+            if len < 1e-15 {
+                continue;
+            }
+            let pull = e / len * (self.k_stretch * (len - l));
+            f += if a == i { pull } else { -pull };
+        }
+        let w = [1.0, -2.0, 1.0];
+        for j in i.saturating_sub(1)..=(i + 1) {
+            if j == 0 || j + 1 >= n {
+                continue;
+            }
+            let c = self.x[j - 1] - self.x[j] * 2.0 + self.x[j + 1] - self.rest_bend[j];
+            f -= c * (self.k_bend * w[i + 1 - j]);
+        }
+        f
     }
 
     /// The largest particle speed (m/s).

@@ -1,0 +1,116 @@
+//! Per-particle sleeping: the parts of the thread that lie still on a support are left out of
+//! the implicit solve until something could move them, so a step costs in proportion to the
+//! thread that moves (a jaw lifting one end of a 45 cm suture moves a few centimetres of it).
+//!
+//! A particle falls asleep after it has been slower than [`SLEEP_SPEED_M_S`] for
+//! [`REST_S`] while touching a support (tissue, a prop, gauze) with no tool near it; asleep it
+//! is a pinned particle of the rod ([`crate::rod::Rod::pinned`]). It wakes when
+//! - a tool comes within [`TOOL_MARGIN_M`] of it or a jaw holds it;
+//! - a particle within [`CHAIN_REACH`] along the chain moves faster than [`WAKE_SPEED_M_S`];
+//! - static friction could no longer hold it: the elastic force of its awake neighbours plus
+//!   its weight leaves the friction cone of its support (μ · normal load), or pulls it off the
+//!   support. This is the condition under which the real thread would start to slide, so a
+//!   taut thread being pulled drags its sleeping part along instead of being anchored by it.
+//!
+//! Sleeping is on when the scene's `sim.sleep` is (the default), with the whole-thread sleep of
+//! the world.
+
+use nalgebra::Vector3;
+
+use crate::rod::{ContactPlane, Rod};
+use crate::tool::ToolShape;
+
+type V3 = Vector3<f64>;
+
+/// Slower than this a particle is still (m/s).
+pub const SLEEP_SPEED_M_S: f64 = 1e-3;
+/// A neighbour faster than this wakes a sleeping particle (m/s).
+pub const WAKE_SPEED_M_S: f64 = 2e-3;
+/// How long a particle must be still before it sleeps (s).
+pub const REST_S: f64 = 0.25;
+/// How far along the chain a moving particle wakes its neighbours (particles).
+pub const CHAIN_REACH: usize = 3;
+/// A tool this close to a particle's position (beyond the tool's bounding sphere) wakes it (m).
+pub const TOOL_MARGIN_M: f64 = 0.005;
+/// Static friction is trusted up to this share of its limit before a particle is woken.
+const FRICTION_SHARE: f64 = 0.8;
+
+/// The sleep state of each particle.
+#[derive(Debug, Clone, Default)]
+pub struct ParticleSleep {
+    /// How long each awake particle has been still (s).
+    still_s: Vec<f64>,
+    /// The support of each sleeping particle: its contact normal and friction coefficient.
+    support: Vec<Option<(V3, f64)>>,
+}
+
+impl ParticleSleep {
+    /// How many particles sleep.
+    pub fn sleeping(&self) -> usize {
+        self.support.iter().filter(|s| s.is_some()).count()
+    }
+
+    /// Wakes every particle.
+    pub fn wake_all(&mut self, rod: &mut Rod) {
+        self.support.iter_mut().for_each(|s| *s = None);
+        self.still_s.iter_mut().for_each(|s| *s = 0.0);
+        rod.pinned.iter_mut().for_each(|p| *p = false);
+    }
+
+    /// After a step: wakes the particles something could move, then puts to sleep those that
+    /// have been still on a support long enough. `held[i]`: a jaw holds particle i; `planes`:
+    /// the step's contacts (the supports); `gravity_m_s2` its magnitude.
+    pub fn update(&mut self, rod: &mut Rod, held: &[bool], planes: &[ContactPlane], shapes: &[ToolShape; 2], gravity_m_s2: f64, dt: f64) {
+        let n = rod.len();
+        self.still_s.resize(n, 0.0);
+        self.support.resize(n, None);
+        let bounds = [shapes[0].bounds(), shapes[1].bounds()];
+        let near_tool = |p: &V3| bounds.iter().any(|(c, r)| (p - c).norm() < r + TOOL_MARGIN_M);
+        // Speeds of the awake particles, as they were at the end of this step.
+        let moving: Vec<bool> = (0..n).map(|i| !rod.pinned[i] && rod.v[i].norm() > WAKE_SPEED_M_S).collect();
+        let mut wake = vec![false; n];
+        for i in 0..n {
+            let Some((normal, mu)) = self.support[i] else { continue };
+            let lo = i.saturating_sub(CHAIN_REACH);
+            let hi = (i + CHAIN_REACH).min(n - 1);
+            if held[i] || near_tool(&rod.x[i]) || (lo..=hi).any(|j| moving[j]) {
+                wake[i] = true;
+                continue;
+            }
+            // Static friction: the support must push back −(F + m·g) inside its cone.
+            let load = rod.elastic_force(i) + V3::new(0.0, 0.0, -rod.mass[i] * gravity_m_s2);
+            let press = -load.dot(&normal);
+            let tangential = (load + normal * press).norm();
+            if press <= 0.0 || tangential > FRICTION_SHARE * mu * press {
+                wake[i] = true;
+            }
+        }
+        for i in 0..n {
+            if wake[i] {
+                self.support[i] = None;
+                self.still_s[i] = 0.0;
+                rod.pinned[i] = false;
+            }
+        }
+        // Supports of this step, by particle (the last plane of a particle wins; tools are
+        // never a support, as no tool may be near a sleeping particle).
+        let mut support: Vec<Option<(V3, f64)>> = vec![None; n];
+        for c in planes {
+            if c.penetration(&rod.x[c.particle]) > -1e-6 {
+                support[c.particle] = Some((c.normal, c.friction));
+            }
+        }
+        for i in 0..n {
+            if rod.pinned[i] {
+                continue;
+            }
+            let still = rod.v[i].norm() < SLEEP_SPEED_M_S && support[i].is_some() && !held[i] && !near_tool(&rod.x[i]);
+            self.still_s[i] = if still { self.still_s[i] + dt } else { 0.0 };
+            if self.still_s[i] >= REST_S {
+                self.support[i] = support[i];
+                rod.pinned[i] = true;
+                rod.v[i] = V3::zeros();
+            }
+        }
+    }
+}

@@ -267,7 +267,8 @@ struct SpatialHash {
 impl SpatialHash {
     fn bucket(&self, k: (i64, i64, i64)) -> usize {
         let h = (k.0.wrapping_mul(73_856_093)) ^ (k.1.wrapping_mul(19_349_663)) ^ (k.2.wrapping_mul(83_492_791));
-        (h.rem_euclid((self.start.len() - 1) as i64)) as usize
+        // the bucket count is a power of two
+        (h as u64 & (self.start.len() as u64 - 2)) as usize
     }
     fn build(&mut self, mids: &[V3], cell: f64) {
         let nb = (mids.len() * 2).next_power_of_two().max(16);
@@ -295,19 +296,19 @@ impl SpatialHash {
     }
 }
 
-/// Self-contact of the thread: candidate segment pairs from a spatial hash, rebuilt every few
-/// steps with a margin that covers the motion in between.
+/// Self-contact of the thread: candidate segment pairs from a spatial hash, rebuilt when a
+/// particle has moved by half the search margin since the last build (until then no pair
+/// outside the list can have come into contact).
 #[derive(Debug, Clone, Default)]
 pub struct SelfContact {
     pairs: Vec<(u32, u32)>,
     hash: SpatialHash,
-    age: usize,
+    /// The positions the pairs were found at.
+    built_at: Vec<V3>,
 }
 
-/// Candidate pairs are rebuilt every this many steps.
-const PAIR_REBUILD_STEPS: usize = 4;
 /// Extra search distance for candidates (m).
-const PAIR_MARGIN_M: f64 = 0.001;
+const PAIR_MARGIN_M: f64 = 0.002;
 
 impl SelfContact {
     /// Segments this close along the thread never collide (they are neighbours).
@@ -349,11 +350,13 @@ impl SelfContact {
 
     /// Pushes crossing segments apart (with friction), given the largest particle speed.
     pub fn resolve(&mut self, x: &mut [V3], start: &[V3], pinned: &[bool], radius: f64, mu: f64, max_speed: f64, dt: f64) {
-        if self.age == 0 || 2.0 * max_speed * dt * PAIR_REBUILD_STEPS as f64 > PAIR_MARGIN_M {
+        let _ = (max_speed, dt);
+        let half = 0.5 * PAIR_MARGIN_M;
+        if self.built_at.len() != x.len() || x.iter().zip(&self.built_at).any(|(p, q)| (p - q).norm_squared() > half * half) {
             self.build(x, radius);
-            self.age = PAIR_REBUILD_STEPS;
+            self.built_at.clear();
+            self.built_at.extend_from_slice(x);
         }
-        self.age -= 1;
         let rr = 2.0 * radius;
         let w = |i: usize| if pinned[i] { 0.0 } else { 1.0 };
         for &(si, sj) in &self.pairs {

@@ -73,23 +73,23 @@ impl<const P: usize> Banded<P> {
     /// Cholesky factorisation A = L·Lᵀ in place (L in the lower band).
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
         let n = self.n;
+        let w = P + 1;
         for i in 0..n {
+            // Row i's band starts at column j0; every row j of the band (j0 ≤ j ≤ i) overlaps
+            // it over the columns j0..j (j − P ≤ j0), stored contiguously in both rows.
             let j0 = i.saturating_sub(P);
+            let base_i = i * w + P - i;
             for j in j0..=i {
-                // A(i,j) − Σ_k L(i,k)·L(j,k), k over the overlap of both rows' bands below j.
-                let k0 = j0.max(j.saturating_sub(P));
-                let mut s = self.data[Self::idx(i, j)];
-                let (ri, rj) = (i * (P + 1) + P - i, j * (P + 1) + P - j);
-                for k in k0..j {
-                    s -= self.data[ri + k] * self.data[rj + k];
-                }
+                let base_j = j * w + P - j;
+                let dot: f64 = self.data[base_i + j0..base_i + j].iter().zip(&self.data[base_j + j0..base_j + j]).map(|(a, b)| a * b).sum();
+                let s = self.data[base_i + j] - dot;
                 if j == i {
                     if !(s > 0.0) {
                         return Err(NotPositiveDefinite { row: i });
                     }
-                    self.data[Self::idx(i, i)] = s.sqrt();
+                    self.data[base_i + i] = s.sqrt();
                 } else {
-                    self.data[Self::idx(i, j)] = s / self.data[Self::idx(j, j)];
+                    self.data[base_i + j] = s / self.data[base_j + j];
                 }
             }
         }
@@ -99,21 +99,20 @@ impl<const P: usize> Banded<P> {
     /// Solves L·Lᵀ·x = b in place (after [`Banded::factor`]).
     pub fn solve(&self, b: &mut [f64]) {
         let n = self.n;
+        let w = P + 1;
         debug_assert_eq!(b.len(), n);
         for i in 0..n {
-            let r = i * (P + 1) + P - i;
-            let mut s = b[i];
-            for (k, bk) in b.iter().enumerate().take(i).skip(i.saturating_sub(P)) {
-                s -= self.data[r + k] * bk;
-            }
-            b[i] = s / self.data[Self::idx(i, i)];
+            let k0 = i.saturating_sub(P);
+            let base = i * w + P - i;
+            let dot: f64 = self.data[base + k0..base + i].iter().zip(&b[k0..i]).map(|(l, x)| l * x).sum();
+            b[i] = (b[i] - dot) / self.data[base + i];
         }
         for i in (0..n).rev() {
             let mut s = b[i];
             for k in i + 1..(i + P + 1).min(n) {
-                s -= self.data[Self::idx(k, i)] * b[k];
+                s -= self.data[k * w + P - k + i] * b[k];
             }
-            b[i] = s / self.data[Self::idx(i, i)];
+            b[i] = s / self.data[i * w + P - i + i];
         }
     }
 }

@@ -46,6 +46,9 @@ const FIXED: usize = usize::MAX;
 /// The most Gauss–Newton iterations of one step.
 const MAX_ITERATIONS: usize = 8;
 
+/// The most halvings of one Gauss–Newton step in its backtracking line search.
+const MAX_HALVINGS: usize = 7;
+
 /// A step has converged when no unknown moved more than this in the last iteration (m).
 const CONVERGED_M: f64 = 1e-8;
 
@@ -132,6 +135,9 @@ pub struct Rod {
     /// First unknown of each particle in the system, [`FIXED`] for a pinned one (particle 0,
     /// which the needle's body couples to, always has unknowns; pinned, they are fixed rows).
     dof: Vec<usize>,
+    /// Gauss–Newton iterations and backtracking halvings of all solves so far (diagnostics).
+    pub iterations_total: usize,
+    pub halvings_total: usize,
 }
 
 /// Rotation of `b` by the smallest rotation taking unit `from` to unit `to`.
@@ -175,6 +181,8 @@ impl Rod {
             matrix: Banded::zeros(3 * n),
             rhs: vec![0.0; 3 * n],
             dof: vec![FIXED; n],
+            iterations_total: 0,
+            halvings_total: 0,
         }
     }
 
@@ -229,8 +237,11 @@ impl Rod {
         }
         // At least `iterations` Gauss–Newton steps, more (up to MAX_ITERATIONS) until the update
         // is below 10 nm: a step with an impact or a new contact needs them, a resting or
-        // freely moving thread converges in one or two.
+        // freely moving thread converges in one or two. `e_now`: the energy at the current
+        // positions, once known (the accepted trial's), so each iteration evaluates it once less.
+        let mut e_now: Option<f64> = None;
         for it in 0..iterations.max(MAX_ITERATIONS) {
+            self.iterations_total += 1;
             self.assemble(dt, y, attachments, contacts, body.as_deref());
             if self.matrix.factor().is_err() {
                 // Cannot happen for positive masses; keep the prediction rather than explode.
@@ -240,12 +251,15 @@ impl Rod {
             // Backtracking: take the longest step (1, ½, ¼, …) that lowers the incremental
             // potential. Newton steps across contact and friction regime changes can overshoot
             // where the energy is far from its quadratic model.
-            let e0 = self.energy(dt, y, attachments, contacts, body.as_deref());
+            let e0 = match e_now {
+                Some(e) => e,
+                None => self.energy(dt, y, attachments, contacts, body.as_deref()),
+            };
             let x_before = self.x.clone();
             let body_before = body.as_deref().cloned();
             let mut alpha = 1.0;
             let mut largest = 0.0f64;
-            for _ in 0..8 {
+            for _ in 0..=MAX_HALVINGS {
                 largest = 0.0;
                 if let (Some(b), Some(b0)) = (body.as_deref_mut(), body_before.as_ref()) {
                     *b = b0.clone();
@@ -261,10 +275,13 @@ impl Rod {
                     largest = largest.max(d.norm());
                     self.x[i] = x_before[i] + d;
                 }
-                if self.energy(dt, y, attachments, contacts, body.as_deref()) <= e0 + 1e-15 * e0.abs() {
+                let e = self.energy(dt, y, attachments, contacts, body.as_deref());
+                e_now = Some(e);
+                if e <= e0 + 1e-15 * e0.abs() {
                     break;
                 }
                 alpha *= 0.5;
+                self.halvings_total += 1;
             }
             if largest < 1e-9 || (it + 1 >= iterations && largest < CONVERGED_M) {
                 break;

@@ -150,11 +150,11 @@ pub fn render(records: &[TrialRecord]) -> String {
 
 /// The records as CSV (one row per trial).
 pub fn csv(records: &[TrialRecord]) -> String {
-    let mut s = String::from("tree,setup,seed,status,grasp_success,pickup_success,tissue_pinches,two_strand_captures,empty_closes,slips,needle_drag_mm,needle_distance_mm,attempts,reason_code,sim_time_s,wall_time_s\n");
+    let mut s = String::from("tree,setup,seed,status,grasp_success,pickup_success,tissue_pinches,two_strand_captures,empty_closes,slips,tool_tissue_contacts,needle_in_jaw,needle_drag_mm,needle_distance_mm,attempts,reason_code,sim_time_s,wall_time_s\n");
     for r in records {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{},{},{:.3},{:.3}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{},{},{:.3},{:.3}",
             r.tree,
             r.setup,
             r.seed,
@@ -165,6 +165,8 @@ pub fn csv(records: &[TrialRecord]) -> String {
             r.two_strand_captures,
             r.empty_closes,
             r.slips,
+            r.tool_tissue_contacts,
+            r.needle_in_jaw,
             r.needle_drag_mm,
             r.needle_distance_mm,
             r.attempts.map(|a| a.to_string()).unwrap_or_default(),
@@ -192,6 +194,8 @@ mod tests {
             two_strand_captures: 0,
             empty_closes: 0,
             slips: 0,
+            tool_tissue_contacts: 0,
+            needle_in_jaw: false,
             needle_drag_mm: seed as f64,
             needle_distance_mm: 5.0,
             attempts: Some(1),

@@ -50,6 +50,12 @@ pub struct TrialRecord {
     pub two_strand_captures: usize,
     pub empty_closes: usize,
     pub slips: usize,
+    /// Tool–tissue contact episodes deeper than 1 mm (a tool pressing into the tissue).
+    #[serde(default)]
+    pub tool_tissue_contacts: usize,
+    /// A jaw holds the needle at the end (the grasp_needle extension).
+    #[serde(default)]
+    pub needle_in_jaw: bool,
     pub needle_drag_mm: f64,
     /// The closest gripper's distance to the needle at the end (mm).
     pub needle_distance_mm: f64,
@@ -102,7 +108,7 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
     let initial: Vec<Vector3<f64>> = sim
         .with_world(|w| {
             let c_t_w = w.world_t_camera.inverse();
-            w.rope.centerline().iter().map(|p| (c_t_w * nalgebra::Point3::from(*p)).coords).collect()
+            w.thread.centerline().iter().map(|p| (c_t_w * nalgebra::Point3::from(*p)).coords).collect()
         })
         .map_err(|e| format!("the simulated world: {e}"))?;
     let failures: FailureLog = Arc::new(Mutex::new(Vec::new()));
@@ -118,10 +124,10 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
         }
         _ => None,
     };
-    let (mut pinches, mut two_strands, mut empty, mut slips, mut grasp_success) = (0, 0, 0, 0, false);
+    let (mut pinches, mut two_strands, mut empty, mut slips, mut tool_tissue, mut grasp_success) = (0, 0, 0, 0, 0, false);
     for e in &truth.events {
         match &e.kind {
-            EventKind::Capture { particles, strands } => {
+            EventKind::Capture { particles, strands, .. } => {
                 // the chosen point within the jaw: the particle nearest it, or its neighbour at
                 // the jaw's edge, is among those caught
                 if *strands == 1 && chosen.is_none_or(|c| particles.iter().any(|&p| p.abs_diff(c) <= 1)) {
@@ -134,7 +140,8 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
             EventKind::Pinch { .. } => pinches += 1,
             EventKind::EmptyClose => empty += 1,
             EventKind::Slip { .. } => slips += 1,
-            EventKind::Release { .. } => {}
+            EventKind::ToolTissue { .. } => tool_tissue += 1,
+            EventKind::Release { .. } | EventKind::NeedleGrasp { .. } | EventKind::ToolProp { .. } | EventKind::ToolCollision { .. } => {}
         }
     }
     // A grasp that pinched tissue is a failure, never a success.
@@ -170,6 +177,8 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
         two_strand_captures: two_strands,
         empty_closes: empty,
         slips,
+        tool_tissue_contacts: tool_tissue,
+        needle_in_jaw: truth.needle.held_by.is_some(),
         needle_drag_mm: truth.needle.drag_m * 1e3,
         needle_distance_mm: needle_distance_m * 1e3,
         attempts,

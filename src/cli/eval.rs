@@ -179,11 +179,11 @@ fn reconstruct_stress(n: usize, seed: u64, config: Option<&PathBuf>, json: Optio
 
 fn print_sim_table(rows: &[SimEvalResult]) {
     println!("simulated dVRK renders: curve error to the visible true centreline (mm)");
-    println!("{:<16} {:>8} {:>5} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}  status", "scene", "noise σ", "blur", "mean", "max", "length", "visible", "min r", "ms");
+    println!("{:<16} {:>8} {:>5} {:>9} {:>9} {:>10} {:>10} {:>8} {:>9} {:>8}  status", "scene", "noise σ", "blur", "mean", "max", "length", "visible", "min r", "needle", "ms");
     for r in rows {
         let status = r.failure.as_deref().map(|e| format!("failed: {e}")).unwrap_or_else(|| "ok".into());
         println!(
-            "{:<16} {:>8.1} {:>5} {} {} {} {:>10.1} {} {:>8.1}  {status}",
+            "{:<16} {:>8.1} {:>5} {} {} {} {:>10.1} {} {:>9} {:>8.1}  {status}",
             r.scene,
             r.noise_std,
             r.blur_px,
@@ -192,12 +192,33 @@ fn print_sim_table(rows: &[SimEvalResult]) {
             f(r.length_mm, 10, 1),
             r.visible_length_mm,
             f(r.min_reliability, 8, 2),
+            needle_cell(r),
             r.thread_ms
         );
     }
     let ok: Vec<&SimEvalResult> = rows.iter().filter(|r| r.ok).collect();
     let mean = ok.iter().filter_map(|r| r.mean_curve_error_mm).sum::<f64>() / ok.len().max(1) as f64;
-    println!("summary: {} cases, {} failed; mean curve error {:.2} mm over the reconstructed ones", rows.len(), rows.len() - ok.len(), mean);
+    let max = ok.iter().filter_map(|r| r.max_curve_error_mm).fold(0.0, f64::max);
+    let wrong: Vec<String> = ok.iter().filter(|r| r.needle_end_ok == Some(false)).map(|r| format!("{} σ={}", r.scene, r.noise_std)).collect();
+    println!(
+        "summary: {} cases, {} failed; mean curve error {:.2} mm, largest max {:.2} mm over the reconstructed ones; needle end wrong on {}: {:?}",
+        rows.len(),
+        rows.len() - ok.len(),
+        mean,
+        max,
+        wrong.len(),
+        wrong
+    );
+}
+
+/// The needle column: the first sample's distance (mm) to the true needle end of the visible
+/// thread, marked `wrong` when the curve starts at the other end.
+fn needle_cell(r: &SimEvalResult) -> String {
+    match (r.needle_end_error_mm, r.needle_end_ok) {
+        (Some(e), Some(true)) => format!("{e:.1}"),
+        (Some(_), Some(false)) => "wrong".into(),
+        _ => "-".into(),
+    }
 }
 
 /// Make the pictures directory (and its parents) before any work, so a bad path costs nothing.

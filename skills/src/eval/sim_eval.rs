@@ -37,6 +37,11 @@ pub struct SimEvalResult {
     /// Length of the thread visible in the left image.
     pub visible_length_mm: f64,
     pub min_reliability: Option<f64>,
+    /// Distance (mm) from the estimate's first sample (its needle end) to the needle's end of
+    /// the visible true centreline, and whether the first sample is nearer that end than the
+    /// last sample is (the curve is ordered from the needle; the curve error cannot tell).
+    pub needle_end_error_mm: Option<f64>,
+    pub needle_end_ok: Option<bool>,
     pub thread_ms: f64,
     /// The picture of this case's reconstruction, when pictures were asked for.
     pub picture: Option<String>,
@@ -81,6 +86,11 @@ pub fn evaluate_case(rec: &Reconstructor, settled: &World, name: &str, seed: u64
         res.max_curve_error_mm = Some(max * 1e3);
         res.length_mm = Some(est.length * 1e3);
         res.min_reliability = est.samples.iter().map(|s| s.reliability).reduce(f64::min);
+        if let (Some(first), Some(last)) = (pts.first(), pts.last()) {
+            let needle = gt[0];
+            res.needle_end_error_mm = Some((first - needle).norm() * 1e3);
+            res.needle_end_ok = Some((first - needle).norm() < (last - needle).norm());
+        }
         Ok(())
     };
     match run(&mut res) {

@@ -102,7 +102,7 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
     let initial: Vec<Vector3<f64>> = sim
         .with_world(|w| {
             let c_t_w = w.world_t_camera.inverse();
-            w.rope.centerline().iter().map(|p| (c_t_w * nalgebra::Point3::from(*p)).coords).collect()
+            w.thread.centerline().iter().map(|p| (c_t_w * nalgebra::Point3::from(*p)).coords).collect()
         })
         .map_err(|e| format!("the simulated world: {e}"))?;
     let failures: FailureLog = Arc::new(Mutex::new(Vec::new()));
@@ -121,7 +121,7 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
     let (mut pinches, mut two_strands, mut empty, mut slips, mut grasp_success) = (0, 0, 0, 0, false);
     for e in &truth.events {
         match &e.kind {
-            EventKind::Capture { particles, strands } => {
+            EventKind::Capture { particles, strands, .. } => {
                 // the chosen point within the jaw: the particle nearest it, or its neighbour at
                 // the jaw's edge, is among those caught
                 if *strands == 1 && chosen.is_none_or(|c| particles.iter().any(|&p| p.abs_diff(c) <= 1)) {
@@ -134,7 +134,8 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
             EventKind::Pinch { .. } => pinches += 1,
             EventKind::EmptyClose => empty += 1,
             EventKind::Slip { .. } => slips += 1,
-            EventKind::Release { .. } => {}
+            // contacts and needle grasps are not scored here
+            EventKind::Release { .. } | EventKind::NeedleGrasp { .. } | EventKind::ToolTissue { .. } | EventKind::ToolProp { .. } | EventKind::ToolCollision { .. } => {}
         }
     }
     // A grasp that pinched tissue is a failure, never a success.

@@ -56,7 +56,6 @@ pub fn order_skeleton(
     if start_candidates.is_empty() {
         return Err(PerceptionError::NoThread { reason: "the skeleton has no branches".into() });
     }
-    // total alive length per connected piece, so the start is on a substantial piece
     let start = match needle {
         NeedleEnd::NearPixel(u, v) => *start_candidates
             .iter()
@@ -67,39 +66,65 @@ pub fn order_skeleton(
                 da.total_cmp(&db)
             })
             .unwrap_or(&start_candidates[0]),
-        NeedleEnd::Auto => {
-            let border = |n: usize| {
-                let c = g.centroid(n);
-                c.0.min(c.1).min(width as f64 - 1.0 - c.0).min(height as f64 - 1.0 - c.1)
-            };
-            // provisional start: the end of the largest piece nearest the border (a true end
-            // of the thread, not one beside a gap); the walk decides the orientation below
-            let piece_len = piece_lengths(&g);
-            let best_len = start_candidates.iter().map(|&n| piece_len[n]).max().unwrap_or(0);
-            *start_candidates
-                .iter()
-                .filter(|&&n| piece_len[n] * 2 >= best_len)
-                .min_by(|&&a, &&b| border(a).total_cmp(&border(b)))
-                .unwrap_or(&start_candidates[0])
-        }
+        NeedleEnd::Auto => return auto_walk(&g, &start_candidates, width, height, cfg, depth_at),
     };
+    walk(&g, start, cfg, depth_at)
+}
 
-    let path = walk(&g, start, cfg, depth_at)?;
-    if let NeedleEnd::Auto = needle {
-        // the walk ends at the other end of the thread: the needle is the end farther from
-        // the image border
-        let border = |c: (f64, f64)| c.0.min(c.1).min(width as f64 - 1.0 - c.0).min(height as f64 - 1.0 - c.1);
-        let first = path.pixels[0];
-        let last = *path.pixels.last().unwrap_or(&first);
-        let bf = border((first.0 as f64, first.1 as f64));
-        let bl = border((last.0 as f64, last.1 as f64));
-        if (bl > bf || (bl == bf && last.0 < first.0))
-            && let Some(end_node) = ends.iter().copied().find(|&n| g.nodes[n].pixels.contains(&last))
-        {
-            return walk(&g, end_node, cfg, depth_at);
+/// Most candidate starts walked when the needle end is not given.
+const MAX_START_CANDIDATES: usize = 8;
+
+/// The walk when no needle hint is given (docs/perception.md, departures: the needle end).
+/// The thread is one curve, so walked from either of its true ends it needs the least of what
+/// nobody saw: gaps jumped, pieces joined across nothing, skeleton left out ([`unseen_px`]).
+/// A walk from an end beside a break in the mask runs to one true end first and must then
+/// jump back across the thread to the rest (the tail leaving the view and coming back, a
+/// break in a thin thread). So every end of a substantial piece is walked, and of the walks
+/// within `spur_length` of the least unseen, the one starting farther from the image border
+/// is taken: the needle end (the tail usually runs out of view), ties to the smaller x.
+fn auto_walk(g: &Graph, candidates: &[usize], width: i32, height: i32, cfg: &OrderingConfig, depth_at: Option<&dyn Fn(i32, i32) -> Option<f64>>) -> Result<OrderedPath, PerceptionError> {
+    let border = |c: (i32, i32)| (c.0 as f64).min(c.1 as f64).min(width as f64 - 1.0 - c.0 as f64).min(height as f64 - 1.0 - c.1 as f64);
+    let piece_len = piece_lengths(g);
+    let best_len = candidates.iter().map(|&n| piece_len[n]).max().unwrap_or(0);
+    let mut starts: Vec<usize> = candidates.iter().copied().filter(|&n| piece_len[n] * 2 >= best_len || piece_len[n] >= 2 * cfg.min_piece_length).collect();
+    if starts.is_empty() {
+        starts = candidates.to_vec();
+    }
+    // the longest pieces first, so the cap drops specks, not thread
+    starts.sort_by(|&a, &b| piece_len[b].cmp(&piece_len[a]).then({
+        let c = |n: usize| g.centroid(n);
+        border((c(a).0 as i32, c(a).1 as i32)).total_cmp(&border((c(b).0 as i32, c(b).1 as i32)))
+    }));
+    starts.truncate(MAX_START_CANDIDATES);
+    let mut walks = Vec::new();
+    let mut err = None;
+    for &n in &starts {
+        match walk(g, n, cfg, depth_at) {
+            Ok(p) => walks.push((unseen_px(&p), p)),
+            Err(e) => err = Some(e),
         }
     }
-    Ok(path)
+    let least = walks.iter().map(|w| w.0).fold(f64::INFINITY, f64::min);
+    let tolerance = cfg.spur_length as f64;
+    walks
+        .into_iter()
+        .filter(|w| w.0 <= least + tolerance)
+        .map(|w| w.1)
+        .max_by(|a, b| border(a.pixels[0]).total_cmp(&border(b.pixels[0])).then(b.pixels[0].0.cmp(&a.pixels[0].0)))
+        .ok_or_else(|| err.unwrap_or(PerceptionError::NoThread { reason: "the skeleton walk found no path".into() }))
+}
+
+/// What a walk covers without seeing it (pixels): the jumps across gaps, the lines drawn
+/// across joined pieces, and the skeleton it left out.
+fn unseen_px(p: &OrderedPath) -> f64 {
+    let jumps: f64 = p
+        .pixels
+        .windows(2)
+        .map(|w| (((w[1].0 - w[0].0).pow(2) + (w[1].1 - w[0].1).pow(2)) as f64).sqrt())
+        .filter(|&d| d > 1.5)
+        .sum();
+    let lines: usize = p.bridged.iter().map(|r| r.len()).sum();
+    jumps + lines as f64 + p.unwalked_px as f64
 }
 
 /// Most alternative walks tried when the greedy walk leaves thread unused.

@@ -52,7 +52,7 @@ pub fn order_skeleton(
     // the thread's ends: where an odd number of strands arrive (not the tip of a hairpin's
     // stem, nor the fold of a merged hairpin: a fold in the middle of the thread)
     let ends: Vec<usize> = (0..g.nodes.len()).filter(|&n| g.degree(n) > 0 && g.strand_degree(n) % 2 == 1).collect();
-    let start_candidates: Vec<usize> = if ends.is_empty() { (0..g.nodes.len()).filter(|&n| g.degree(n) > 0).collect() } else { ends.clone() };
+    let start_candidates: Vec<usize> = if ends.is_empty() { (0..g.nodes.len()).filter(|&n| g.degree(n) > 0).collect() } else { ends };
     if start_candidates.is_empty() {
         return Err(PerceptionError::NoThread { reason: "the skeleton has no branches".into() });
     }
@@ -589,6 +589,22 @@ mod tests {
         assert!(path.pixels[0].0 < 25, "{:?}", path.pixels[0]);
         assert!(path.pixels.last().unwrap().0 > 190);
         assert_eq!(path.gaps.len(), 1);
+    }
+
+    /// The tail leaves the view at the left border and comes back in at the top left corner
+    /// (docs/perception.md, the needle end): walked from the border end, the walk reaches the
+    /// needle and must jump back across the image to the corner piece; from the needle end it
+    /// runs to the border and joins the corner piece beside it. The needle end is chosen.
+    #[test]
+    fn the_needle_end_is_the_start_of_the_walk_that_sees_the_most() {
+        let mut m = Mat::default();
+        core::bitwise_or_def(&mask_of(&[(150.0, 60.0), (80.0, 62.0), (0.0, 60.0)], 200, 100, 3), &mask_of(&[(0.0, 25.0), (20.0, 10.0), (35.0, 0.0)], 200, 100, 3), &mut m).unwrap();
+        let (skel, _) = skeletonize(&m).unwrap();
+        let path = order_skeleton(&skel, 200, 100, NeedleEnd::Auto, &OrderingConfig::default(), None, None).unwrap();
+        assert!(path.pixels[0].0 > 140, "walk starts at {:?}", path.pixels[0]);
+        assert_eq!(path.bridged.len(), 1, "the corner piece is joined once");
+        let last = *path.pixels.last().unwrap();
+        assert!(last.0 < 40 && last.1 < 30, "ends in the corner piece, at {last:?}");
     }
 
     /// A thread passing under an occluder: two pieces 100 px apart in line are joined; when the

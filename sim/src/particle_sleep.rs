@@ -50,11 +50,15 @@ impl ParticleSleep {
         self.support.iter().filter(|s| s.is_some()).count()
     }
 
-    /// Wakes every particle.
+    /// Wakes every sleeping particle. Only the pins sleeping set are released: a particle
+    /// pinned by whoever built the rod (a clamped end) stays pinned.
     pub fn wake_all(&mut self, rod: &mut Rod) {
-        self.support.iter_mut().for_each(|s| *s = None);
+        for (i, s) in self.support.iter_mut().enumerate() {
+            if s.take().is_some() {
+                rod.pinned[i] = false;
+            }
+        }
         self.still_s.iter_mut().for_each(|s| *s = 0.0);
-        rod.pinned.iter_mut().for_each(|p| *p = false);
     }
 
     /// After a step: wakes the particles something could move, then puts to sleep those that
@@ -112,5 +116,25 @@ impl ParticleSleep {
                 rod.v[i] = V3::zeros();
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rod::RodMaterial;
+
+    #[test]
+    fn waking_releases_the_sleeping_particles_only() {
+        let mat = RodMaterial { segment_m: 0.002, linear_density_kg_m: 4e-5, bending_stiffness_n_m2: 3e-7, axial_stiffness_n: 95.0, damping_per_s: 2.0 };
+        let pts: Vec<V3> = (0..5).map(|i| V3::new(0.002 * i as f64, 0.0, 0.0)).collect();
+        let mut rod = Rod::new(pts, mat, 0.0);
+        rod.pinned[4] = true; // an end clamped by whoever built the rod
+        let mut sleep = ParticleSleep { still_s: vec![0.0; 5], support: vec![None; 5] };
+        sleep.support[1] = Some((V3::z(), 0.3));
+        rod.pinned[1] = true; // asleep on its support
+        sleep.wake_all(&mut rod);
+        assert_eq!(rod.pinned, vec![false, false, false, false, true]);
+        assert_eq!(sleep.sleeping(), 0);
     }
 }

@@ -324,6 +324,17 @@ pub struct SimCamera {
 }
 
 impl SimCamera {
+    /// The ground truth of the current world, from a noise-free render. It takes no frame: the
+    /// camera noise of the frames the skills see does not depend on whether (or how often) a
+    /// test or a trial looked at the truth.
+    fn truth(&self) -> RobotResult<GroundTruth> {
+        let w = self.shared.lock()?;
+        let (l, r) = self.shared.renderer.render_stereo(&w, &[]);
+        Ok(GroundTruth::of(&w, Some((&l, &r))))
+    }
+
+    /// The next camera frame (its noise drawn from the seed and the frame's index) and its
+    /// ground truth.
     fn render(&self) -> RobotResult<(StereoFrame, GroundTruth)> {
         let w = self.shared.lock()?;
         let (mut l, mut r) = self.shared.renderer.render_stereo(&w, &[]);
@@ -426,7 +437,7 @@ impl SimRobot {
 
     /// Ground truth now (visibility from a fresh render).
     pub fn ground_truth(&self) -> RobotResult<GroundTruth> {
-        self.camera.render().map(|(_, t)| t)
+        self.camera.truth()
     }
 
     /// Renders the current stereo pair with its ground truth.

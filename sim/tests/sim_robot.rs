@@ -209,3 +209,21 @@ async fn registration_and_kinematic_errors_move_the_true_tip_off_the_goal() {
         assert!((miss.norm() - expected).abs() < 1e-6, "missed by {:.3} mm, expected {:.3} mm", miss.norm() * 1e3, expected * 1e3);
     }
 }
+
+#[tokio::test]
+async fn reading_the_ground_truth_leaves_the_camera_noise_of_the_next_frames_alone() {
+    // Two robots from the same scene and seed; one has its ground truth read before every frame
+    // (as a test or a trial does): the frames the skills see are the same, pixel for pixel.
+    let mut scene = small_scene();
+    scene.camera.noise_std = 4.0;
+    let (a, b) = (SimRobot::from_scene(scene.clone(), 3), SimRobot::from_scene(scene, 3));
+    for _ in 0..2 {
+        let truth = b.ground_truth().unwrap();
+        assert!(!truth.centerline_camera_m.is_empty());
+        let (fa, fb) = (a.camera().latest().await.unwrap(), b.camera().latest().await.unwrap());
+        assert!(fa.left == fb.left && fa.right == fb.right, "a frame changed by reading the truth");
+    }
+    // The noise itself differs from frame to frame.
+    let (f1, f2) = (a.camera().latest().await.unwrap(), a.camera().latest().await.unwrap());
+    assert!(f1.left != f2.left);
+}

@@ -4,25 +4,12 @@
 //! Medium and Hard scenes, where the thread lies on the tissue, the jaw still pinches or misses
 //! (a reconstruction depth bias of about 1 mm; see the issue notes).
 
-use std::sync::Arc;
-
 use nalgebra::Vector3;
 use reel_engine::{Status, tree_from_str};
 use reel_sim::{EventKind, SimRobot};
 
 mod common;
-use common::{GRASP_STEPS, registry_on, scene};
-
-/// Collects the failure notes of a run, for the assertion messages.
-struct Failures(Arc<std::sync::Mutex<Vec<String>>>);
-
-impl reel_engine::Observer for Failures {
-    fn on_transition(&mut self, t: &reel_engine::Transition<'_>) {
-        if t.to == Status::Failure {
-            self.0.lock().unwrap().push(format!("{}: {}", t.node.path, t.note.unwrap_or("")));
-        }
-    }
-}
+use common::{Failures, GRASP_STEPS, registry_on, scene};
 
 #[tokio::test]
 async fn grasp_point_lies_on_the_true_thread_and_the_jaw_captures_it() {
@@ -31,8 +18,7 @@ async fn grasp_point_lies_on_the_true_thread_and_the_jaw_captures_it() {
     let reg = registry_on(&sim);
     let src = format!("trees:\n  t:\n    sequence:\n{GRASP_STEPS}");
     let mut tree = tree_from_str(&src, &reg).unwrap();
-    let failures = Arc::new(std::sync::Mutex::new(Vec::new()));
-    tree.add_observer(Box::new(Failures(failures.clone())));
+    let failures = Failures::watch(&mut tree);
     let out = tree.run().await.unwrap();
     assert_eq!(out.status, Status::Success, "failures: {:?}; blackboard {:?}", failures.lock().unwrap(), tree.blackboard().snapshot().iter().map(|(k, v)| format!("{k}={:?}", v).chars().take(120).collect::<String>()).collect::<Vec<_>>());
     let bb = tree.blackboard();

@@ -9,7 +9,7 @@ use reel_engine::{Status, tree_from_str};
 use reel_sim::SimRobot;
 
 mod common;
-use common::{GRASP_STEPS, registry_on, scene};
+use common::{Failures, GRASP_STEPS, registry_on, scene};
 
 /// Runs the grasp and then `lift` (a node, or nothing) on a fresh simulator; the needle drag
 /// (m) at the end, and the distance from the thread estimate's needle end to the true swage.
@@ -21,7 +21,8 @@ async fn drag_after(scene_file: &str, seed: u64, lift: Option<&str>) -> (f64, f6
         src.push_str(&format!("      - {l}\n      - jaw_holds: {{arm: \"{{arm}}\"}}\n"));
     }
     let mut tree = tree_from_str(&src, &reg).unwrap();
-    assert_eq!(tree.run().await.unwrap().status, Status::Success, "{lift:?}");
+    let failures = Failures::watch(&mut tree);
+    assert_eq!(tree.run().await.unwrap().status, Status::Success, "{lift:?}: {:?}", failures.lock().unwrap());
     let bb = tree.blackboard();
     let thread = bb.get(bb.find("thread").unwrap()).unwrap();
     let est = <reel_engine::value::Shared<reel_perception::ThreadEstimate> as reel_engine::PortValue>::from_value(&thread).unwrap();

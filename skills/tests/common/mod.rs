@@ -48,3 +48,23 @@ pub const GRASP_STEPS: &str = r#"
       - move_arm: {arm: "{arm}", goal: "{grasp}"}
       - close_jaw: {arm: "{arm}"}
 "#;
+
+/// Collects the failure notes of a run (node path: note), for the assertion messages.
+pub struct Failures(pub Arc<std::sync::Mutex<Vec<String>>>);
+
+impl Failures {
+    /// An observer for `tree`, and the notes it will collect.
+    pub fn watch(tree: &mut reel_engine::Tree) -> Arc<std::sync::Mutex<Vec<String>>> {
+        let notes = Arc::new(std::sync::Mutex::new(Vec::new()));
+        tree.add_observer(Box::new(Failures(notes.clone())));
+        notes
+    }
+}
+
+impl reel_engine::Observer for Failures {
+    fn on_transition(&mut self, t: &reel_engine::Transition<'_>) {
+        if t.to == reel_engine::Status::Failure {
+            self.0.lock().unwrap().push(format!("{}: {}", t.node.path, t.note.unwrap_or("")));
+        }
+    }
+}

@@ -480,6 +480,17 @@ fn attempt(setup: Setup, seed: u64, rng: &mut ChaCha8Rng) -> Option<SceneConfig>
             z
         })
         .collect();
+    // Over a phantom the thread spans down to the tissue over its elastic length instead of
+    // hugging the phantom's sides (crate::drape).
+    let base = if props.is_empty() {
+        base
+    } else {
+        let rest: Vec<f64> = xy.iter().map(|p| hf.height(p.x, p.y) + r + 0.0001).collect();
+        let h: Vec<f64> = base.iter().zip(&rest).map(|(z, t)| z - t).collect();
+        let supported: Vec<bool> = h.iter().map(|h| *h > 1e-9).collect();
+        let span = scene.thread.properties().map_or(0.0, |p| crate::drape::elastic_length_m(p.bending_stiffness_n_m2, p.linear_density_kg_m, -crate::world::GRAVITY.z));
+        crate::drape::span_supports(&h, &supported, ds, span).iter().zip(&rest).map(|(h, t)| h + t).collect()
+    };
     // Arches: a suture is not glued to the tissue — its memory of the packet's coils lifts
     // stretches of it off the surface. Medium, Hard and Occlusion threads arch 1.5–8 mm high over
     // 12–25 mm (their highest point stays under 10 mm); Easy threads are lifted by the phantom.

@@ -37,6 +37,7 @@
 pub mod arm;
 pub mod arm_errors;
 pub mod contact;
+pub mod drape;
 pub mod environment;
 pub mod events;
 pub mod generate;

@@ -325,11 +325,18 @@ pub struct SimCamera {
 }
 
 impl SimCamera {
+    /// A copy of the world to render from: the lock is held for the copy only, so the arms'
+    /// states and the physics go on while a frame is drawn (a debug build takes a large part of
+    /// a second per stereo pair; a server publishing the arms over ROS must not stall for it).
+    fn snapshot(&self) -> RobotResult<World> {
+        Ok((*self.shared.lock()?).clone())
+    }
+
     /// The ground truth of the current world, from a noise-free render. It takes no frame: the
     /// camera noise of the frames the skills see does not depend on whether (or how often) a
     /// test or a trial looked at the truth.
     fn truth(&self) -> RobotResult<GroundTruth> {
-        let w = self.shared.lock()?;
+        let w = self.snapshot()?;
         let (l, r) = self.shared.renderer.render_stereo(&w, &[]);
         Ok(GroundTruth::of(&w, Some((&l, &r))))
     }
@@ -337,7 +344,7 @@ impl SimCamera {
     /// The next camera frame (its noise drawn from the seed and the frame's index) and its
     /// ground truth.
     fn render(&self) -> RobotResult<(StereoFrame, GroundTruth)> {
-        let w = self.shared.lock()?;
+        let w = self.snapshot()?;
         let (mut l, mut r) = self.shared.renderer.render_stereo(&w, &[]);
         let truth = GroundTruth::of(&w, Some((&l, &r)));
         let n = self.shared.frames.fetch_add(1, Ordering::SeqCst);

@@ -22,10 +22,17 @@ async fn grasp_point_lies_on_the_true_thread_and_the_jaw_captures_it() {
     let out = tree.run().await.unwrap();
     assert_eq!(out.status, Status::Success, "failures: {:?}; blackboard {:?}", failures.lock().unwrap(), tree.blackboard().snapshot().iter().map(|(k, v)| format!("{k}={:?}", v).chars().take(120).collect::<String>()).collect::<Vec<_>>());
     let bb = tree.blackboard();
+    // The grasp point is the selected sample of the thread estimate (eq. 9); the grasp pose puts
+    // the tips deeper on purpose, at the sample's upper depth bound k̄ (select_grasp's
+    // reach_depth_bound), so it is not the point to hold against the true thread.
+    let off = |p: Vector3<f64>| truth.centerline_camera_m.iter().map(|c| (Vector3::from(*c) - p).norm()).fold(f64::INFINITY, f64::min);
+    let reel_engine::Value::Int(index) = bb.get(bb.find("grasp_index").unwrap()).unwrap() else { panic!("grasp index") };
+    let thread = bb.get(bb.find("thread").unwrap()).unwrap();
+    let est = <reel_engine::value::Shared<reel_perception::ThreadEstimate> as reel_engine::PortValue>::from_value(&thread).unwrap();
+    let gp = est.samples[index as usize].position * est.unit_to_m.unwrap_or(1.0);
+    let d = off(gp);
     let reel_engine::Value::Pose(g) = bb.get(bb.find("grasp").unwrap()).unwrap() else { panic!("grasp pose") };
-    let gp = Vector3::from(g.xyz_m);
-    let d = truth.centerline_camera_m.iter().map(|c| (Vector3::from(*c) - gp).norm()).fold(f64::INFINITY, f64::min);
-    eprintln!("grasp point {gp:?}: {:.2} mm from the true centreline", d * 1e3);
+    eprintln!("grasp point (sample {index}) {gp:?}: {:.2} mm from the true centreline; the tips at the depth bound {:.2} mm", d * 1e3, off(Vector3::from(g.xyz_m)) * 1e3);
     let events = sim.events();
     for e in &events {
         eprintln!("{e:?}");

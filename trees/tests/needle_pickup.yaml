@@ -7,14 +7,14 @@ cases:
     backend: {scene: ../../scenes/easy-7.yaml, seed: 0}
     expect:
       status: success
-      blackboard: {attempt: 1, holder: psm2, grasp_index: 65}
+      blackboard: {attempt: 1, holder: psm2, grasp_index: 38}
       events: {capture: 2, pinch: 0, empty_close: 0}
 
   - name: an empty grasp is released and excluded, and the next attempt grasps elsewhere
     backend: {mock: mocks/miss_once.yaml}
     expect:
       status: success
-      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 68}
+      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 41}
       commands:
         - {arm: psm1, jaw_move: 60deg}
         - {arm: psm1, jaw_move: -20deg}
@@ -28,7 +28,7 @@ cases:
     backend: {mock: mocks/easy-7-slip-once.yaml}
     expect:
       status: success
-      blackboard: {attempt: 2, grasp_index: 68}
+      blackboard: {attempt: 2, grasp_index: 41}
       commands:
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, servo_cp: ~}

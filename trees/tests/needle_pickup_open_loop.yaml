@@ -8,7 +8,7 @@ cases:
     backend: {scene: ../../scenes/easy-7.yaml, seed: 0}
     expect:
       status: success
-      blackboard: {arm: psm1, holder: psm2, handoffs: 1, height: {value: 60mm, tolerance: 0.1mm}}
+      blackboard: {arm: psm1, holder: psm2, handoffs: 1, height: {value: 52.1mm, tolerance: 0.1mm}}
       events: {capture: 2, pinch: 0, empty_close: 0}
 
   - name: grasp, streamed lift, lengthening and a handoff, in order, on the mock

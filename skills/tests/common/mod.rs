@@ -30,7 +30,7 @@ pub fn registry_on(sim: &SimRobot) -> Registry {
 }
 
 /// Perceive, select, approach and close the jaw: the children of a `sequence`, writing
-/// `thread`, `tissue`, `grasp`, `pre` and `arm`.
+/// `thread`, `tissue`, `grasp`, `pre`, `grasp_index` and `arm`.
 pub const GRASP_STEPS: &str = r#"
       - enable_arm: {arm: psm1}
       - enable_arm: {arm: psm2}
@@ -41,7 +41,7 @@ pub const GRASP_STEPS: &str = r#"
           child:
             sequence:
               - reconstruct: {thread: "{thread}", tissue: "{tissue}"}
-              - select_grasp: {thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre}"}
+              - select_grasp: {thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", pre_grasp: "{pre}", index: "{grasp_index}"}
       - closest_arm: {pose: "{grasp}", arm: "{arm}"}
       - open_jaw: {arm: "{arm}"}
       - move_arm: {arm: "{arm}", goal: "{pre}"}

@@ -301,3 +301,23 @@ fn check_reports_the_data_flow_holes() {
     assert_ne!(code, 0);
     assert!(err.contains("error: port `offset` of `move_arm_by`: length `-15` needs a unit") && err.contains("unitless.yaml:3:45"), "{err}");
 }
+
+#[test]
+fn scene_stats_measures_generated_scenes_against_the_setup_definitions() {
+    let json = std::env::temp_dir().join(format!("reel-scene-stats-{}.jsonl", std::process::id()));
+    let (code, out, err) = reel(&["scene", "stats", "--setup", "occlusion", "--n", "2", "--seed", "3", "--json", json.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("occlusion: 2 scenes (seeds 3–4)"), "{out}");
+    for row in ["visible length (mm)", "highest visible point (mm)", "crossings", "hidden by gauze (%)"] {
+        assert!(out.contains(row), "{row} missing: {out}");
+    }
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&json).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 2);
+    assert_eq!(lines[0]["seed"], 3);
+    // the gauze of an Occlusion scene hides part of the thread
+    assert!(lines.iter().all(|l| l["stats"]["occluded_fraction"].as_f64().unwrap() > 0.0), "{lines:?}");
+    let _ = std::fs::remove_file(&json);
+    let (code, _, err) = reel(&["scene", "stats", "--setup", "eassy"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("eassy") && err.contains("easy"), "{err}");
+}

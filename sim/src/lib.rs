@@ -47,6 +47,7 @@ pub mod particle_sleep;
 pub mod render;
 pub mod rod;
 pub mod scene;
+pub mod scene_stats;
 pub mod script;
 pub mod suture;
 pub mod thread;

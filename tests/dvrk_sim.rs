@@ -1,8 +1,11 @@
 //! Whole trees over a real ROS master: `reel sim serve-ros` publishes the simulated dVRK as
 //! CRTK topics and `reel run TREE --backend dvrk` drives it through the dvrk backend; the
-//! outcome (success, and what the jaws closed on) is the in-process simulator's for the same
-//! scene and seed — for the grasp (trees/grasp_thread.yaml) and the whole needle pickup with
-//! its recovery (trees/needle_pickup.yaml). Needs ROS 1 (scripts/setup.sh) and fails loudly
+//! outcome is the in-process simulator's for the same scene and seed — for the grasp
+//! (trees/grasp_thread.yaml) exactly (what the jaws closed on), for the whole needle pickup with
+//! its recovery (trees/needle_pickup.yaml) in what matters: success, the thread caught, no
+//! tissue pinched. (Over ROS the server steps the world in real time, so commands reach it a
+//! few milliseconds off the simulated clock's instants; through the elastic thread's contacts a
+//! long run's later grasps depend on that.) Needs ROS 1 (scripts/setup.sh) and fails loudly
 //! without it.
 
 #[path = "../dvrk/tests/support/mod.rs"]
@@ -26,8 +29,18 @@ fn jaw_events(report: &str) -> String {
     line[start..end].to_string()
 }
 
-/// Runs `tree` in process and over ROS on scenes/easy-7.yaml seed 0 and compares them.
-fn over_ros_matches_in_process(tree: &str) {
+/// (thread captures, tissue pinches) of a jaw-events line.
+fn captures_and_pinches(events: &str) -> (usize, usize) {
+    let num_after = |key: &str| -> usize {
+        let i = events.find(key).unwrap_or_else(|| panic!("`{key}` in `{events}`")) + key.len();
+        events[i..].trim_start().split(|c: char| !c.is_ascii_digit()).next().and_then(|n| n.parse().ok()).unwrap_or_else(|| panic!("a count after `{key}` in `{events}`"))
+    };
+    (num_after("jaw closes on thread"), num_after("tissue pinched"))
+}
+
+/// Runs `tree` in process and over ROS on scenes/easy-7.yaml seed 0 and compares them: the
+/// jaw events exactly when `exact`, else the thread caught and no pinch on both sides.
+fn over_ros_matches_in_process(tree: &str, exact: bool) {
     let in_process = Command::new(REEL)
         .current_dir(root())
         .args(["run", tree, "--scene", "scenes/easy-7.yaml", "--seed", "0"])
@@ -70,13 +83,22 @@ fn over_ros_matches_in_process(tree: &str) {
     let remote = String::from_utf8_lossy(&over_ros.stdout).to_string();
     let remote_err = String::from_utf8_lossy(&over_ros.stderr).to_string();
     assert!(remote.contains("finished: success"), "{tree} over ROS ({took:?}):\n{remote}\n{remote_err}\nserver:\n{served}");
-    assert_eq!(jaw_events(&served), jaw_events(&local), "{tree}: the simulated world saw other grasps over ROS:\nserver: {served}\nin-process: {local}");
+    let (remote_events, local_events) = (jaw_events(&served), jaw_events(&local));
+    eprintln!("{tree}: over ROS {remote_events}; in process {local_events}");
+    if exact {
+        assert_eq!(remote_events, local_events, "{tree}: the simulated world saw other grasps over ROS:\nserver: {served}\nin-process: {local}");
+    } else {
+        for (side, events) in [("over ROS", &remote_events), ("in process", &local_events)] {
+            let (caught, pinched) = captures_and_pinches(events);
+            assert!(caught >= 1 && pinched == 0, "{tree} {side}: {events}\nserver: {served}\nin-process: {local}");
+        }
+    }
 }
 
 /// One after the other (each starts its own master and server): run together they would share
 /// the machine's two cores with two real-time servers.
 #[test]
 fn grasp_and_needle_pickup_over_ros_match_the_in_process_simulator() {
-    over_ros_matches_in_process("trees/grasp_thread.yaml");
-    over_ros_matches_in_process("trees/needle_pickup.yaml");
+    over_ros_matches_in_process("trees/grasp_thread.yaml", true);
+    over_ros_matches_in_process("trees/needle_pickup.yaml", false);
 }

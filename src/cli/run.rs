@@ -304,18 +304,28 @@ pub(super) fn sim_report(sim: &reel_sim::SimRobot) -> String {
     let pinches = count(|k| matches!(k, EventKind::Pinch { .. }));
     let (t, drag) = sim.with_world(|w| (w.time_s, w.needle_drag_m)).unwrap_or((0.0, 0.0));
     // The jaw nearest the needle's swage, from ground truth (docs/method.md §8: a pickup
-    // succeeds when a gripper holding the thread is within 10 mm of the needle).
+    // succeeds when a gripper holding the thread, or the needle it hangs from, is within 10 mm
+    // of the needle).
     let nearest = sim.ground_truth().ok().and_then(|truth| {
         let swage = truth.needle.swage_camera_m;
         let dist = |p: [f64; 3]| p.iter().zip(&swage).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
         truth
             .arms
             .iter()
-            .map(|a| (dist(a.tip_camera.translation_m), a.name.clone(), !a.held_particles.is_empty()))
+            .map(|a| {
+                let holds = if truth.needle.held_by.as_deref() == Some(a.name.as_str()) {
+                    "holding the needle"
+                } else if !a.held_particles.is_empty() {
+                    "holding the thread"
+                } else {
+                    "holding nothing"
+                };
+                (dist(a.tip_camera.translation_m), a.name.clone(), holds)
+            })
             .min_by(|a, b| a.0.total_cmp(&b.0))
     });
     let nearest = match nearest {
-        Some((d, arm, holding)) => format!("; nearest jaw to the needle's swage: {arm}, {:.1} mm ({})", d * 1e3, if holding { "holding the thread" } else { "holding nothing" }),
+        Some((d, arm, holds)) => format!("; nearest jaw to the needle's swage: {arm}, {:.1} mm ({holds})", d * 1e3),
         None => String::new(),
     };
     format!(

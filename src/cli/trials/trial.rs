@@ -155,7 +155,9 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
             needle.iter().map(|n| (tip - n).norm()).fold(f64::INFINITY, f64::min)
         })
         .fold(f64::INFINITY, f64::min);
-    let holding = truth.arms.iter().any(|a| !a.held_particles.is_empty());
+    // a jaw holds the thread, or the needle it hangs from (a handoff that closes on the needle's
+    // wire picks up the thread with it)
+    let holding = truth.arms.iter().any(|a| !a.held_particles.is_empty()) || truth.needle.held_by.is_some();
     let pickup_success = holding && needle_distance_m <= PICKUP_DISTANCE_M && pinches == 0;
     let attempts = match find_value(&snapshot, "attempt") {
         Some(Value::Int(i)) => Some(i),

@@ -157,8 +157,7 @@ fn reconstruct_stress(n: usize, seed: u64, config: Option<&PathBuf>, json: Optio
     pictures_dir(pictures)?;
     // one core: the reconstruction's times are then its own
     reel_skills::eval::cpu_time::one_core();
-    let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(n as u64) };
-    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let bar = super::progress::bar_or_hidden(n as u64, "pairs", quiet);
     let mut failed = 0;
     let report = reel_skills::eval::stress::run(&rec, n, seed, pictures.map(|p| p.as_path()), |i, r| {
         failed += usize::from(!r.ok);
@@ -246,8 +245,7 @@ fn reconstruct_sim(scenes: &[PathBuf], noise: &[f64], blur: u32, seed: u64, conf
     }
     pictures_dir(pictures)?;
     let total = (loaded.len() * noise.len()) as u64;
-    let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(total) };
-    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let bar = super::progress::bar_or_hidden(total, "cases", quiet);
     let mut rows = Vec::new();
     for (name, sc) in loaded {
         let world = reel_sim::SimRobot::settled_world(sc, seed);
@@ -404,8 +402,7 @@ pub fn run(cmd: EvalCommand) -> CmdResult {
                 None => ReconstructConfig::default(),
             };
             pictures_dir(pictures.as_ref())?;
-            let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(0) };
-            bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+            let bar = super::progress::bar_or_hidden(0, "images", quiet);
             let report = evaluate_dataset(&dataset, &cfg, pictures.as_deref(), |i, n, r| {
                 bar.set_length(n as u64);
                 bar.set_position(i as u64);

@@ -26,6 +26,7 @@ pub mod dvrk;
 pub mod eval;
 pub mod events;
 pub mod graph;
+pub mod progress;
 pub mod run;
 pub mod scene;
 pub mod schema;

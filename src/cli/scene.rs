@@ -99,13 +99,7 @@ fn stats(setup: &str, n: u64, seed0: u64, json: Option<String>) -> CmdResult {
     let mut lines = String::new();
     let mut out = String::new();
     let total = n * setups.len() as u64;
-    let bar = std::io::IsTerminal::is_terminal(&std::io::stderr()).then(|| {
-        let b = indicatif::ProgressBar::new(total);
-        if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} scenes, {elapsed} elapsed, ETA {eta} {msg}") {
-            b.set_style(style);
-        }
-        b
-    });
+    let bar = super::progress::terminal_bar(total, "scenes", false);
     let mut done = 0u64;
     for setup in setups {
         let mut all = Vec::new();

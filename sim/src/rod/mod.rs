@@ -140,6 +140,11 @@ pub struct Rod {
     pub halvings_total: usize,
 }
 
+/// Joint j's bending residual x_{j−1} − 2x_j + x_{j+1} − b⁰_j (its energy is k_b/2 · |·|²).
+fn bend_residual(x: &[V3], rest_bend: &[V3], j: usize) -> V3 {
+    x[j - 1] - x[j] * 2.0 + x[j + 1] - rest_bend[j]
+}
+
 /// Rotation of `b` by the smallest rotation taking unit `from` to unit `to`.
 fn transport(b: &V3, from: &V3, to: &V3) -> V3 {
     let c = from.dot(to);
@@ -306,7 +311,7 @@ impl Rod {
             if p[j - 1] && p[j] && p[j + 1] {
                 continue;
             }
-            let c = self.x[j - 1] - self.x[j] * 2.0 + self.x[j + 1] - self.rest_bend[j];
+            let c = bend_residual(&self.x, &self.rest_bend, j);
             e += 0.5 * self.k_bend * c.norm_squared();
         }
         for i in 0..n - 1 {
@@ -370,7 +375,7 @@ impl Rod {
             if dof[j - 1] == FIXED && dof[j] == FIXED && dof[j + 1] == FIXED {
                 continue;
             }
-            let c = self.x[j - 1] - self.x[j] * 2.0 + self.x[j + 1] - self.rest_bend[j];
+            let c = bend_residual(&self.x, &self.rest_bend, j);
             for (p, wp) in w.iter().enumerate() {
                 let dp = dof[j - 1 + p];
                 if dp == FIXED {
@@ -535,7 +540,7 @@ impl Rod {
             if j == 0 || j + 1 >= n {
                 continue;
             }
-            let c = self.x[j - 1] - self.x[j] * 2.0 + self.x[j + 1] - self.rest_bend[j];
+            let c = bend_residual(&self.x, &self.rest_bend, j);
             f -= c * (self.k_bend * w[i + 1 - j]);
         }
         f

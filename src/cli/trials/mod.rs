@@ -443,14 +443,10 @@ struct Progress {
 }
 
 fn progress(total: u64, done: u64, quiet: bool) -> Progress {
-    let bar = (!quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
-        let b = indicatif::ProgressBar::new(total);
-        if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} trials, {elapsed} elapsed, ETA {eta} {msg}") {
-            b.set_style(style);
-        }
+    let bar = super::progress::terminal_bar(total, "trials", quiet);
+    if let Some(b) = &bar {
         b.set_position(done);
-        b
-    });
+    }
     Progress { bar, total, quiet }
 }
 

@@ -245,6 +245,9 @@ impl Arm for DvrkArm {
             if st.state != ArmState::Enabled {
                 return Err(RobotError::NotReady { arm: self.name.clone(), command: "home".into(), state: st.state.to_string() });
             }
+            // A tool-type request counts from the home command on: the arm may ask as soon as it
+            // is homed, before this call has seen the homed state.
+            let start = Instant::now();
             if !(st.is_homed && !st.is_busy) {
                 // Homing has several busy phases (arm, then tool): wait for homed and idle.
                 self.state_command("home", self.timing.home_timeout_s, |f| f.operating.as_ref().is_some_and(|o| o.value.is_homed && !o.value.is_busy && o.value.state == "ENABLED"))
@@ -252,8 +255,7 @@ impl Arm for DvrkArm {
             }
             // A homed arm publishes measured_cp — in simulation only after its tool type, which
             // it asks for once homed (so the request can come after the homed state).
-            let start = Instant::now();
-            let deadline = start + Duration::from_secs_f64(self.timing.home_timeout_s);
+            let deadline = Instant::now() + Duration::from_secs_f64(self.timing.home_timeout_s);
             let live = self.liveness();
             let mut tool_sent = false;
             loop {

@@ -2,17 +2,21 @@
 # the skills can tell apart today; trees/needle_pickup_open_loop.yaml is the same pickup
 # without recovery. Each branch changes the situation before trying again:
 #
-# - the jaw closed on nothing (`empty_grasp`), or the thread slipped out during the lift
-#   (`slipped`): open, back off, exclude that point and stretch of thread, re-image (the release
-#   moved the thread) and take the best grasp outside the exclusions: a different point, not
-#   the same one again;
+# - the jaw closed on nothing (`empty_grasp`), closed on tissue (`tissue_pinch`: the jaw stopped
+#   wider than a thread stops it), or the thread slipped out during the lift or the lengthening
+#   (`slipped`): open, back off, park both arms where they started (out of the view, so no tool
+#   is taken for tissue or hides the thread), exclude that point and stretch of thread,
+#   re-image (the release moved the thread) and take the best grasp outside the exclusions: a
+#   different point, not the same one again;
+# - the hanging thread off the plan's line (the thread leaving the cone): before each handoff
+#   fishing looks again (`look`) and closes on the thread where it is, with the thread 3 mm
+#   inside the jaws (`bite`);
 # - a handoff missed the hanging thread (`handoff_missed`): the free gripper has reopened and
 #   backed off, the holder still holds; fish on from the holder, 5 mm lower on the thread.
 #
-# Not answered yet (they need perception checks no skill has: thread_in_jaw, thread_in_cone,
-# locate_needle): two strands caught, tissue pinched, the thread leaving the cone, and no grasp
-# candidate at all (which needs a skill that changes the scene, e.g. lifting the thread with the
-# other tool); those failures end the run with their reason.
+# Not answered yet: two strands caught (needs thread_in_jaw), and no grasp candidate at all
+# (needs a skill that changes the scene, e.g. lifting the thread with the other tool); those
+# failures end the run with their reason.
 #
 # run: --scene scenes/easy-7.yaml
 # expect: success
@@ -34,6 +38,10 @@ trees:
             children:
               - enable_arm: {arm: psm1}
               - enable_arm: {arm: psm2}
+        # Where the arms start, out of the camera's way: they go back there before re-imaging,
+        # so that no tool in the view is taken for tissue or hides the thread.
+        - arm_pose: {name: psm1_start, arm: psm1, pose: "{psm1_park}"}
+        - arm_pose: {name: psm2_start, arm: psm2, pose: "{psm2_park}"}
         # Perceive once; no candidate on this image ends the run (re-imaging an unchanged
         # scene would give the same answer).
         - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}"}}
@@ -49,11 +57,11 @@ trees:
                   - fallback:
                       - check: {key: "{attempt}", value: 1}
                       - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}"}}
-                  - subtree: {tree: grasp_and_lift, ports: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", lift: "{lift}"}}
+                  - subtree: {tree: grasp_and_lift, ports: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", lift: "{lift}", psm1_park: "{psm1_park}", psm2_park: "{psm2_park}"}}
         - subtree:
             name: fish
             tree: fish
-            ports: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", holder: "{holder}", needle_distance: "{needle_distance}"}
+            ports: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", holder: "{holder}", needle_distance: "{needle_distance}", cone_escapes: "{cone_escapes}"}
         - log: {message: "needle reached: the holder's distance to the needle (estimate)", value: "{needle_distance}"}
 
   # The thread and tissue from a fresh stereo pair, the best grasp outside the exclusions and
@@ -86,7 +94,7 @@ trees:
                   - move_arm: {name: to_pre_grasp, arm: "{arm}", goal: "{pre_grasp}"}
                   - move_arm: {name: to_grasp, arm: "{arm}", goal: "{grasp}"}
                   - close_jaw: {arm: "{arm}"}
-                  - jaw_holds: {name: grasped, arm: "{arm}"}
+                  - jaw_holds: {name: grasped, arm: "{arm}", max_angle: 6deg}
                   - if_then_else:
                       name: lift
                       children:
@@ -95,14 +103,20 @@ trees:
                         - circular_lift: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}"}
                   - jaw_holds: {name: still_holding, arm: "{arm}", code: slipped}
                   - lengthen: {arm: "{arm}", tissue: "{tissue}", distance: 40mm, h_workspace: 60mm}
+                  - jaw_holds: {name: held_after_lengthen, arm: "{arm}", code: slipped}
         - force_failure:
             child:
               sequence:
                 name: release_and_exclude
                 children:
-                  - reason_is: {code: "{why}", codes: [empty_grasp, slipped]}
+                  - reason_is: {code: "{why}", codes: [empty_grasp, slipped, tissue_pinch]}
                   - open_jaw: {arm: "{arm}"}
                   - move_arm_by: {name: back_off, arm: "{arm}", offset: [0, 0, -15mm]}
+                  - parallel:
+                      name: park
+                      children:
+                        - move_arm: {arm: psm1, goal: "{psm1_park}"}
+                        - move_arm: {arm: psm2, goal: "{psm2_park}"}
                   - exclude_grasp: {exclude: "{exclude}", arc_length: "{thread_length}", half_width: 1mm, point: "{grasp}", radius: 1mm, excluded: "{exclude}"}
 
   # Algorithm 2; after a missed handoff, fish on from the holder 5 mm lower on the thread.
@@ -117,9 +131,9 @@ trees:
             - failure_reason:
                 code: "{why}"
                 child:
-                  fishing: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", h_workspace: 60mm, reach: 5mm, holder: "{holder}", needle_distance: "{needle_distance}"}
+                  fishing: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", h_workspace: 60mm, reach: 10mm, look: true, bite: 3mm, cone_escapes: "{cone_escapes}", holder: "{holder}", needle_distance: "{needle_distance}"}
             - sequence:
                 name: re_approach_lower
                 children:
                   - reason_is: {code: "{why}", codes: [handoff_missed]}
-                  - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: 5mm, lower: 5mm, holder: "{holder}", needle_distance: "{needle_distance}"}
+                  - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: 10mm, look: true, bite: 3mm, lower: 5mm, cone_escapes: "{cone_escapes_lower}", holder: "{holder}", needle_distance: "{needle_distance}"}

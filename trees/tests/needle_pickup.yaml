@@ -1,6 +1,6 @@
 # Tests of trees/needle_pickup.yaml, the pickup with recovery (run by the test suite): one case
-# per recovery branch, each forcing its failure on the mock (a scripted empty close, slip or
-# missed handoff), and the simulator case.
+# per recovery branch, each forcing its failure on the mock (a scripted empty close, pinch, slip
+# or missed handoff), and the simulator case.
 tree: ../needle_pickup.yaml
 cases:
   - name: picks the needle up on the Easy scene at the first attempt
@@ -8,6 +8,13 @@ cases:
     expect:
       status: success
       blackboard: {attempt: 1, holder: psm2, grasp_index: 38}
+      events: {capture: 2, pinch: 0, empty_close: 0}
+
+  - name: on the Medium scene the handoff looks at the hanging thread, finds it outside the cone and catches it there
+    backend: {scene: ../../scenes/medium-7.yaml, seed: 0}
+    expect:
+      status: success
+      blackboard: {attempt: 1, holder: psm2, cone_escapes: 1}
       events: {capture: 2, pinch: 0, empty_close: 0}
 
   - name: an empty grasp is released and excluded, and the next attempt grasps elsewhere
@@ -35,6 +42,21 @@ cases:
         - {arm: psm1, slipped: ~}
         - {arm: psm1, jaw_move: 60deg}
         - {arm: psm1, jaw_move: -20deg}
+
+  - name: a grasp that pinches tissue is released, the arms parked, the point excluded, and the next attempt grasps elsewhere
+    backend: {mock: mocks/easy-7-pinch-once.yaml}
+    expect:
+      status: success
+      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 41}
+      commands:
+        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, jaw_move: -20deg}
+        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, move_cp: ~}
+        - {arm: psm1, move_cp: ~}
+        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, jaw_move: -20deg}
+        - {arm: psm1, servo_cp: ~}
 
   - name: a missed handoff is answered by fishing on from the holder lower on the thread
     backend: {mock: mocks/easy-7-handoff-missed.yaml}

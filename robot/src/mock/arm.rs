@@ -17,6 +17,9 @@ use crate::interface::{Arm, ArmId, ArmState, BoxFut, OperatingState};
 
 /// The jaw angle a mock jaw stops at when it closes on something (rad).
 pub const HOLDING_JAW_RAD: f64 = 0.1;
+/// Where a jaw closed on tissue stops (rad): wider than on a thread (the simulator stops it
+/// where the squeezed tissue is `pinch_thickness_m` thick; docs/simulator.md).
+pub const PINCHED_JAW_RAD: f64 = 0.2;
 
 /// What the next motion command of an arm does.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,6 +42,8 @@ pub enum Outcome {
     Hold { after_ms: u64 },
     /// Jaw: closes on nothing after `after_ms` (reaches the commanded angle).
     Empty { after_ms: u64 },
+    /// Jaw: closes on tissue after `after_ms` (stops at [`PINCHED_JAW_RAD`]).
+    Pinch { after_ms: u64 },
 }
 
 /// The default outcome when an arm's script is empty.
@@ -226,7 +231,7 @@ impl MockArm {
         self.lock()?.state.is_busy = !matches!(outcome, Outcome::IkError { .. } | Outcome::Fail { .. });
         let sleep = |ms: u64| tokio::time::sleep(Duration::from_millis(ms));
         let result = match &outcome {
-            Outcome::Succeed { after_ms } | Outcome::Hold { after_ms } | Outcome::Empty { after_ms } => {
+            Outcome::Succeed { after_ms } | Outcome::Hold { after_ms } | Outcome::Empty { after_ms } | Outcome::Pinch { after_ms } => {
                 sleep(*after_ms).await;
                 apply(&mut *self.lock()?, &outcome);
                 Ok(())
@@ -351,11 +356,17 @@ impl Arm for MockArm {
                 a.slip_at = None;
                 let holds = match outcome {
                     Outcome::Hold { .. } => true,
-                    Outcome::Empty { .. } => false,
+                    Outcome::Empty { .. } | Outcome::Pinch { .. } => false,
                     _ => angle_rad <= HOLDING_JAW_RAD,
                 };
                 a.holding = holds;
-                a.jaw_rad = if holds { HOLDING_JAW_RAD.max(angle_rad) } else { angle_rad };
+                a.jaw_rad = if holds {
+                    HOLDING_JAW_RAD.max(angle_rad)
+                } else if matches!(outcome, Outcome::Pinch { .. }) {
+                    PINCHED_JAW_RAD.max(angle_rad)
+                } else {
+                    angle_rad
+                };
             })
             .await
         })

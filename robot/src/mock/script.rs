@@ -75,7 +75,7 @@ const ARM_FIELDS: [&str; 8] = ["state", "homed", "start", "registration", "moves
 const CAMERA_FIELDS: [&str; 4] = ["calibration", "frames", "scene", "seed"];
 const CALIBRATION_FIELDS: [&str; 7] = ["width_px", "height_px", "fx_px", "fy_px", "cx_px", "cy_px", "baseline"];
 const MOVE_OUTCOMES: [&str; 5] = ["succeed", "busy", "fault", "fail", "unreachable"];
-const JAW_OUTCOMES: [&str; 8] = ["succeed", "busy", "fault", "fail", "unreachable", "holds", "empty", "slip"];
+const JAW_OUTCOMES: [&str; 9] = ["succeed", "busy", "fault", "fail", "unreachable", "holds", "empty", "pinch", "slip"];
 
 /// How long a scripted command takes unless the script says.
 const DEFAULT_AFTER_MS: u64 = 10;
@@ -294,6 +294,7 @@ impl Parser {
             "fail" | "unreachable" => Outcome::Fail { after_ms: after, unreachable: kind == "unreachable", reason: reason.unwrap_or_else(|| format!("scripted {kind}")) },
             "holds" => Outcome::Hold { after_ms: after },
             "empty" => Outcome::Empty { after_ms: after },
+            "pinch" => Outcome::Pinch { after_ms: after },
             _ => Outcome::Slip { after_ms: after, slip_after_ms: slip_after },
         })
     }

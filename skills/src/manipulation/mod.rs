@@ -3,11 +3,14 @@
 //! - [`grasp_selection`]: the grasp point on the thread (docs/method.md §3, eqs. 9–12).
 //! - [`grasp_pose`]: the gripper orientation and pre-grasp point (docs/method.md §4, eq. 13).
 //! - [`fishing`]: bimanual needle fishing (§7, Algorithm 2): step, goals, R_bi-grasp.
+//! - [`hanging_thread`]: where the hanging thread is under the holder, from a fresh
+//!   reconstruction, and the cone check (§7).
 //! - [`lift`]: the circular lift (§5, eqs. 14–16), the direct lift, and lengthening (§6).
 
 pub mod fishing;
 pub mod grasp_pose;
 pub mod grasp_selection;
+pub mod hanging_thread;
 pub mod lift;
 
 pub use grasp_pose::{GraspPose, grasp_pose, grasp_pose_normal};

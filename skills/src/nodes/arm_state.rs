@@ -1,5 +1,8 @@
 //! Conditions on arms: `jaw_holds` (the jaw stopped above `min_angle` when closed, so it
-//! holds something; otherwise it fails with reason code `code`, `empty_grasp` by default), `arm_pose` (writes the measured camera-frame pose) and `closest_arm`
+//! holds something; otherwise it fails with reason code `code`, `empty_grasp` by default; with
+//! `max_angle`, a jaw stopped wider than that holds something thicker than a thread, tissue,
+//! and fails with `tissue_pinch`: a closed 9 mm jaw on a 0.3 mm suture stops below 4° unless
+//! the thread sits within 5 mm of the pivot, on a fold of tissue squeezed to 1–2 mm above 6°), `arm_pose` (writes the measured camera-frame pose) and `closest_arm`
 //! (which PSM's base is nearer a target, for choosing the arm that reaches it).
 
 use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, Ports, Registry};
@@ -11,6 +14,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::condition("jaw_holds", "Succeed when the arm's jaw is stopped above `min_angle` (something between the jaws).")
         .port(PortSpec::typed("arm", Direction::In, ARM).doc("psm1 or psm2"))
         .port(PortSpec::typed("min_angle", Direction::In, PortType::Angle).default("-10deg").doc("a closed empty jaw goes below this"))
+        .port(PortSpec::typed("max_angle", Direction::In, PortType::Angle).optional().doc("a jaw stopped above this holds tissue (`tissue_pinch`)"))
         .port(PortSpec::typed("code", Direction::In, PortType::String).default(super::reasons::EMPTY_GRASP).reason_codes().doc("the reason code of the failure when the jaw holds nothing (`slipped` after a lift)"));
     let c = ctx.clone();
     reg.add_condition(spec, move |_| {
@@ -19,6 +23,11 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             let arm = c.arm(p)?;
             let min: f64 = p.get("min_angle")?;
             let angle = arm.jaw_measured().map_err(failure)?;
+            if let Some(max) = p.get_opt::<f64>("max_angle")?
+                && angle > max
+            {
+                return Err(ActionError::failure(format!("{}: the jaw stopped at {:.1}°, above {:.1}°: something thicker than the thread between the blades (tissue)", arm.id(), angle.to_degrees(), max.to_degrees())).with_code(super::reasons::TISSUE_PINCH));
+            }
             if angle > min {
                 return Ok(true);
             }

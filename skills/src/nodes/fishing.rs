@@ -10,8 +10,17 @@
 //! needle locator's), else the thread left between the holder and the needle, l_thread less
 //! what the lifts reeled in.
 //!
+//! With `look`, before each handoff the node takes a fresh stereo pair, reconstructs the
+//! hanging thread and aims the free gripper at the thread point at the planned depth below the
+//! holder instead of at p_hold − depth·n ([`crate::manipulation::hanging_thread`]): a suture
+//! with bending stiffness, or pulled sideways by the needle still on the tissue, does not hang
+//! plumb, and the planned point then lies beside it. A point outside the cone is counted
+//! (`cone_escapes`) and aimed at all the same; the thread left to the needle is then what the
+//! observation measured along the curve. Without a usable observation (the reconstruction
+//! failed, nothing far enough from the needle) the handoff falls back on the plan.
+//!
 //! With `reel run --record DIR` each handoff leaves a picture of the cone under the holder
-//! ([`super::fishing_picture`]).
+//! ([`super::fishing_picture`]), with the observed point when it looked.
 //!
 //! Holds both arms as resources. Every motion is streamed as `servo_cp` setpoints through the
 //! safety filter (the whole path checked first); a halt holds both arms. A free gripper that
@@ -31,10 +40,15 @@ use super::stream::{StreamParams, stream_path};
 use super::fishing_picture::FishingPicture;
 use super::{ARM, MovingArm, SkillContext, arm_id, failure, reasons};
 use crate::manipulation::fishing::{FishingPlan, bi_grasp_rotation, fishing_step, pose, pose_path};
+use crate::manipulation::hanging_thread::{HandoffPoint, handoff_point};
 use crate::manipulation::lift::straight_path;
 
 /// The angular speed of the grippers' turns (rad/s).
 const ANGULAR_SPEED_RAD_S: f64 = 0.5;
+
+/// With `look`, how far beyond the thread left (its estimate's error) a point may lie from the
+/// holder and still be on the thread between it and the needle (m).
+const LOOK_MARGIN_M: f64 = 0.005;
 
 /// The jaw half-opening the pictures assume when only the step is given (m).
 const PICTURE_W_M: f64 = 0.004;
@@ -54,6 +68,10 @@ struct Params {
     min_jaw_rad: f64,
     needle_end: Option<Vector3<f64>>,
     lower_m: f64,
+    look: bool,
+    min_arc_m: f64,
+    min_reliability: f64,
+    bite_m: f64,
 }
 
 fn params(p: &Ports) -> Result<Params, ActionError> {
@@ -83,6 +101,10 @@ fn params(p: &Ports) -> Result<Params, ActionError> {
         min_jaw_rad: p.get("min_jaw_angle")?,
         needle_end: p.get_opt::<reel_engine::Pose>("needle_end")?.map(|q| Vector3::from(q.xyz_m)),
         lower_m: p.get("lower")?,
+        look: p.get("look")?,
+        min_arc_m: p.get("min_arc")?,
+        min_reliability: p.get("min_reliability")?,
+        bite_m: p.get("bite")?,
     })
 }
 
@@ -104,12 +126,37 @@ fn position(arm: &SafeArm) -> Result<Vector3<f64>, ActionError> {
     Ok(arm.measured_cp().map_err(failure)?.translation.vector)
 }
 
+/// With `look`: the hanging thread from a fresh pair, and its point `depth_m` below the holder.
+#[allow(clippy::too_many_arguments)]
+async fn look(ctx: &SkillContext, robot: &SafeRobot, p: &Ports, prm: &Params, holder: Vector3<f64>, thread_left_m: f64, n: Vector3<f64>, depth_m: f64) -> Option<HandoffPoint> {
+    let frame = match robot.latest_frame().await {
+        Ok(f) => Shared::new(f),
+        Err(e) => {
+            tracing::warn!("{}: no stereo pair to look at the hanging thread ({e}); handing off on the plan", p.node_path());
+            return None;
+        }
+    };
+    let thread = match super::reconstruct::observe(ctx, robot, frame, Default::default(), p.node_path(), false).await {
+        Ok((t, _)) => t,
+        Err(e) => {
+            tracing::warn!("{}: the hanging thread was not reconstructed ({e}); handing off on the plan", p.node_path());
+            return None;
+        }
+    };
+    let unit = thread.unit_to_m.unwrap_or(1.0);
+    let pts: Vec<Vector3<f64>> = thread.samples.iter().map(|s| s.position * unit).collect();
+    let arcs: Vec<f64> = thread.samples.iter().map(|s| s.arc_length * unit).collect();
+    let rel: Vec<f64> = thread.samples.iter().map(|s| s.reliability).collect();
+    handoff_point(&pts, &arcs, &rel, prm.min_reliability, holder, thread_left_m + LOOK_MARGIN_M, n, depth_m, prm.cone_half_angle_rad, prm.min_arc_m)
+}
+
 /// With `reel run --record`, the picture of the cone under the holder before a handoff.
-async fn record(ctx: &SkillContext, robot: &SafeRobot, p: &Ports, prm: &Params, holder: Vector3<f64>, goal: Vector3<f64>, n: Vector3<f64>) {
+#[allow(clippy::too_many_arguments)]
+async fn record(ctx: &SkillContext, robot: &SafeRobot, p: &Ports, prm: &Params, holder: Vector3<f64>, goal: Vector3<f64>, n: Vector3<f64>, observed: Option<Vector3<f64>>) {
     let Some(rec) = &ctx.recording else { return };
     let Ok(frame) = robot.latest_frame().await else { return };
     let stem = rec.next_named("fishing");
-    let picture = FishingPicture { holder_m: holder, goal_m: goal, normal: n, cone_half_angle_rad: prm.cone_half_angle_rad, jaw_half_opening_m: prm.jaw_half_opening_m, title: format!("{stem} {}", p.node_path()) };
+    let picture = FishingPicture { holder_m: holder, goal_m: goal, observed_m: observed, normal: n, cone_half_angle_rad: prm.cone_half_angle_rad, jaw_half_opening_m: prm.jaw_half_opening_m, title: format!("{stem} {}", p.node_path()) };
     if let Err(e) = picture.record(&rec.dir, &stem, &frame, &robot.calibration()) {
         tracing::warn!("{}: {e}", p.node_path());
     }
@@ -135,28 +182,58 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
     let p_hold = position(&holder)?;
     let goals: Vec<reel_engine::Pose> = (1..=plan.depths_m.len()).map(|i| from_isometry(&pose(plan.goal(p_hold, n, i), Default::default()))).collect();
     p.set("goals", goals)?;
-    let needle_distance = |holder: &SafeArm, reeled: f64| -> Result<f64, ActionError> {
+    // The thread left between the holder and the needle: l_thread less what the lifts reeled
+    // in, or after a handoff at an observed point, the thread the observation measured there.
+    let needle_distance = |holder: &SafeArm, thread_left: f64| -> Result<f64, ActionError> {
         Ok(match prm.needle_end {
             Some(e) => (position(holder)? - e).norm(),
-            None => (prm.thread_length_m - reeled).max(0.0),
+            None => thread_left.max(0.0),
         })
     };
     let mut reeled = 0.0;
+    let mut thread_left = prm.thread_length_m;
     let mut steps = 0i64;
-    for i in 1..=plan.depths_m.len() {
-        if needle_distance(&holder, reeled)? <= prm.reach_m {
+    let mut cone_escapes = 0i64;
+    // Looking may take less thread per handoff than planned: a few handoffs more are allowed.
+    let max_handoffs = plan.depths_m.len() + if prm.look { 2 } else { 0 };
+    for i in 1..=max_handoffs {
+        if needle_distance(&holder, thread_left)? <= prm.reach_m {
             break;
         }
         let hold_at = position(&holder)?;
-        let goal = plan.approach_point(hold_at, n, i, reeled);
+        let planned = if i <= plan.depths_m.len() {
+            plan.approach_point(hold_at, n, i, reeled)
+        } else {
+            hold_at - prm.step_m.min(thread_left) * n
+        };
+        let observed = if prm.look { look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, (hold_at - planned).dot(&n)).await } else { None };
+        if let Some(o) = &observed {
+            if !o.inside_cone() {
+                cone_escapes += 1;
+            }
+            tracing::info!(
+                "{}: handoff {i}: the thread is {:.1} mm from the cone's axis {:.1} mm below {} (cone radius {:.1} mm{}), {:.1} mm from the planned point",
+                p.node_path(),
+                o.radial_m * 1e3,
+                o.depth_m * 1e3,
+                holder.id(),
+                o.allowed_m * 1e3,
+                if o.inside_cone() { "" } else { ": outside" },
+                (o.point_m - planned).norm() * 1e3
+            );
+        }
+        let goal = observed.map(|o| o.point_m).unwrap_or(planned);
         // The free gripper: open, to the pre-approach point in R_bi-grasp, in to the thread, close.
-        record(&ctx, &robot, &p, &prm, hold_at, goal, n).await;
+        record(&ctx, &robot, &p, &prm, hold_at, planned, n, observed.map(|o| o.point_m)).await;
         let free_at = position(&free)?;
         let q = bi_grasp_rotation(n, free_at, goal).map_err(|e| ActionError::failure(e).with_code(reasons::DEGENERATE_GEOMETRY))?;
         let y = q * Vector3::y();
         free.jaw_move(prm.open_rad).await.map_err(failure)?;
-        go(&robot, &free, pose(goal - prm.approach_offset_m * y, q), &prm.stream, slot(free.id())).await?;
-        go(&robot, &free, pose(goal, q), &prm.stream, slot(free.id())).await?;
+        // The tips go `bite` past the thread, so that it sits inside the jaws: closing blades
+        // squeeze a thread at their very tips out.
+        let tip = goal + prm.bite_m * y;
+        go(&robot, &free, pose(tip - prm.approach_offset_m * y, q), &prm.stream, slot(free.id())).await?;
+        go(&robot, &free, pose(tip, q), &prm.stream, slot(free.id())).await?;
         free.jaw_move(prm.close_rad).await.map_err(failure)?;
         let jaw = free.jaw_measured().map_err(failure)?;
         if jaw <= prm.min_jaw_rad {
@@ -164,8 +241,9 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
             free.jaw_move(prm.open_rad).await.map_err(failure)?;
             go_by(&robot, &free, -prm.approach_offset_m * y, &prm.stream, slot(free.id())).await?;
             p.set("steps", steps)?;
+            p.set("cone_escapes", cone_escapes)?;
             p.set("holder", holder.id().name().to_ascii_lowercase())?;
-            p.set("needle_distance", needle_distance(&holder, reeled)?)?;
+            p.set("needle_distance", needle_distance(&holder, thread_left)?)?;
             return Err(ActionError::failure(format!(
                 "handoff {i}: {} closed on nothing {:.1} mm below {} (jaw at {:.1}°)",
                 free.id(),
@@ -185,12 +263,18 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
             go_by(&robot, &free, rise * n, &prm.stream, slot(free.id())).await?;
         }
         let left_below = (hold_at - position(&free)?).dot(&n);
-        reeled = plan.depths_m[i - 1] - left_below.max(0.0);
+        let taken = (hold_at - goal).dot(&n);
+        thread_left = match observed {
+            Some(o) => o.arc_from_needle_m,
+            None => thread_left - (taken - left_below.max(0.0)),
+        };
+        reeled = prm.thread_length_m - thread_left;
         std::mem::swap(&mut holder, &mut free);
         steps += 1;
     }
-    let d = needle_distance(&holder, reeled)?;
+    let d = needle_distance(&holder, thread_left)?;
     p.set("steps", steps)?;
+    p.set("cone_escapes", cone_escapes)?;
     p.set("holder", holder.id().name().to_ascii_lowercase())?;
     p.set("needle_distance", d)?;
     if d > prm.reach_m {
@@ -210,8 +294,12 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("h_workspace", Direction::In, PortType::Length).default("60mm").doc("above this l_thread is taken in steps of s, else in one"))
         .port(PortSpec::typed("needle_end", Direction::In, PortType::Pose).optional().doc("the needle's position from a locator (else estimated from the thread left)"))
         .port(PortSpec::typed("lower", Direction::In, PortType::Length).default("0").doc("take every goal this much further down the thread (a re-approach after a missed handoff)"))
+        .port(PortSpec::typed("look", Direction::In, PortType::Bool).default("false").doc("before each handoff, reconstruct the hanging thread and close on it where it is, not where the plan puts it"))
+        .port(PortSpec::typed("min_arc", Direction::In, PortType::Length).default("3mm").doc("with look: close on the thread at least this far from the needle end"))
+        .port(PortSpec::typed("min_reliability", Direction::In, PortType::Float).default("0.4").doc("with look: trust the thread seen only where its reliability is at least this"))
         .port(PortSpec::typed("reach", Direction::In, PortType::Length).default("10mm").doc("done when the holder is this close to the needle"))
         .port(PortSpec::typed("approach_offset", Direction::In, PortType::Length).default("20mm").doc("the free gripper's pre-approach distance along its approach axis"))
+        .port(PortSpec::typed("bite", Direction::In, PortType::Length).default("0").doc("the free gripper's tips go this far past the thread along its approach axis, so the thread sits inside the jaws"))
         .port(PortSpec::typed("retract", Direction::In, PortType::Length).default("20mm").doc("how far the releasing holder backs off"))
         .port(PortSpec::typed("open_angle", Direction::In, PortType::Angle).default("60deg").doc("jaw open"))
         .port(PortSpec::typed("close_angle", Direction::In, PortType::Angle).default("-20deg").doc("jaw closed"))
@@ -221,6 +309,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("settle", Direction::In, PortType::Duration).default("1s").doc("longest wait for an arm to reach a path's end"))
         .port(PortSpec::typed("goals", Direction::Out, PortType::List(Box::new(PortType::Pose))).doc("the goals p_hold − i·s·n (camera frame, as the thread hung at the start)"))
         .port(PortSpec::typed("steps", Direction::Out, PortType::Int).doc("handoffs done"))
+        .port(PortSpec::typed("cone_escapes", Direction::Out, PortType::Int).doc("with look: handoffs where the thread lay outside the cone under the holder"))
         .port(PortSpec::typed("holder", Direction::Out, ARM).doc("the arm holding the thread at the end"))
         .port(PortSpec::typed("needle_distance", Direction::Out, PortType::Length).doc("the holder's distance to the needle at the end, also after a missed handoff (estimate: the thread left below the holder without needle_end)"))
         .resource("psm1")

@@ -2,8 +2,8 @@
 //! before each handoff (docs/method.md §7): the left image as the camera sees the hanging
 //! thread, with the uncertainty cone of half-angle θ about −n under the holder drawn down to
 //! the goal, the jaw's catch circle of radius w at the goal (the free gripper catches a thread
-//! inside it), the holder and the goal. Whether the hanging thread stays inside the cone is
-//! what the picture shows; no skill checks it from the images yet.
+//! inside it), the holder and the goal, and with `look` the thread point the handoff aims at
+//! instead (cyan; [`crate::manipulation::hanging_thread`]).
 
 use std::path::{Path, PathBuf};
 
@@ -28,6 +28,8 @@ fn bgr(b: f64, g: f64, r: f64) -> Scalar {
 pub struct FishingPicture {
     pub holder_m: Vector3<f64>,
     pub goal_m: Vector3<f64>,
+    /// The observed thread point the handoff aims at (with `look`).
+    pub observed_m: Option<Vector3<f64>>,
     /// The unit tissue normal n.
     pub normal: Vector3<f64>,
     /// θ.
@@ -59,7 +61,7 @@ impl FishingPicture {
         // The image on a canvas padded (up to MAX_PAD_PX) to hold what projects outside it:
         // after lengthening the holder is often above the view.
         let (w, h) = (pair.left.cols(), pair.left.rows());
-        let all: Vec<(f64, f64)> = rim_m.iter().chain(&catch_m).chain([&self.holder_m, &self.goal_m]).filter_map(raw).collect();
+        let all: Vec<(f64, f64)> = rim_m.iter().chain(&catch_m).chain([&self.holder_m, &self.goal_m]).chain(self.observed_m.as_ref()).filter_map(raw).collect();
         let pad = |lo: f64, hi: f64, size: i32| -> (i32, i32) {
             (((-lo).max(0.0).ceil() as i32 + 20).min(MAX_PAD_PX), ((hi - size as f64).max(0.0).ceil() as i32 + 20).min(MAX_PAD_PX))
         };
@@ -90,6 +92,11 @@ impl FishingPicture {
         }
         if let Some(g) = px(&self.goal_m) {
             imgproc::circle(&mut out, g, 3, bgr(0.0, 255.0, 0.0), -1, imgproc::LINE_AA, 0)?;
+        }
+        let cyan = bgr(255.0, 255.0, 0.0);
+        if let Some(o) = self.observed_m.as_ref().and_then(|o| px(o)) {
+            imgproc::circle(&mut out, o, 4, cyan, 2, imgproc::LINE_AA, 0)?;
+            imgproc::put_text(&mut out, "observed", Point::new(o.x + 6, o.y + 4), imgproc::FONT_HERSHEY_SIMPLEX, 0.4, cyan, 1, imgproc::LINE_AA, false)?;
         }
         let lines = [
             self.title.clone(),

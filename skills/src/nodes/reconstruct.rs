@@ -28,7 +28,6 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .resource("camera");
     add_simple_action(reg, spec, ctx, |ctx: SkillContext, ports: Ports| async move {
         let robot = ctx.robot(ports.node_path())?;
-        let rec = ctx.reconstructor().map_err(|e| ActionError::fatal(format!("{}: {e}", ports.node_path())))?;
         let frame: Shared<StereoFrame> = match ports.get_opt("frame")? {
             Some(f) => f,
             None => Shared::new(robot.latest_frame().await.map_err(failure)?),
@@ -38,25 +37,9 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             Some(v) => return Err(ActionError::fatal(format!("{}: `needle_px` needs [u, v], got {} values", ports.node_path(), v.len()))),
             None => ThreadHints::default(),
         };
-        let calib = super::robot_adapters::calibration(&robot.calibration());
-        let recording = ctx.recording.clone();
-        let node = ports.node_path().to_string();
-        let work = move || -> Result<(ThreadEstimate, TissueEstimate), String> {
-            let pair = super::robot_adapters::stereo_pair(&frame).map_err(|e| e.to_string())?;
-            let thread = rec.reconstruct_thread(&pair, &calib, &hints);
-            if let Some(r) = &recording {
-                // A picture that cannot be written is reported, never a reason to stop the task.
-                let stem = r.next_stem();
-                if let Err(e) = reel_perception::overlay::record(&r.dir, &stem, &rec, &pair, &calib, thread.as_ref(), None, &format!("{stem} {node}")) {
-                    tracing::warn!("{node}: {e}");
-                }
-            }
-            let thread = thread.map_err(|e| e.to_string())?;
-            let tissue = rec.reconstruct_tissue(&pair, &calib, Some(&thread)).map_err(|e| e.to_string())?;
-            Ok((thread, tissue))
+        let (thread, Some(tissue)) = observe(&ctx, &robot, frame, hints, ports.node_path(), true).await? else {
+            return Err(ActionError::fatal(format!("{}: the reconstruction gave no tissue", ports.node_path())));
         };
-        let result = if ctx.inline_compute { work() } else { tokio::task::spawn_blocking(work).await.map_err(|e| ActionError::fatal(format!("reconstruction task: {e}")))? };
-        let (thread, tissue) = result.map_err(failure)?;
         let unit = thread.unit_to_m.unwrap_or(1.0);
         robot.set_tissue(Some(tissue.surface.clone()));
         ports.set("thread_length", thread.length * unit)?;
@@ -64,6 +47,33 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         ports.set("tissue", Shared::new(tissue))?;
         Ok(Status::Success)
     });
+}
+
+/// Thread (and, with `with_tissue`, tissue) from `frame` with the context's reconstructor, on
+/// tokio's blocking pool or inline ([`SkillContext::inline_compute`]); with a recording, the
+/// attempt's picture. Shared by `reconstruct` and the skills that look again mid-task
+/// (`fishing` with `look`).
+pub(crate) async fn observe(ctx: &SkillContext, robot: &reel_robot::SafeRobot, frame: Shared<StereoFrame>, hints: ThreadHints, node: &str, with_tissue: bool) -> Result<(ThreadEstimate, Option<TissueEstimate>), ActionError> {
+    let rec = ctx.reconstructor().map_err(|e| ActionError::fatal(format!("{node}: {e}")))?;
+    let calib = super::robot_adapters::calibration(&robot.calibration());
+    let recording = ctx.recording.clone();
+    let node = node.to_string();
+    let work = move || -> Result<(ThreadEstimate, Option<TissueEstimate>), String> {
+        let pair = super::robot_adapters::stereo_pair(&frame).map_err(|e| e.to_string())?;
+        let thread = rec.reconstruct_thread(&pair, &calib, &hints);
+        if let Some(r) = &recording {
+            // A picture that cannot be written is reported, never a reason to stop the task.
+            let stem = r.next_stem();
+            if let Err(e) = reel_perception::overlay::record(&r.dir, &stem, &rec, &pair, &calib, thread.as_ref(), None, &format!("{stem} {node}")) {
+                tracing::warn!("{node}: {e}");
+            }
+        }
+        let thread = thread.map_err(|e| e.to_string())?;
+        let tissue = if with_tissue { Some(rec.reconstruct_tissue(&pair, &calib, Some(&thread)).map_err(|e| e.to_string())?) } else { None };
+        Ok((thread, tissue))
+    };
+    let result = if ctx.inline_compute { work() } else { tokio::task::spawn_blocking(work).await.map_err(|e| ActionError::fatal(format!("reconstruction task: {e}")))? };
+    result.map_err(failure)
 }
 
 /// The reconstructor of a context, made on first use.

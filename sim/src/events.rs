@@ -36,7 +36,9 @@ pub enum EventKind {
     /// The jaw clamped the needle's wire.
     NeedleGrasp { arc_from_swage_m: f64 },
     /// The jaw closed with tissue between its blades.
-    Pinch { depth_m: f64, point_m: [f64; 3] },
+    /// `jaw_local_m`: where in the jaw, gripper frame (x across the gap, y along the blades
+    /// with 0 at the tips, z across the blades' width).
+    Pinch { depth_m: f64, point_m: [f64; 3], jaw_local_m: [f64; 3] },
     /// The jaw opened and let go of the thread (and the needle, if it held it).
     Release { particles: usize, needle: bool },
     /// The grasp was lost while the jaw stayed closed.
@@ -92,7 +94,7 @@ mod tests {
         let kinds = [
             EventKind::Capture { particles: vec![], strands: 0, arc_m: vec![] },
             EventKind::NeedleGrasp { arc_from_swage_m: 0.0 },
-            EventKind::Pinch { depth_m: 0.0, point_m: [0.0; 3] },
+            EventKind::Pinch { depth_m: 0.0, point_m: [0.0; 3], jaw_local_m: [0.0; 3] },
             EventKind::Release { particles: 0, needle: false },
             EventKind::Slip { particles: 0, cause: SlipCause::Pulled },
             EventKind::EmptyClose,

@@ -379,12 +379,6 @@ pub struct JawConfig {
     /// Initial jaw angle (rad).
     #[serde(default = "d_jaw_open")]
     pub initial_rad: f64,
-    /// What tissue pinched between the blades is squeezed to at most (m): a closing jaw stops
-    /// where its gap at the pinch is twice the blades' depth in the tissue, up to this, so a
-    /// deep pinch reads as a jaw stopped wider than a thread would stop it (the robot's
-    /// `jaw_holds` tells them apart by the angle) and a graze does not.
-    #[serde(default = "d_pinch_thickness")]
-    pub pinch_thickness_m: f64,
 }
 fn d_jaw_len() -> f64 {
     0.009
@@ -401,9 +395,6 @@ fn d_blade() -> f64 {
 fn d_jaw_torque() -> f64 {
     0.03
 }
-fn d_pinch_thickness() -> f64 {
-    0.0015
-}
 fn d_jaw_open() -> f64 {
     0.0
 }
@@ -417,7 +408,6 @@ impl Default for JawConfig {
             torque_n_m: d_jaw_torque(),
             slip_probability: 0.0,
             initial_rad: d_jaw_open(),
-            pinch_thickness_m: d_pinch_thickness(),
         }
     }
 }
@@ -664,9 +654,6 @@ impl SceneConfig {
         positive(&["jaw", "speed_rad_s"], j.speed_rad_s)?;
         positive(&["jaw", "blade_half_thickness_m"], j.blade_half_thickness_m)?;
         positive(&["jaw", "torque_n_m"], j.torque_n_m)?;
-        if !(j.pinch_thickness_m.is_finite() && j.pinch_thickness_m >= 0.0) {
-            return Err((p(&["jaw", "pinch_thickness_m"]), format!("must be a non-negative length, got {}", j.pinch_thickness_m)));
-        }
         if !(0.0..=1.0).contains(&j.slip_probability) {
             return Err((p(&["jaw", "slip_probability"]), format!("must be within [0, 1], got {}", j.slip_probability)));
         }

@@ -294,25 +294,13 @@ impl World {
             self.wake();
             self.events.push(SimEvent { t_s: now, arm: id, kind: EventKind::Release { particles, needle } });
         }
-        // Opening frees pinched tissue too.
-        if opening && !self.holds(a) {
-            self.arms[a].stop_rad = None;
-        }
         if closing {
             if !self.arms[a].pinched
                 && let Some((depth_m, p)) = jaw::tissue_between_blades(shape, &self.env.tissue)
             {
                 self.arms[a].pinched = true;
-                // The squeezed tissue stops the blades where their gap at the pinch is what the
-                // tissue caught is squeezed to: a fold twice as thick as the blades reach into
-                // the tissue, at most `pinch_thickness_m` (or now, if they are already closer).
-                // A graze of a tenth of a millimetre stops them no wider than the thread would.
-                let r = (shape.local(&p).y + shape.jaw_length_m).clamp(1e-4, shape.jaw_length_m);
-                let squeezed = self.scene.jaw.pinch_thickness_m.min(2.0 * depth_m);
-                let stop = 2.0 * (squeezed / 2.0 / r).min(1.0).asin();
-                let stop = stop.min(self.arms[a].jaw_rad);
-                self.arms[a].stop_rad = Some(self.arms[a].stop_rad.map_or(stop, |s| s.max(stop)));
-                self.events.push(SimEvent { t_s: now, arm: id, kind: EventKind::Pinch { depth_m, point_m: [p.x, p.y, p.z] } });
+                let local = shape.local(&p);
+                self.events.push(SimEvent { t_s: now, arm: id, kind: EventKind::Pinch { depth_m, point_m: [p.x, p.y, p.z], jaw_local_m: [local.x, local.y, local.z] } });
             }
             if !self.holds(a) {
                 self.clamp(a, shape);

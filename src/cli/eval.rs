@@ -178,11 +178,15 @@ fn reconstruct_stress(n: usize, seed: u64, config: Option<&PathBuf>, json: Optio
 
 fn print_sim_table(rows: &[SimEvalResult]) {
     println!("simulated dVRK renders: curve error to the visible true centreline (mm)");
-    println!("{:<16} {:>8} {:>5} {:>9} {:>9} {:>10} {:>10} {:>8} {:>9} {:>8}  status", "scene", "noise σ", "blur", "mean", "max", "length", "visible", "min r", "needle", "ms");
+    println!("{:<16} {:>8} {:>5} {:>9} {:>9} {:>10} {:>10} {:>8} {:>9} {:>8} {:>17} {:>13}  status", "scene", "noise σ", "blur", "mean", "max", "length", "visible", "min r", "needle", "ms", "k̄ covers / half", "|dz| p50/p95");
     for r in rows {
         let status = r.failure.as_deref().map(|e| format!("failed: {e}")).unwrap_or_else(|| "ok".into());
+        let (cover, err) = match &r.depth_bounds {
+            Some(b) => (format!("{:>5.1} % {:>4.2}/{:<4.2}", b.upper_coverage * 100.0, b.half_width_median_mm, b.half_width_p95_mm), format!("{:.2}/{:.2}", b.error_median_mm, b.error_p95_mm)),
+            None => ("-".into(), "-".into()),
+        };
         println!(
-            "{:<16} {:>8.1} {:>5} {} {} {} {:>10.1} {} {:>9} {:>8.1}  {status}",
+            "{:<16} {:>8.1} {:>5} {} {} {} {:>10.1} {} {:>9} {:>8.1} {cover:>17} {err:>13}  {status}",
             r.scene,
             r.noise_std,
             r.blur_px,

@@ -17,8 +17,7 @@ use crate::interface::{Arm, ArmId, ArmState, BoxFut, OperatingState};
 
 /// The jaw angle a mock jaw stops at when it closes on something (rad).
 pub const HOLDING_JAW_RAD: f64 = 0.1;
-/// Where a jaw closed on tissue stops (rad): wider than on a thread (the simulator stops it
-/// where the squeezed tissue is `pinch_thickness_m` thick; docs/simulator.md).
+/// Where a jaw closed on a bite of tissue stops (rad): wider than on a thread.
 pub const PINCHED_JAW_RAD: f64 = 0.2;
 
 /// What the next motion command of an arm does.

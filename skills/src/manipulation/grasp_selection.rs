@@ -116,6 +116,9 @@ pub struct Rejections {
     pub relaxed_fit: usize,
     pub steep: usize,
     pub excluded: usize,
+    /// Where the open jaw at the grasp pose would reach into the tissue
+    /// ([`super::jaw_footprint`], checked by the caller that knows the pose).
+    pub open_jaw: usize,
 }
 
 /// The result: the best candidate and every candidate, best first.
@@ -130,6 +133,24 @@ pub struct GraspSelection {
 }
 
 impl GraspSelection {
+    /// Removes the candidates `reject` names (their verdicts marked `open_jaw`, counted in
+    /// `rejected.open_jaw`); whether any is left (then `best` is the best of them).
+    pub fn reject_open_jaw(&mut self, reject: impl Fn(&GraspCandidate) -> bool) -> bool {
+        let (out, keep): (Vec<GraspCandidate>, Vec<GraspCandidate>) = std::mem::take(&mut self.candidates).into_iter().partition(|c| reject(c));
+        for c in &out {
+            self.verdicts[c.index].open_jaw = true;
+        }
+        self.rejected.open_jaw += out.len();
+        self.candidates = keep;
+        match self.candidates.first() {
+            Some(best) => {
+                self.best = *best;
+                true
+            }
+            None => false,
+        }
+    }
+
     /// The best candidate not excluded by `exclude` (the next-best after a failure).
     pub fn best_outside(&self, exclude: &GraspExclusions) -> Option<&GraspCandidate> {
         self.candidates.iter().find(|c| !exclude.excludes(&Vector3::from(c.position_m), c.arc_length_m))
@@ -141,8 +162,8 @@ pub enum GraspSelectionError {
     #[error("no thread samples")]
     NoThread,
     #[error(
-        "no safe grasp point: of {samples} samples {} are too close to the tissue, {} unreliable (r <= {min_reliability}), {} off their region in a relaxed fit, {} on steep segments, {} excluded",
-        rejected.below_tissue, rejected.unreliable, rejected.relaxed_fit, rejected.steep, rejected.excluded
+        "no safe grasp point: of {samples} samples {} are too close to the tissue, {} unreliable (r <= {min_reliability}), {} off their region in a relaxed fit, {} on steep segments, {} excluded, {} with the open jaw in the tissue",
+        rejected.below_tissue, rejected.unreliable, rejected.relaxed_fit, rejected.steep, rejected.excluded, rejected.open_jaw
     )]
     NoSafeGraspPoint { samples: usize, rejected: Rejections, min_reliability: f64 },
     #[error("invalid parameter {name} = {value}")]
@@ -157,6 +178,8 @@ pub struct Verdict {
     pub relaxed_fit: bool,
     pub steep: bool,
     pub excluded: bool,
+    /// The open jaw at this sample's grasp pose would reach into the tissue.
+    pub open_jaw: bool,
     /// d(p_i, Q), the distance to the nearest tissue point (m).
     pub tissue_distance_m: f64,
 }
@@ -164,7 +187,7 @@ pub struct Verdict {
 impl Verdict {
     /// The sample meets every constraint.
     pub fn ok(&self) -> bool {
-        !(self.below_tissue || self.unreliable || self.relaxed_fit || self.steep || self.excluded)
+        !(self.below_tissue || self.unreliable || self.relaxed_fit || self.steep || self.excluded || self.open_jaw)
     }
 }
 
@@ -195,6 +218,7 @@ pub fn classify(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParam
                 relaxed_fit: !s.region_ok,
                 steep: (i > 0 && steep(&samples[i - 1], s)) || (i + 1 < samples.len() && steep(&samples[i + 1], s)),
                 excluded: exclude.excludes(&s.position, s.arc_length),
+                open_jaw: false,
                 tissue_distance_m: nn.distance_m,
             }
         })
@@ -325,6 +349,21 @@ mod tests {
             let GraspSelectionError::NoSafeGraspPoint { rejected, samples, .. } = steep else { panic!("{steep:?}") };
             assert_eq!(rejected.steep, samples, "slope 0.7 at {spacing} m spacing");
         }
+    }
+
+    #[test]
+    fn candidates_whose_open_jaw_reaches_the_tissue_are_removed_and_counted() {
+        let t = thread(40);
+        let mut sel = select_grasp(&t, &plane(0.11), &GraspParams::default(), &GraspExclusions::default()).unwrap();
+        assert_eq!(sel.best.index, 0);
+        // the first 12 candidates' open jaws are in the tissue: the best is now the 13th
+        assert!(sel.reject_open_jaw(|c| c.index < 12));
+        assert_eq!((sel.best.index, sel.candidates.len(), sel.rejected.open_jaw), (12, 28, 12));
+        assert!(sel.verdicts[..12].iter().all(|v| v.open_jaw && !v.ok()) && sel.verdicts[12].ok());
+        // all of them: none left, and the message counts them
+        assert!(!sel.reject_open_jaw(|_| true));
+        let e = GraspSelectionError::NoSafeGraspPoint { samples: sel.samples, rejected: sel.rejected, min_reliability: 0.4 };
+        assert!(e.to_string().contains("40 with the open jaw in the tissue"), "{e}");
     }
 
     #[test]

@@ -5,12 +5,15 @@
 //! - [`fishing`]: bimanual needle fishing (§7, Algorithm 2): step, goals, R_bi-grasp.
 //! - [`hanging_thread`]: where the hanging thread is under the holder, from a fresh
 //!   reconstruction, and the cone check (§7).
+//! - [`jaw_footprint`]: the open jaw's points at a grasp pose and their clearance above the
+//!   tissue (§3, "The open jaw").
 //! - [`lift`]: the circular lift (§5, eqs. 14–16), the direct lift, and lengthening (§6).
 
 pub mod fishing;
 pub mod grasp_pose;
 pub mod grasp_selection;
 pub mod hanging_thread;
+pub mod jaw_footprint;
 pub mod lift;
 
 pub use grasp_pose::{GraspPose, grasp_pose, grasp_pose_normal};

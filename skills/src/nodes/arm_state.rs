@@ -2,7 +2,8 @@
 //! holds something; otherwise it fails with reason code `code`, `empty_grasp` by default; with
 //! `max_angle`, a jaw stopped wider than that holds something thicker than a thread, tissue,
 //! and fails with `tissue_pinch`: a closed 9 mm jaw on a 0.3 mm suture stops below 4° unless
-//! the thread sits within 5 mm of the pivot, on a fold of tissue squeezed to 1–2 mm above 6°), `arm_pose` (writes the measured camera-frame pose) and `closest_arm`
+//! the thread sits within 5 mm of the pivot, on a bite of tissue that stays 1–2 mm thick above
+//! 6°; the simulator crushes pinched tissue thin, so there it does not fire), `arm_pose` (writes the measured camera-frame pose) and `closest_arm`
 //! (which PSM's base is nearer a target, for choosing the arm that reaches it).
 
 use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, Ports, Registry};

@@ -27,6 +27,7 @@ use super::SkillContext;
 use super::convert::from_isometry;
 use super::reasons;
 use crate::manipulation::grasp_selection::SampleM;
+use crate::manipulation::jaw_footprint::JawGeometry;
 use crate::manipulation::{GraspExclusions, GraspParams, GraspPose, GraspSelection, grasp_pose, grasp_pose_normal, select_grasp};
 use reel_perception::{ThreadEstimate, TissueEstimate};
 
@@ -146,6 +147,10 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("offset", Direction::In, PortType::Length).default("20mm").doc("δoffset of the pre-grasp point along the gripper y axis"))
         .port(PortSpec::typed("approach", Direction::In, PortType::Choice(&["view", "normal"])).default("view").doc("gripper y axis: eq. 13 (from the view ray) or along the tissue normal (blades parallel to the tissue)"))
         .port(PortSpec::typed("reach_depth_bound", Direction::In, PortType::Bool).default("true").doc("tips to the upper depth bound k̄ instead of the estimate"))
+        .port(PortSpec::typed("jaw_margin", Direction::In, PortType::Length).optional().doc("when given, the open jaw's footprint at each candidate's pose must stay this far in front of the tissue (off by default)"))
+        .port(PortSpec::typed("jaw_length", Direction::In, PortType::Length).default("9mm").doc("the jaw from pivot to tips (the open jaw's footprint must be δs clear of the tissue)"))
+        .port(PortSpec::typed("jaw_width", Direction::In, PortType::Length).default("3mm").doc("a blade's width across the closing plane"))
+        .port(PortSpec::typed("open_angle", Direction::In, PortType::Angle).default("60deg").doc("the opening the jaw approaches with (open_jaw's angle)"))
         .port(PortSpec::typed("use_depth_bound", Direction::In, PortType::Bool).default("true").doc("eq. 10 with the upper depth bound k̄; false takes the estimate (the reliability ablation, with min_reliability 0)"));
     let spec = outputs(spec)
         .port(PortSpec::typed("ranked", Direction::Out, Shared::<RankedGrasps>::port_type()).doc("every candidate, best first, with its poses (for next_grasp)"))
@@ -177,7 +182,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
                     tracing::warn!("{}: {e}", p.node_path());
                 }
             };
-            let sel = match select_grasp(&samples, &tissue.surface, &params, &exclude) {
+            let mut sel = match select_grasp(&samples, &tissue.surface, &params, &exclude) {
                 Ok(sel) => sel,
                 Err(e) => {
                     if let crate::manipulation::GraspSelectionError::NoSafeGraspPoint { rejected, .. } = &e {
@@ -188,6 +193,17 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
                 }
             };
             let normal = tissue.surface.normal();
+            // With `jaw_margin`, the open jaw at each candidate's pose must stay that far in
+            // front of the tissue.
+            let jaw = JawGeometry { length_m: p.get("jaw_length")?, width_m: p.get("jaw_width")?, open_rad: p.get("open_angle")? };
+            let margin: Option<f64> = p.get_opt("jaw_margin")?;
+            if let Some(margin) = margin
+                && !sel.reject_open_jaw(|c| pose_at(&samples, c.index, normal, approach).is_some_and(|g| jaw.clearance(&g.grasp, &tissue.surface) < margin))
+            {
+                record(&sel.verdicts, &[], None, sel.rejected);
+                let e = crate::manipulation::GraspSelectionError::NoSafeGraspPoint { samples: sel.samples, rejected: sel.rejected, min_reliability: params.min_reliability };
+                return Err(ActionError::failure(e).with_code(reasons::NO_CANDIDATE));
+            }
             let poses = sel.candidates.iter().map(|c| pose_at(&samples, c.index, normal, approach)).collect();
             let ranked = RankedGrasps { selection: sel, poses };
             // The best candidate whose geometry is not degenerate.

@@ -19,6 +19,9 @@
 //! | estimate | `thread_estimate.rs` | The thread estimate, its samples and the stage times, shared by the pipeline and the stages that use an estimate. |
 //! | pipeline | `reconstructor.rs` | Runs the stages in order with one [`ReconstructConfig`] and times them. |
 //! | §2 tissue | `tissue.rs` | Makes the tissue point cloud without the thread (SGBM), its normals and mean normal. |
+//! | needle | `needle.rs` | Finds the suture needle near the thread's needle end in both views, matches it along the rows and gives its circle, swage and tip ([`Reconstructor::locate_needle`]). |
+//! | needle picture | `needle_overlay.rs` | Draws a needle location (or why it failed) over the pair. |
+//! | circle | `circle_fit.rs` | Fits a circle in 3D (plane by PCA, least-squares circle in it, outliers dropped), for the needle. |
 //! | pictures | `overlay.rs` | Draws a reconstruction over the pair for people to look at. |
 //! | errors | `error.rs` | The typed errors every stage returns. |
 //!
@@ -27,7 +30,10 @@
 //! share, never a stage after it, so no two modules import each other.
 
 pub mod calibration;
+pub mod circle_fit;
 pub mod error;
+pub mod needle;
+pub mod needle_overlay;
 pub mod ordering;
 pub mod overlay;
 pub mod pair;
@@ -42,6 +48,7 @@ pub mod tissue;
 
 pub use calibration::{Calibration, RectifiedCamera};
 pub use error::{CalibrationError, PerceptionError};
+pub use needle::{NeedleConfig, NeedleError, NeedleEstimate};
 pub use ordering::NeedleEnd;
 pub use pair::StereoPair;
 pub use reconstructor::{ReconstructConfig, Reconstructor, ThreadHints};

@@ -32,11 +32,11 @@ use super::reconstructor::Reconstructor;
 use super::thread_estimate::ThreadEstimate;
 
 /// Fixed-point bits of the sub-pixel coordinates handed to OpenCV's drawing.
-const SHIFT: i32 = 4;
+pub(crate) const SHIFT: i32 = 4;
 /// Height of the caption strip (px).
 const CAPTION_PX: i32 = 22;
 
-fn bgr(b: f64, g: f64, r: f64) -> Scalar {
+pub(crate) fn bgr(b: f64, g: f64, r: f64) -> Scalar {
     Scalar::new(b, g, r, 0.0)
 }
 
@@ -49,19 +49,19 @@ pub fn reliability_colour(r: f64) -> Scalar {
 /// One view in the picture: the crop `x0, y0, w, h` of an image, magnified `scale` times and
 /// placed at column `at` of the canvas.
 #[derive(Clone, Copy)]
-struct Panel {
-    x0: i32,
-    y0: i32,
-    w: i32,
-    h: i32,
-    scale: i32,
-    at: i32,
+pub(crate) struct Panel {
+    pub(crate) x0: i32,
+    pub(crate) y0: i32,
+    pub(crate) w: i32,
+    pub(crate) h: i32,
+    pub(crate) scale: i32,
+    pub(crate) at: i32,
 }
 
 impl Panel {
     /// Canvas point (fixed point, [`SHIFT`] bits) of image pixel coordinates (u, v), pixel
     /// centres at integers.
-    fn px(&self, (u, v): (f64, f64)) -> Point {
+    pub(crate) fn px(&self, (u, v): (f64, f64)) -> Point {
         let k = (1 << SHIFT) as f64;
         let s = self.scale as f64;
         let x = (u - self.x0 as f64 + 0.5) * s - 0.5 + self.at as f64;
@@ -76,7 +76,7 @@ const MAX_CANVAS: (i32, i32) = (1600, 900);
 const MARGIN_PX: i32 = 20;
 
 /// Bounding box of what is drawn in one view: its mask and its points.
-fn bounds(mask: &Mat, pts: impl Iterator<Item = (f64, f64)>) -> Result<Option<(f64, f64, f64, f64)>, PerceptionError> {
+pub(crate) fn bounds(mask: &Mat, pts: impl Iterator<Item = (f64, f64)>) -> Result<Option<(f64, f64, f64, f64)>, PerceptionError> {
     let mut b: Option<(f64, f64, f64, f64)> = None;
     let mut add = |u: f64, v: f64| {
         if u.is_finite() && v.is_finite() {
@@ -100,7 +100,7 @@ fn bounds(mask: &Mat, pts: impl Iterator<Item = (f64, f64)>) -> Result<Option<(f
 }
 
 /// Two panels of equal size around the thread in each view (rows shared: the pair is rectified).
-fn panels(w: i32, h: i32, left: Option<(f64, f64, f64, f64)>, right: Option<(f64, f64, f64, f64)>) -> (Panel, Panel) {
+pub(crate) fn panels(w: i32, h: i32, left: Option<(f64, f64, f64, f64)>, right: Option<(f64, f64, f64, f64)>) -> (Panel, Panel) {
     let full = |at| Panel { x0: 0, y0: 0, w, h, scale: 1, at };
     let (Some(l), Some(r)) = (left, right) else { return (full(0), full(w)) };
     let y0 = (l.1.min(r.1).floor() as i32 - MARGIN_PX).clamp(0, h - 1);
@@ -113,7 +113,7 @@ fn panels(w: i32, h: i32, left: Option<(f64, f64, f64, f64)>, right: Option<(f64
 }
 
 /// The two panels' crops, masks tinted blue, magnified, side by side above a caption strip.
-fn canvas(views: [(&Mat, Option<&Mat>, Panel); 2]) -> Result<Mat, PerceptionError> {
+pub(crate) fn canvas(views: [(&Mat, Option<&Mat>, Panel); 2]) -> Result<Mat, PerceptionError> {
     let p = views[0].2;
     let mut out = Mat::new_rows_cols_with_default(p.h * p.scale + CAPTION_PX, 2 * p.w * p.scale, core::CV_8UC3, Scalar::all(0.0)).stage("overlay")?;
     for (img, mask, p) in views {
@@ -137,7 +137,7 @@ fn canvas(views: [(&Mat, Option<&Mat>, Panel); 2]) -> Result<Mat, PerceptionErro
 }
 
 /// Text for OpenCV's Hershey fonts, which draw ASCII only.
-fn ascii(text: &str) -> String {
+pub(crate) fn ascii(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {
@@ -157,7 +157,7 @@ fn ascii(text: &str) -> String {
     out
 }
 
-fn caption(out: &mut Mat, text: &str) -> Result<(), PerceptionError> {
+pub(crate) fn caption(out: &mut Mat, text: &str) -> Result<(), PerceptionError> {
     let y = out.rows() - 6;
     imgproc::put_text(out, &ascii(text), Point::new(6, y), imgproc::FONT_HERSHEY_SIMPLEX, 0.45, bgr(255.0, 255.0, 255.0), 1, imgproc::LINE_AA, false).stage("overlay")
 }
@@ -179,7 +179,7 @@ fn tint(img: &mut Mat, mask: &Mat) -> Result<(), PerceptionError> {
 }
 
 /// A polyline of image points (sub-pixel) in one panel.
-fn polyline(out: &mut Mat, pts: &[(f64, f64)], p: &Panel, colour: Scalar, thickness: i32) -> Result<(), PerceptionError> {
+pub(crate) fn polyline(out: &mut Mat, pts: &[(f64, f64)], p: &Panel, colour: Scalar, thickness: i32) -> Result<(), PerceptionError> {
     let line: Vector<Point> = pts.iter().map(|&q| p.px(q)).collect();
     let lines: Vector<Vector<Point>> = std::iter::once(line).collect();
     imgproc::polylines(out, &lines, false, colour, thickness, imgproc::LINE_AA, SHIFT).stage("overlay")

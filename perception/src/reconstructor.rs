@@ -13,6 +13,7 @@ use opencv::prelude::*;
 
 use super::calibration::{Calibration, RectifiedCamera, Rectifier};
 use super::error::{CvContext, PerceptionError};
+use super::needle::{self, NeedleConfig, NeedleError, NeedleEstimate};
 use super::ordering::{self, NeedleEnd, OrderingConfig};
 use super::pair::StereoPair;
 use super::reliability::{self, ReliabilityConfig};
@@ -34,6 +35,8 @@ pub struct ReconstructConfig {
     pub reliability: ReliabilityConfig,
     pub spline: SplineFitConfig,
     pub tissue: TissueConfig,
+    /// Needle location (`Reconstructor::locate_needle`).
+    pub needle: NeedleConfig,
     /// Number N of samples of the thread estimate (0 = 100).
     pub samples: usize,
 }
@@ -130,6 +133,12 @@ impl Reconstructor {
             None => (pair.left.clone(), pair.right.clone()),
         };
         Ok(Rectified { left, right, camera })
+    }
+
+    /// The needle near the thread estimate's needle end (`needle.rs`; docs/perception.md, Needle).
+    pub fn locate_needle(&self, pair: &StereoPair, calib: &Calibration, thread: &ThreadEstimate) -> Result<NeedleEstimate, NeedleError> {
+        let rect = self.rectify(pair, calib)?;
+        needle::locate_needle(&rect.left, &rect.right, thread, &self.config.needle)
     }
 
     /// Thread reconstruction (docs/method.md §1).

@@ -13,6 +13,7 @@
 //! | `jaw_holds`, `arm_pose`, `closest_arm` | [`arm_state`] |
 //! | `capture_stereo` | [`capture`] |
 //! | `reconstruct` | [`reconstruct`] |
+//! | `locate_needle` | [`locate_needle`] |
 //! | `select_grasp` | [`select_grasp`] |
 //! | `next_grasp` | [`next_grasp`] |
 //! | `exclude_grasp` | [`exclude_grasp`] |
@@ -34,6 +35,7 @@ pub mod fishing;
 pub mod fishing_picture;
 pub mod jaw;
 pub mod lengthen;
+pub mod locate_needle;
 pub mod move_arm;
 pub mod next_grasp;
 pub mod reasons;
@@ -230,6 +232,7 @@ pub fn register(registry: &mut Registry, ctx: SkillContext) {
     arm_state::register(registry, &ctx);
     capture::register(registry, &ctx);
     reconstruct::register(registry, &ctx);
+    locate_needle::register(registry, &ctx);
     select_grasp::register(registry, &ctx);
     next_grasp::register(registry, &ctx);
     exclude_grasp::register(registry, &ctx);
@@ -246,6 +249,10 @@ fn summaries() {
     register_summary::<reel_perception::ThreadEstimate>(|t| {
         let unit = t.unit_to_m.unwrap_or(1.0);
         format!("thread {:.1} mm, {} samples, {} keypoints", t.length * unit * 1e3, t.samples.len(), t.regions.len())
+    });
+    register_summary::<reel_perception::NeedleEstimate>(|n| {
+        let s = n.swage_m * 1e3;
+        format!("needle of radius {:.1} mm, arc {:.0}°, swage at [{:.1}, {:.1}, {:.1}] mm, {} points", n.radius_m * 1e3, n.sweep_rad.to_degrees(), s.x, s.y, s.z, n.points_m.len())
     });
     register_summary::<reel_perception::TissueEstimate>(|t| format!("tissue surface, {} points", t.surface.len()));
 }

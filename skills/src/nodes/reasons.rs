@@ -22,6 +22,7 @@ pub const PERCEPTION: &str = "perception";
 pub const DEGENERATE_GEOMETRY: &str = "degenerate_geometry";
 pub const HANDOFF_MISSED: &str = "handoff_missed";
 pub const NEEDLE_NOT_REACHED: &str = "needle_not_reached";
+pub const NEEDLE_NOT_FOUND: &str = "needle_not_found";
 
 /// Every code with what it means.
 pub const CODES: &[(&str, &str)] = &[
@@ -42,6 +43,7 @@ pub const CODES: &[(&str, &str)] = &[
     (DEGENERATE_GEOMETRY, "the motion's geometry is degenerate (e.g. the grasp point at the needle end)"),
     (HANDOFF_MISSED, "the gripper taking the thread over closed on nothing"),
     (NEEDLE_NOT_REACHED, "fishing ran out of steps before the holder came within reach of the needle"),
+    (NEEDLE_NOT_FOUND, "no needle-shaped component near the thread's needle end in both views, or its points fit no circle"),
 ];
 
 /// What a skill's error says about why it failed, as a code.

@@ -1,0 +1,81 @@
+//! `locate_needle`: where the suture needle is, from the stereo pair and the thread estimate
+//! (`reel_perception::needle`; docs/perception.md, Needle): the swage (the needle end the
+//! thread leaves from, p1 of the circular lift, docs/method.md §5, and what fishing must reach,
+//! §7), the tip, and the circle the needle is an arc of.
+//!
+//! The needle is looked for near the thread estimate's needle end (its first sample), so
+//! `reconstruct` runs first. Fails with `needle_not_found` when no needle-shaped component is
+//! there in both views, or its points give no circle.
+//!
+//! With a recording in the context (`reel run --record DIR`), every attempt leaves
+//! `DIR/locate_needle_001.png`, …: the needle's pixels, the fitted arc in both views, swage and
+//! tip labelled (`reel_perception::needle_overlay`), or the pair and why it failed.
+//!
+//! The image work runs like `reconstruct`'s: on tokio's blocking pool, or inline when the
+//! context says so (`SkillContext::inline_compute`, on simulated time).
+
+use reel_engine::value::Shared;
+use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, PortValue, Ports, Registry, Status};
+
+use super::convert::from_isometry;
+use super::reasons::{self, ReasonCode};
+use super::{SkillContext, add_simple_action, failure};
+use reel_perception::{NeedleError, NeedleEstimate, ThreadEstimate};
+use reel_robot::StereoFrame;
+
+/// A swage this far from the thread's needle end (m) most likely is not the swage: that end of
+/// the needle is hidden and the arc stops where it disappears (docs/perception.md, Needle).
+const SWAGE_WARNING_M: f64 = 0.005;
+
+impl ReasonCode for NeedleError {
+    fn reason_code(&self) -> &'static str {
+        match self {
+            NeedleError::NotFound { .. } | NeedleError::TooFewPoints { .. } | NeedleError::DegenerateFit { .. } => reasons::NEEDLE_NOT_FOUND,
+            NeedleError::Config { .. } => reasons::INVALID_PARAMETER,
+            NeedleError::Perception(_) => reasons::PERCEPTION,
+        }
+    }
+}
+
+pub fn register(reg: &mut Registry, ctx: &SkillContext) {
+    let spec = NodeSpec::action("locate_needle", "Locate the suture needle near the thread's needle end: its swage, tip and circle, from a stereo pair.")
+        .port(PortSpec::typed("frame", Direction::In, Shared::<StereoFrame>::port_type()).optional().doc("a stereo pair from capture_stereo; default: grab one now"))
+        .port(PortSpec::typed("thread", Direction::In, Shared::<ThreadEstimate>::port_type()).doc("from reconstruct: the needle is looked for near its first sample"))
+        .port(PortSpec::typed("needle_end", Direction::Out, PortType::Pose).doc("the swage (camera frame): x from the needle's centre to the swage, z the normal of its plane, the arc turning from x through y to the tip"))
+        .port(PortSpec::typed("needle", Direction::Out, Shared::<NeedleEstimate>::port_type()).doc("the needle estimate: swage, tip, centre, radius, normal, points"))
+        .port(PortSpec::typed("needle_radius", Direction::Out, PortType::Length).doc("radius of the needle's circle (m)"))
+        .resource("camera");
+    add_simple_action(reg, spec, ctx, |ctx: SkillContext, ports: Ports| async move {
+        let node = ports.node_path().to_string();
+        let robot = ctx.robot(&node)?;
+        let thread: Shared<ThreadEstimate> = ports.get("thread")?;
+        let frame: Shared<StereoFrame> = match ports.get_opt("frame")? {
+            Some(f) => f,
+            None => Shared::new(robot.latest_frame().await.map_err(failure)?),
+        };
+        let rec = ctx.reconstructor().map_err(|e| ActionError::fatal(format!("{node}: {e}")))?;
+        let calib = super::robot_adapters::calibration(&robot.calibration());
+        let recording = ctx.recording.clone();
+        let name = node.clone();
+        let work = move || -> Result<NeedleEstimate, NeedleError> {
+            let pair = super::robot_adapters::stereo_pair(&frame)?;
+            let est = rec.locate_needle(&pair, &calib, &thread);
+            if let Some(r) = &recording {
+                // A picture that cannot be written is reported, never a reason to stop the task.
+                let stem = r.next_named("locate_needle");
+                if let Err(e) = reel_perception::needle_overlay::record(&r.dir, &stem, &rec, &pair, &calib, &thread, est.as_ref(), &format!("{stem} {name}")) {
+                    tracing::warn!("{name}: {e}");
+                }
+            }
+            est
+        };
+        let est = if ctx.inline_compute { work() } else { tokio::task::spawn_blocking(work).await.map_err(|e| ActionError::fatal(format!("needle location task: {e}")))? }.map_err(failure)?;
+        if est.thread_end_distance_m > SWAGE_WARNING_M {
+            tracing::warn!("{node}: the located swage is {:.1} mm from the thread's needle end: that end of the needle may be hidden (the arc stops where it disappears), or the thread's end is off", est.thread_end_distance_m * 1e3);
+        }
+        ports.set("needle_end", from_isometry(&est.swage_pose()))?;
+        ports.set("needle_radius", est.radius_m)?;
+        ports.set("needle", Shared::new(est))?;
+        Ok(Status::Success)
+    });
+}

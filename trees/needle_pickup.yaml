@@ -11,6 +11,7 @@
 # - the hanging thread off the plan's line (the thread leaving the cone): before each handoff
 #   fishing looks again (`look`) and closes on the thread where it is, with the thread 3 mm
 #   inside the jaws (`bite`);
+#   each look also locates the needle, whose swage decides when the holder is within 10 mm;
 # - a handoff missed the hanging thread (`handoff_missed`): the free gripper has reopened and
 #   backed off, the holder still holds; fish on from the holder, 5 mm lower on the thread.
 #
@@ -27,6 +28,9 @@ blackboard:
   use_depth_bound: true
   safety_margin: 1mm
   lift: circular
+  # fishing looks at the hanging thread and the needle before each handoff (`--set look=false`:
+  # the plan alone, as on a mock whose camera shows the scene as it started)
+  look: true
 main: needle_pickup
 trees:
   needle_pickup:
@@ -61,8 +65,8 @@ trees:
         - subtree:
             name: fish
             tree: fish
-            ports: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", holder: "{holder}", needle_distance: "{needle_distance}", cone_escapes: "{cone_escapes}"}
-        - log: {message: "needle reached: the holder's distance to the needle (estimate)", value: "{needle_distance}"}
+            ports: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", holder: "{holder}", needle_distance: "{needle_distance}", cone_escapes: "{cone_escapes}", look: "{look}"}
+        - log: {message: "needle reached: the holder's distance to the needle's swage, as last seen", value: "{needle_distance}"}
 
   # The thread and tissue from a fresh stereo pair, the best grasp outside the exclusions and
   # the arm that reaches it.
@@ -131,9 +135,9 @@ trees:
             - failure_reason:
                 code: "{why}"
                 child:
-                  fishing: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", h_workspace: 60mm, reach: 10mm, look: true, bite: 3mm, cone_escapes: "{cone_escapes}", holder: "{holder}", needle_distance: "{needle_distance}"}
+                  fishing: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", h_workspace: 60mm, reach: 10mm, look: "{look}", bite: 3mm, cone_escapes: "{cone_escapes}", holder: "{holder}", needle_distance: "{needle_distance}"}
             - sequence:
                 name: re_approach_lower
                 children:
                   - reason_is: {code: "{why}", codes: [handoff_missed]}
-                  - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: 10mm, look: true, bite: 3mm, lower: 5mm, cone_escapes: "{cone_escapes_lower}", holder: "{holder}", needle_distance: "{needle_distance}"}
+                  - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: 10mm, look: "{look}", bite: 3mm, lower: 5mm, cone_escapes: "{cone_escapes_lower}", holder: "{holder}", needle_distance: "{needle_distance}"}

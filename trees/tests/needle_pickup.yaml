@@ -1,6 +1,8 @@
 # Tests of trees/needle_pickup.yaml, the pickup with recovery (run by the test suite): one case
 # per recovery branch, each forcing its failure on the mock (a scripted empty close, pinch, slip
-# or missed handoff), and the simulator case.
+# or missed handoff), and the simulator cases. The mock's camera shows the scene as it started
+# (the thread and needle on the tissue, whatever the arms do), so on the mock fishing does not
+# look (`look: false`): its images could not show the hanging thread.
 tree: ../needle_pickup.yaml
 cases:
   - name: picks the needle up on the Easy scene at the first attempt
@@ -19,6 +21,7 @@ cases:
 
   - name: an empty grasp is released and excluded, and the next attempt grasps elsewhere
     backend: {mock: mocks/miss_once.yaml}
+    inputs: {look: false}
     expect:
       status: success
       blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 41}
@@ -33,6 +36,7 @@ cases:
 
   - name: a thread that slips out during the lift is released and excluded, and grasped elsewhere
     backend: {mock: mocks/easy-7-slip-once.yaml}
+    inputs: {look: false}
     expect:
       status: success
       blackboard: {attempt: 2, grasp_index: 41}
@@ -45,6 +49,7 @@ cases:
 
   - name: a grasp that pinches tissue is released, the arms parked, the point excluded, and the next attempt grasps elsewhere
     backend: {mock: mocks/easy-7-pinch-once.yaml}
+    inputs: {look: false}
     expect:
       status: success
       blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 41}
@@ -60,6 +65,7 @@ cases:
 
   - name: a missed handoff is answered by fishing on from the holder lower on the thread
     backend: {mock: mocks/easy-7-handoff-missed.yaml}
+    inputs: {look: false}
     expect:
       status: success
       blackboard: {attempt: 1, holder: psm2}

@@ -17,7 +17,12 @@
 //! plumb, and the planned point then lies beside it. A point outside the cone is counted
 //! (`cone_escapes`) and aimed at all the same; the thread left to the needle is then what the
 //! observation measured along the curve. Without a usable observation (the reconstruction
-//! failed, nothing far enough from the needle) the handoff falls back on the plan.
+//! failed, nothing far enough from the needle) the handoff falls back on the plan. Each look
+//! also locates the needle near the thread's needle end (`locate_needle`'s perception), and
+//! the holder's distance to its swage, as seen since the last handoff, decides "within reach"
+//! (the needle rises with every handoff, so an older sighting, or a `needle_end` given at the
+//! start, would be stale; unseen, the thread left decides); a last look after the last
+//! handoff measures where it ended.
 //!
 //! With `reel run --record DIR` each handoff leaves a picture of the cone under the holder
 //! ([`super::fishing_picture`]), with the observed point when it looked.
@@ -126,28 +131,44 @@ fn position(arm: &SafeArm) -> Result<Vector3<f64>, ActionError> {
     Ok(arm.measured_cp().map_err(failure)?.translation.vector)
 }
 
-/// With `look`: the hanging thread from a fresh pair, and its point `depth_m` below the holder.
+/// What a look (`look`) saw: the thread point to close on, and the needle's swage.
+#[derive(Default)]
+struct Seen {
+    point: Option<HandoffPoint>,
+    swage_m: Option<Vector3<f64>>,
+}
+
+/// With `look`: the hanging thread from a fresh pair, its point `depth_m` below the holder,
+/// and the needle located near the thread's needle end.
 #[allow(clippy::too_many_arguments)]
-async fn look(ctx: &SkillContext, robot: &SafeRobot, p: &Ports, prm: &Params, holder: Vector3<f64>, thread_left_m: f64, n: Vector3<f64>, depth_m: f64) -> Option<HandoffPoint> {
+async fn look(ctx: &SkillContext, robot: &SafeRobot, p: &Ports, prm: &Params, holder: Vector3<f64>, thread_left_m: f64, n: Vector3<f64>, depth_m: f64) -> Result<Seen, ActionError> {
     let frame = match robot.latest_frame().await {
         Ok(f) => Shared::new(f),
         Err(e) => {
             tracing::warn!("{}: no stereo pair to look at the hanging thread ({e}); handing off on the plan", p.node_path());
-            return None;
+            return Ok(Seen::default());
         }
     };
-    let thread = match super::reconstruct::observe(ctx, robot, frame, Default::default(), p.node_path(), false).await {
+    let thread = match super::reconstruct::observe(ctx, robot, frame.clone(), Default::default(), p.node_path(), false).await {
         Ok((t, _)) => t,
         Err(e) => {
             tracing::warn!("{}: the hanging thread was not reconstructed ({e}); handing off on the plan", p.node_path());
-            return None;
+            return Ok(Seen::default());
         }
     };
     let unit = thread.unit_to_m.unwrap_or(1.0);
     let pts: Vec<Vector3<f64>> = thread.samples.iter().map(|s| s.position * unit).collect();
     let arcs: Vec<f64> = thread.samples.iter().map(|s| s.arc_length * unit).collect();
     let rel: Vec<f64> = thread.samples.iter().map(|s| s.reliability).collect();
-    handoff_point(&pts, &arcs, &rel, prm.min_reliability, holder, thread_left_m + LOOK_MARGIN_M, n, depth_m, prm.cone_half_angle_rad, prm.min_arc_m)
+    let point = handoff_point(&pts, &arcs, &rel, prm.min_reliability, holder, thread_left_m + LOOK_MARGIN_M, n, depth_m, prm.cone_half_angle_rad, prm.min_arc_m);
+    let swage_m = match super::locate_needle::locate(ctx, robot, frame, Shared::new(thread), p.node_path()).await? {
+        Ok(needle) => Some(needle.swage_m),
+        Err(e) => {
+            tracing::info!("{}: the needle was not located ({e}); its distance is the thread left", p.node_path());
+            None
+        }
+    };
+    Ok(Seen { point, swage_m })
 }
 
 /// With `reel run --record`, the picture of the cone under the holder before a handoff.
@@ -184,12 +205,15 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
     p.set("goals", goals)?;
     // The thread left between the holder and the needle: l_thread less what the lifts reeled
     // in, or after a handoff at an observed point, the thread the observation measured there.
-    let needle_distance = |holder: &SafeArm, thread_left: f64| -> Result<f64, ActionError> {
-        Ok(match prm.needle_end {
+    // With `look`, the needle as located since the last handoff (it rises with every one)
+    // before the one given.
+    let needle_distance = |holder: &SafeArm, thread_left: f64, seen: Option<Vector3<f64>>| -> Result<f64, ActionError> {
+        Ok(match seen.or(prm.needle_end) {
             Some(e) => (position(holder)? - e).norm(),
             None => thread_left.max(0.0),
         })
     };
+    let mut needle_seen: Option<Vector3<f64>> = None;
     let mut reeled = 0.0;
     let mut thread_left = prm.thread_length_m;
     let mut steps = 0i64;
@@ -197,16 +221,18 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
     // Looking may take less thread per handoff than planned: a few handoffs more are allowed.
     let max_handoffs = plan.depths_m.len() + if prm.look { 2 } else { 0 };
     for i in 1..=max_handoffs {
-        if needle_distance(&holder, thread_left)? <= prm.reach_m {
-            break;
-        }
         let hold_at = position(&holder)?;
         let planned = if i <= plan.depths_m.len() {
             plan.approach_point(hold_at, n, i, reeled)
         } else {
             hold_at - prm.step_m.min(thread_left) * n
         };
-        let observed = if prm.look { look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, (hold_at - planned).dot(&n)).await } else { None };
+        let seen = if prm.look { look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, (hold_at - planned).dot(&n)).await? } else { Seen::default() };
+        needle_seen = seen.swage_m.or(needle_seen);
+        if needle_distance(&holder, thread_left, needle_seen)? <= prm.reach_m {
+            break;
+        }
+        let observed = seen.point;
         if let Some(o) = &observed {
             if !o.inside_cone() {
                 cone_escapes += 1;
@@ -243,7 +269,7 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
             p.set("steps", steps)?;
             p.set("cone_escapes", cone_escapes)?;
             p.set("holder", holder.id().name().to_ascii_lowercase())?;
-            p.set("needle_distance", needle_distance(&holder, thread_left)?)?;
+            p.set("needle_distance", needle_distance(&holder, thread_left, needle_seen)?)?;
             return Err(ActionError::failure(format!(
                 "handoff {i}: {} closed on nothing {:.1} mm below {} (jaw at {:.1}°)",
                 free.id(),
@@ -269,10 +295,17 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
             None => thread_left - (taken - left_below.max(0.0)),
         };
         reeled = prm.thread_length_m - thread_left;
+        // The needle rose with the lift: where it was seen before no longer holds.
+        needle_seen = None;
         std::mem::swap(&mut holder, &mut free);
         steps += 1;
     }
-    let d = needle_distance(&holder, thread_left)?;
+    // After the last handoff the needle hangs higher: look once more.
+    if prm.look && steps > 0 {
+        let hold_at = position(&holder)?;
+        needle_seen = look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, 0.0).await?.swage_m.or(needle_seen);
+    }
+    let d = needle_distance(&holder, thread_left, needle_seen)?;
     p.set("steps", steps)?;
     p.set("cone_escapes", cone_escapes)?;
     p.set("holder", holder.id().name().to_ascii_lowercase())?;

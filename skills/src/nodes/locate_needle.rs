@@ -37,6 +37,29 @@ impl ReasonCode for NeedleError {
     }
 }
 
+/// The needle in `frame` near `thread`'s needle end with the context's reconstructor, on
+/// tokio's blocking pool or inline; with a recording, its picture. Shared by `locate_needle`
+/// and `fishing` with `look` (which locates the needle again before each handoff).
+pub(crate) async fn locate(ctx: &SkillContext, robot: &reel_robot::SafeRobot, frame: Shared<StereoFrame>, thread: Shared<ThreadEstimate>, node: &str) -> Result<Result<NeedleEstimate, NeedleError>, ActionError> {
+    let rec = ctx.reconstructor().map_err(|e| ActionError::fatal(format!("{node}: {e}")))?;
+    let calib = super::robot_adapters::calibration(&robot.calibration());
+    let recording = ctx.recording.clone();
+    let name = node.to_string();
+    let work = move || -> Result<NeedleEstimate, NeedleError> {
+        let pair = super::robot_adapters::stereo_pair(&frame)?;
+        let est = rec.locate_needle(&pair, &calib, &thread);
+        if let Some(r) = &recording {
+            // A picture that cannot be written is reported, never a reason to stop the task.
+            let stem = r.next_named("locate_needle");
+            if let Err(e) = reel_perception::needle_overlay::record(&r.dir, &stem, &rec, &pair, &calib, &thread, est.as_ref(), &format!("{stem} {name}")) {
+                tracing::warn!("{name}: {e}");
+            }
+        }
+        est
+    };
+    Ok(if ctx.inline_compute { work() } else { tokio::task::spawn_blocking(work).await.map_err(|e| ActionError::fatal(format!("needle location task: {e}")))? })
+}
+
 pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::action("locate_needle", "Locate the suture needle near the thread's needle end: its swage, tip and circle, from a stereo pair.")
         .port(PortSpec::typed("frame", Direction::In, Shared::<StereoFrame>::port_type()).optional().doc("a stereo pair from capture_stereo; default: grab one now"))
@@ -53,23 +76,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             Some(f) => f,
             None => Shared::new(robot.latest_frame().await.map_err(failure)?),
         };
-        let rec = ctx.reconstructor().map_err(|e| ActionError::fatal(format!("{node}: {e}")))?;
-        let calib = super::robot_adapters::calibration(&robot.calibration());
-        let recording = ctx.recording.clone();
-        let name = node.clone();
-        let work = move || -> Result<NeedleEstimate, NeedleError> {
-            let pair = super::robot_adapters::stereo_pair(&frame)?;
-            let est = rec.locate_needle(&pair, &calib, &thread);
-            if let Some(r) = &recording {
-                // A picture that cannot be written is reported, never a reason to stop the task.
-                let stem = r.next_named("locate_needle");
-                if let Err(e) = reel_perception::needle_overlay::record(&r.dir, &stem, &rec, &pair, &calib, &thread, est.as_ref(), &format!("{stem} {name}")) {
-                    tracing::warn!("{name}: {e}");
-                }
-            }
-            est
-        };
-        let est = if ctx.inline_compute { work() } else { tokio::task::spawn_blocking(work).await.map_err(|e| ActionError::fatal(format!("needle location task: {e}")))? }.map_err(failure)?;
+        let est = locate(&ctx, &robot, frame, thread, &node).await?.map_err(failure)?;
         if est.thread_end_distance_m > SWAGE_WARNING_M {
             tracing::warn!("{node}: the located swage is {:.1} mm from the thread's needle end: that end of the needle may be hidden (the arc stops where it disappears), or the thread's end is off", est.thread_end_distance_m * 1e3);
         }

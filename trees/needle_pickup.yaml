@@ -28,6 +28,11 @@ blackboard:
   use_depth_bound: true
   safety_margin: 1mm
   lift: circular
+  # The jaw opens 30° for the grasp, not 60°: every pinch of a grasp in the simulator was at an
+  # open blade tip's corner, 4.5 mm aside at 60° (2.3 mm at 30°, still wider than where the
+  # thread can be). Over 200 trials (seeds 0–24 and 100–124) it gave 165 pinch-free against
+  # 154 and 42 pickups against 38 (docs/trials.md).
+  grasp_opening: 30deg
   # fishing looks at the hanging thread and the needle before each handoff (`--set look=false`:
   # the plan alone, as on a mock whose camera shows the scene as it started)
   look: true
@@ -61,7 +66,7 @@ trees:
                   - fallback:
                       - check: {key: "{attempt}", value: 1}
                       - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}"}}
-                  - subtree: {tree: grasp_and_lift, ports: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", lift: "{lift}", psm1_park: "{psm1_park}", psm2_park: "{psm2_park}"}}
+                  - subtree: {tree: grasp_and_lift, ports: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", lift: "{lift}", grasp_opening: "{grasp_opening}", psm1_park: "{psm1_park}", psm2_park: "{psm2_park}"}}
         - subtree:
             name: fish
             tree: fish
@@ -94,7 +99,7 @@ trees:
               sequence:
                 name: grasp_lift_lengthen
                 children:
-                  - open_jaw: {arm: "{arm}"}
+                  - open_jaw: {arm: "{arm}", angle: "{grasp_opening}"}
                   - move_arm: {name: to_pre_grasp, arm: "{arm}", goal: "{pre_grasp}"}
                   - move_arm: {name: to_grasp, arm: "{arm}", goal: "{grasp}"}
                   - close_jaw: {arm: "{arm}"}

@@ -26,11 +26,11 @@ cases:
       status: success
       blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 41}
       commands:
-        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, jaw_move: 30deg}
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, jaw_move: 60deg}
         - {arm: psm1, move_cp: ~}
-        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, jaw_move: 30deg}
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, servo_cp: ~}
 
@@ -54,12 +54,12 @@ cases:
       status: success
       blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 41}
       commands:
-        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, jaw_move: 30deg}
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, jaw_move: 60deg}
         - {arm: psm1, move_cp: ~}
         - {arm: psm1, move_cp: ~}
-        - {arm: psm1, jaw_move: 60deg}
+        - {arm: psm1, jaw_move: 30deg}
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, servo_cp: ~}
 

@@ -214,7 +214,8 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
         })
     };
     let mut needle_seen: Option<Vector3<f64>> = None;
-    let mut reeled = 0.0;
+    // Whether a look has been taken since the last handoff (the needle has not moved since).
+    let mut looked = false;
     let mut thread_left = prm.thread_length_m;
     let mut steps = 0i64;
     let mut cone_escapes = 0i64;
@@ -223,12 +224,13 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
     for i in 1..=max_handoffs {
         let hold_at = position(&holder)?;
         let planned = if i <= plan.depths_m.len() {
-            plan.approach_point(hold_at, n, i, reeled)
+            plan.approach_point(hold_at, n, i, prm.thread_length_m - thread_left)
         } else {
             hold_at - prm.step_m.min(thread_left) * n
         };
         let seen = if prm.look { look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, (hold_at - planned).dot(&n)).await? } else { Seen::default() };
-        needle_seen = seen.swage_m.or(needle_seen);
+        needle_seen = seen.swage_m;
+        looked = prm.look;
         if needle_distance(&holder, thread_left, needle_seen)? <= prm.reach_m {
             break;
         }
@@ -294,16 +296,16 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
             Some(o) => o.arc_from_needle_m,
             None => thread_left - (taken - left_below.max(0.0)),
         };
-        reeled = prm.thread_length_m - thread_left;
         // The needle rose with the lift: where it was seen before no longer holds.
         needle_seen = None;
+        looked = false;
         std::mem::swap(&mut holder, &mut free);
         steps += 1;
     }
-    // After the last handoff the needle hangs higher: look once more.
-    if prm.look && steps > 0 {
+    // Out of handoffs right after one: the needle hangs higher than last seen, look once more.
+    if prm.look && !looked {
         let hold_at = position(&holder)?;
-        needle_seen = look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, 0.0).await?.swage_m.or(needle_seen);
+        needle_seen = look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, 0.0).await?.swage_m;
     }
     let d = needle_distance(&holder, thread_left, needle_seen)?;
     p.set("steps", steps)?;

@@ -94,7 +94,7 @@ impl FishingPicture {
             imgproc::circle(&mut out, g, 3, bgr(0.0, 255.0, 0.0), -1, imgproc::LINE_AA, 0)?;
         }
         let cyan = bgr(255.0, 255.0, 0.0);
-        if let Some(o) = self.observed_m.as_ref().and_then(|o| px(o)) {
+        if let Some(o) = self.observed_m.as_ref().and_then(px) {
             imgproc::circle(&mut out, o, 4, cyan, 2, imgproc::LINE_AA, 0)?;
             imgproc::put_text(&mut out, "observed", Point::new(o.x + 6, o.y + 4), imgproc::FONT_HERSHEY_SIMPLEX, 0.4, cyan, 1, imgproc::LINE_AA, false)?;
         }

@@ -193,18 +193,19 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
                 }
             };
             let normal = tissue.surface.normal();
+            // Each candidate's poses, by sample index, computed once.
+            let pose_of: std::collections::HashMap<usize, Option<GraspPose>> = sel.candidates.iter().map(|c| (c.index, pose_at(&samples, c.index, normal, approach))).collect();
             // With `jaw_margin`, the open jaw at each candidate's pose must stay that far in
             // front of the tissue.
-            let jaw = JawGeometry { length_m: p.get("jaw_length")?, width_m: p.get("jaw_width")?, open_rad: p.get("open_angle")? };
-            let margin: Option<f64> = p.get_opt("jaw_margin")?;
-            if let Some(margin) = margin
-                && !sel.reject_open_jaw(|c| pose_at(&samples, c.index, normal, approach).is_some_and(|g| jaw.clearance(&g.grasp, &tissue.surface) < margin))
-            {
-                record(&sel.verdicts, &[], None, sel.rejected);
-                let e = crate::manipulation::GraspSelectionError::NoSafeGraspPoint { samples: sel.samples, rejected: sel.rejected, min_reliability: params.min_reliability };
-                return Err(ActionError::failure(e).with_code(reasons::NO_CANDIDATE));
+            if let Some(margin) = p.get_opt::<f64>("jaw_margin")? {
+                let jaw = JawGeometry { length_m: p.get("jaw_length")?, width_m: p.get("jaw_width")?, open_rad: p.get("open_angle")? };
+                if !sel.reject_open_jaw(|c| pose_of[&c.index].is_some_and(|g| jaw.clearance(&g.grasp, &tissue.surface) < margin)) {
+                    record(&sel.verdicts, &[], None, sel.rejected);
+                    let e = crate::manipulation::GraspSelectionError::NoSafeGraspPoint { samples: sel.samples, rejected: sel.rejected, min_reliability: params.min_reliability };
+                    return Err(ActionError::failure(e).with_code(reasons::NO_CANDIDATE));
+                }
             }
-            let poses = sel.candidates.iter().map(|c| pose_at(&samples, c.index, normal, approach)).collect();
+            let poses = sel.candidates.iter().map(|c| pose_of[&c.index]).collect();
             let ranked = RankedGrasps { selection: sel, poses };
             // The best candidate whose geometry is not degenerate.
             let k = ranked.poses.iter().position(|p| p.is_some()).unwrap_or(0);

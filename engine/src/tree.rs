@@ -284,15 +284,21 @@ impl Tree {
     }
 
     /// Polls halting actions and detached cleanups until none is left (each is bounded by
-    /// its halt deadline, so this ends).
+    /// its halt deadline, so this ends). An overrun abandons that cleanup and the others still
+    /// finish; the first overrun is the result.
     async fn drain(&mut self) -> Result<(), EngineError> {
+        let mut first: Option<EngineError> = None;
         loop {
             self.core.epoch += 1;
-            self.core.tick_detached().map_err(|e| *e)?;
-            self.core.poll_halting().map_err(|e| *e)?;
+            if let Err(e) = self.core.tick_detached() {
+                first.get_or_insert(*e);
+            }
+            if let Err(e) = self.core.poll_halting() {
+                first.get_or_insert(*e);
+            }
             self.end_cycle();
             if self.core.halting.is_empty() && self.core.detached.is_empty() {
-                return Ok(());
+                return first.map_or(Ok(()), Err);
             }
             self.core.engine_wake.notify.notified().await;
         }

@@ -649,7 +649,11 @@ impl TreeCore {
                 continue;
             }
             if h.deadline.as_mut().poll(&mut cx).is_ready() {
+                // Overran: the cleanup is abandoned (its future dropped, its resources freed)
+                // and the overrun reported.
                 let (node, timeout) = (h.node, h.timeout);
+                self.halting.swap_remove(i);
+                self.resources.release(node);
                 return Err(Box::new(EngineError::HaltOverrun { node: self.nodes[node].info.path.to_string(), timeout }));
             }
             i += 1;

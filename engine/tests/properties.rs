@@ -89,7 +89,11 @@ proptest! {
         let out = rt.block_on(async {
             t.run_with(RunOptions { max_ticks: Some(100_000), ..Default::default() }, tokio::time::sleep(Duration::from_millis(stop_ms))).await
         });
-        prop_assert!(out.is_ok(), "run failed: {:?}\n{}", out.err(), src);
+        // A try_catch's catch that never finishes by itself (a reactive_sequence restarting its
+        // first action every tick) overruns its halt deadline: the run reports that, and the
+        // properties below must hold all the same.
+        let overran = matches!(&out, Err(reel_engine::EngineError::HaltOverrun { .. }));
+        prop_assert!(out.is_ok() || overran, "run failed: {:?}\n{}", out.err(), src);
         prop_assert!(!t.anything_active(), "an action is still active after the run\n{src}");
         prop_assert!(t.held_resources().is_empty(), "resources still held: {:?}\n{src}", t.held_resources());
         prop_assert_eq!(log.holding_now(), 0, "a test action still holds its resource\n{}", src);

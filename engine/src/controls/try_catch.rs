@@ -147,6 +147,13 @@ pub(crate) fn tick_cleanup(tree: &mut TreeCore, id: usize) -> Result<bool, Box<E
         let fired = timer.as_mut().map(|t| tree.poll_timer(t)).unwrap_or(false);
         st(tree, id).deadline = timer;
         if fired {
+            // Overran: the catch is halted (its actions stopped), the cleanup ends, and the
+            // overrun is reported.
+            tree.halt(c);
+            let s = st(tree, id);
+            s.cleanup = false;
+            s.deadline = None;
+            tree.detached.retain(|&d| d != id);
             let timeout = tree.nodes[id].ports.get::<Duration>("halt_timeout").unwrap_or(Duration::from_secs(5));
             return Err(Box::new(EngineError::HaltOverrun { node: tree.nodes[id].info.path.to_string(), timeout }));
         }

@@ -8,18 +8,8 @@
 use std::hint::black_box;
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use nalgebra::Vector3;
-use reel_sim::arm::downward_gripper;
-use reel_sim::generate::{Setup, generate};
+use reel_sim::reference_scenarios::{Drag, hard_world};
 use reel_sim::render::{Renderer, degrade, reference};
-use reel_sim::world::World;
-
-fn hard_world() -> World {
-    let scene = generate(Setup::Hard, 7).expect("hard scene");
-    let mut w = World::new(scene, 7);
-    w.run_for(1.0);
-    w
-}
 
 fn physics(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim_physics_45cm");
@@ -35,22 +25,10 @@ fn physics(c: &mut Criterion) {
     g.bench_function("resting_sleeping_0.1s", |b| b.iter(|| black_box(&mut w).run_for(0.1)));
     // Thread grasped and dragged back and forth over the tissue.
     let mut w = hard_world();
-    let p = w.thread.centerline()[60];
-    w.arms[0].config.reach_m = 10.0;
-    w.arms[0].setpoint = downward_gripper(p);
-    w.arms[0].tip = w.arms[0].setpoint;
-    w.arms[0].jaw_rad = 0.8;
-    w.arms[0].start_jaw(-0.3);
-    w.run_for(1.0);
-    let mut k = 0usize;
+    let mut drag = Drag::grasp(&mut w);
     g.bench_function("dragging_0.1s", |b| {
         b.iter(|| {
-            if !w.arms[0].state.is_busy {
-                k += 1;
-                let dx: f64 = if k.is_multiple_of(2) { 0.01 } else { -0.01 };
-                let goal = w.arms[0].tip.translation.vector + Vector3::new(dx, 0.005 * dx.signum(), 0.0);
-                w.arms[0].start_move(downward_gripper(goal));
-            }
+            drag.drive(&mut w);
             black_box(&mut w).run_for(0.1)
         })
     });

@@ -45,6 +45,7 @@ pub mod ground_truth;
 pub mod jaw;
 pub mod needle;
 pub mod particle_sleep;
+pub mod reference_scenarios;
 pub mod render;
 pub mod rod;
 pub mod scene;

@@ -158,6 +158,7 @@ impl Needle {
             return body;
         }
         let start: Vec<V3> = self.points();
+        let pressed: Vec<bool> = self.normal_force.iter().map(|f| *f > 0.0).collect();
         for k in 0..self.samples.len() {
             let body_pt = self.samples[k] - self.com;
             let p = body.point(&body_pt);
@@ -172,6 +173,7 @@ impl Needle {
                     anchor: start[k],
                     friction_limit_n: 0.0,
                     friction: t.friction,
+                    pressed_before: pressed[k],
                 });
             }
             for tool in tools {
@@ -180,7 +182,7 @@ impl Needle {
                     continue;
                 }
                 let mut add = |q: V3, normal: V3, reach: f64| {
-                    body.contacts.push(BodyContact { point_body: body_pt, point: q, normal, reach, stiffness_n_m: CONTACT_STIFFNESS_N_M, anchor: start[k], friction_limit_n: 0.0, friction: 0.3 });
+                    body.contacts.push(BodyContact { point_body: body_pt, point: q, normal, reach, stiffness_n_m: CONTACT_STIFFNESS_N_M, anchor: start[k], friction_limit_n: 0.0, friction: 0.3, pressed_before: pressed[k] });
                 };
                 for b in &tool.blades {
                     let q = b.closest(&p);
@@ -361,7 +363,7 @@ mod tests {
         let r = 0.0001;
         let planes: Vec<crate::rod::ContactPlane> = (1..rod.x.len())
             .filter(|&i| rod.x_start[i].z + rod.v[i].z * dt < r + 0.0005)
-            .map(|i| crate::rod::ContactPlane { particle: i, point: V3::new(rod.x[i].x, rod.x[i].y, 0.0), normal: V3::z(), reach: r, stiffness_n_m: 1e4, friction: 0.3, anchor: rod.x_start[i], friction_limit_n: 0.0 })
+            .map(|i| crate::rod::ContactPlane { particle: i, point: V3::new(rod.x[i].x, rod.x[i].y, 0.0), normal: V3::z(), reach: r, stiffness_n_m: 1e4, friction: 0.3, anchor: rod.x_start[i], friction_limit_n: 0.0, pressed_before: false })
             .collect();
         rod.solve(dt, &y, &[], &planes, Some(&mut body), 2);
         rod.finish(dt);

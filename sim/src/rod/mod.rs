@@ -49,8 +49,12 @@ const MAX_ITERATIONS: usize = 8;
 /// The most halvings of one Gauss–Newton step in its backtracking line search.
 const MAX_HALVINGS: usize = 7;
 
-/// A step has converged when no unknown moved more than this in the last iteration (m).
-const CONVERGED_M: f64 = 1e-8;
+/// A step has converged when no unknown moved more than this in the last iteration (m): a
+/// micrometre, 1/160 of a 2-0 suture's radius and 1/160 of what a thread dragged at 4 cm/s
+/// moves in a step. (At 10 nm, half the steps of a needle pickup ran all iterations for
+/// updates of 0.1 µm at the swage, where the needle's rotation makes the Gauss–Newton model
+/// inexact, for no visible difference: twice the cost.)
+const CONVERGED_M: f64 = 1e-6;
 
 /// The mechanical properties of the thread the rod needs (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -105,6 +109,10 @@ pub struct ContactPlane {
     /// The largest friction force (N): μ times the normal force the contact carried in the
     /// last step (the normal force is lagged by a step, so friction stays a smooth term).
     pub friction_limit_n: f64,
+    /// The particle pressed a surface at the end of the step before (its normal force was
+    /// positive): the contact's normal stiffness stays in the Gauss–Newton model over the whole
+    /// step (see [`Rod::solve`]).
+    pub pressed_before: bool,
 }
 
 impl ContactPlane {
@@ -230,6 +238,18 @@ impl Rod {
     /// Minimises inertia + elastic energy + attachments by `iterations` Gauss–Newton steps,
     /// starting from the prediction `y` (which becomes the new positions of pinned particles
     /// only if they were moved there by the caller beforehand).
+    ///
+    /// A contact's one-sided penalty has a kink where it starts pressing, and a thread resting
+    /// on the tissue sits on it: a particle's weight presses it in by 0.3 nm (m·g / 10⁴ N/m).
+    /// Modelled exactly, a resting particle a hair above its plane has no contact stiffness in
+    /// the model, and the step lets it fall the whole h²·g (0.16 mm at 4 ms) into the tissue;
+    /// the line search then shortens the step of the whole chain, and a dragged thread ran all
+    /// eight iterations in 87 % of its steps. So the contacts of a particle that pressed a surface
+    /// at the end of the step before (`pressed_before`) keep their normal stiffness in the model
+    /// (not in the gradient) for the whole step: the model is stiffer than the energy only where
+    /// the particle lifts off, which its neighbours' stretch dominates anyway, and the minimiser
+    /// is unchanged (measured on the dragged thread: 2–4 iterations in most steps, 6.5× fewer
+    /// halvings).
     pub fn solve(&mut self, dt: f64, y: &[V3], attachments: &[Attachment], contacts: &[ContactPlane], mut body: Option<&mut RigidEnd>, iterations: usize) {
         let n = self.x.len();
         // Start from the velocity extrapolation, not from y: y also carries gravity's h²·g,
@@ -241,7 +261,7 @@ impl Rod {
             }
         }
         // At least `iterations` Gauss–Newton steps, more (up to MAX_ITERATIONS) until the update
-        // is below 10 nm: a step with an impact or a new contact needs them, a resting or
+        // is below `CONVERGED_M`: a step with an impact or a new contact needs them, a resting or
         // freely moving thread converges in one or two. `e_now`: the energy at the current
         // positions, once known (the accepted trial's), so each iteration evaluates it once less.
         let mut e_now: Option<f64> = None;
@@ -476,14 +496,17 @@ impl Rod {
             // friction whenever the contact pressed in the step before (a fixed set of terms
             // over the iterations of a step), the normal push while it presses now
             let (grad_t, hess_t) = friction::friction_term(&rt, &nrm, c.friction_limit_n);
+            // The push acts while pressing; its stiffness stays in the model also for a contact
+            // that pressed in the step before and is a hair off now (see `solve`).
             let kn = if pen > 0.0 { k } else { 0.0 };
-            if kn == 0.0 && c.friction_limit_n <= 0.0 {
+            let kn_model = if pen > 0.0 || c.pressed_before { k } else { 0.0 };
+            if kn_model == 0.0 && c.friction_limit_n <= 0.0 {
                 continue;
             }
             for a in 0..3 {
                 rhs[dof[i] + a] += kn * pen * nrm[a] - grad_t[a];
                 for b in 0..=a {
-                    matrix.add(dof[i] + a, dof[i] + b, kn * nrm[a] * nrm[b] + hess_t[(a, b)]);
+                    matrix.add(dof[i] + a, dof[i] + b, kn_model * nrm[a] * nrm[b] + hess_t[(a, b)]);
                 }
             }
         }
@@ -701,8 +724,8 @@ mod gradient_tests {
         }
         let y: Vec<V3> = rod.x.iter().map(|p| p + V3::new(1e-6, -2e-6, 3e-6)).collect();
         let contacts = vec![
-            ContactPlane { particle: 2, point: V3::new(0.0, 0.0, -0.0003), normal: V3::z(), reach: 0.0004, stiffness_n_m: 1e4, friction: 0.3, anchor: rod.x[2] - V3::new(3e-8, 1e-8, 0.0), friction_limit_n: 1e-4 },
-            ContactPlane { particle: 4, point: V3::new(0.0, 0.0, -0.0003), normal: V3::z(), reach: 0.0004, stiffness_n_m: 1e4, friction: 0.3, anchor: rod.x[4] - V3::new(3e-6, 0.0, 0.0), friction_limit_n: 1e-4 },
+            ContactPlane { particle: 2, point: V3::new(0.0, 0.0, -0.0003), normal: V3::z(), reach: 0.0004, stiffness_n_m: 1e4, friction: 0.3, anchor: rod.x[2] - V3::new(3e-8, 1e-8, 0.0), friction_limit_n: 1e-4, pressed_before: true },
+            ContactPlane { particle: 4, point: V3::new(0.0, 0.0, -0.0003), normal: V3::z(), reach: 0.0004, stiffness_n_m: 1e4, friction: 0.3, anchor: rod.x[4] - V3::new(3e-6, 0.0, 0.0), friction_limit_n: 1e-4, pressed_before: true },
         ];
         let dt = 0.004;
         rod.assemble(dt, &y, &[], &contacts, None);

@@ -37,6 +37,9 @@ pub struct BodyContact {
     pub friction_limit_n: f64,
     /// Coulomb friction coefficient of the contact.
     pub friction: f64,
+    /// The body point pressed a surface at the end of the step before: the contact's normal
+    /// stiffness stays in the Gauss–Newton model over the whole step (as the rod's, `Rod::solve`).
+    pub pressed_before: bool,
 }
 
 /// The rigid body's state during a step.
@@ -140,7 +143,9 @@ impl RigidEnd {
                 matrix.add(6 + a, 3 + b, k * rx[(a, b)]); // x0 θ: I·[r]×
             }
         }
-        // Contacts: the normal penalty while pressing; friction whenever the contact pressed in
+        // Contacts: the normal penalty while pressing, its stiffness in the model also while a
+        // contact that pressed in the step before is a hair off (as the rod's, `Rod::solve`);
+        // friction whenever the contact pressed in
         // the step before (its limit is μ times that step's force), so that the set of friction
         // terms does not change between the iterations of a step.
         for c in &self.contacts {
@@ -159,7 +164,7 @@ impl RigidEnd {
                 }
             }
             for bi in 0..2 {
-                if pen <= 0.0 {
+                if pen <= 0.0 && !c.pressed_before {
                     break;
                 }
                 for bj in 0..=bi {
@@ -244,8 +249,8 @@ mod tests {
             swage_body: V3::new(0.005, -0.003, 0.0),
             swage_stiffness_n_m: 2e4,
             contacts: vec![
-                BodyContact { point_body: V3::new(-0.004, 0.006, 0.0), point: V3::new(0.0, 0.0, 0.0), normal: V3::z(), reach: 0.0004, stiffness_n_m: 1e4, anchor: V3::new(-0.002, 0.006, 0.0), friction_limit_n: 1e-4, friction: 0.4 },
-                BodyContact { point_body: V3::new(0.003, 0.001, 0.0), point: V3::new(0.0, 0.0, 0.0), normal: V3::z(), reach: 0.0004, stiffness_n_m: 1e4, anchor: V3::new(0.0041, 0.00300000003, 0.0), friction_limit_n: 2e-4, friction: 0.4 },
+                BodyContact { point_body: V3::new(-0.004, 0.006, 0.0), point: V3::new(0.0, 0.0, 0.0), normal: V3::z(), reach: 0.0004, stiffness_n_m: 1e4, anchor: V3::new(-0.002, 0.006, 0.0), friction_limit_n: 1e-4, friction: 0.4, pressed_before: false },
+                BodyContact { point_body: V3::new(0.003, 0.001, 0.0), point: V3::new(0.0, 0.0, 0.0), normal: V3::z(), reach: 0.0004, stiffness_n_m: 1e4, anchor: V3::new(0.0041, 0.00300000003, 0.0), friction_limit_n: 2e-4, friction: 0.4, pressed_before: false },
             ],
             pinned: false,
         };
@@ -290,5 +295,35 @@ mod tests {
                 assert!((fdh - anh).abs() <= 0.02 * scale, "H[{e}][{d}]: finite difference {fdh}, assembled {anh}");
             }
         }
+    }
+
+    #[test]
+    fn a_contact_that_pressed_before_keeps_its_stiffness_in_the_model_not_in_the_gradient() {
+        // a contact point a hair off its plane: no push, but the model keeps k·nnᵀ
+        let mut b = RigidEnd {
+            com: V3::zeros(),
+            rot: UnitQuaternion::identity(),
+            pred_com: V3::zeros(),
+            pred_rot: UnitQuaternion::identity(),
+            mass_kg: 5e-5,
+            inertia_body: Matrix3::identity() * 2e-9,
+            swage_body: V3::new(0.005, 0.0, 0.0),
+            swage_stiffness_n_m: 1e3,
+            contacts: vec![BodyContact { point_body: V3::zeros(), point: V3::new(0.0, 0.0, -0.0004 - 1e-9), normal: V3::z(), reach: 0.0004, stiffness_n_m: 1e4, anchor: V3::zeros(), friction_limit_n: 0.0, friction: 0.4, pressed_before: false }],
+            pinned: false,
+        };
+        let x0 = b.swage();
+        let assemble = |b: &RigidEnd| {
+            let mut m = Banded::<8>::zeros(9);
+            let mut r = vec![0.0; 9];
+            b.assemble(&mut m, &mut r, &x0, 0.004);
+            (m, r)
+        };
+        let (m_free, r_free) = assemble(&b);
+        b.contacts[0].pressed_before = true;
+        let (m_kept, r_kept) = assemble(&b);
+        assert_eq!(r_free, r_kept);
+        assert!((m_kept.get(2, 2) - m_free.get(2, 2) - 1e4).abs() < 1e-9, "{} vs {}", m_kept.get(2, 2), m_free.get(2, 2));
+        assert_eq!(m_kept.get(0, 0), m_free.get(0, 0));
     }
 }

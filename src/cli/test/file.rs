@@ -69,7 +69,7 @@ pub struct Expect {
 
 /// The simulator's event kinds this version knows (others are accepted with a warning: the
 /// simulator may have added some).
-pub const KNOWN_EVENTS: [&str; 5] = ["capture", "pinch", "release", "slip", "empty_close"];
+pub const KNOWN_EVENTS: [&str; 9] = ["capture", "needle_grasp", "pinch", "release", "slip", "empty_close", "tool_tissue", "tool_prop", "tool_collision"];
 
 const TOP: [&str; 3] = ["tree", "backend", "cases"];
 const CASE: [&str; 9] = ["name", "tree", "node", "run", "inputs", "backend", "substitute", "expect", "max_time"];

@@ -33,7 +33,7 @@ camera:
   left_info: /sim_camera/left/camera_info     # the rectified pair's calibration
   right_info: /sim_camera/right/camera_info
   sync_tolerance_s: 0.005
-  frame_timeout_s: 3.0
+  frame_timeout_s: 10.0          # the simulator's server publishes at 5 Hz, once a subscriber has connected
 
 timing:
   liveness_timeout_s: 0.5

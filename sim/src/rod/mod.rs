@@ -248,8 +248,8 @@ impl Rod {
     /// at the end of the step before (`pressed_before`) keep their normal stiffness in the model
     /// (not in the gradient) for the whole step: the model is stiffer than the energy only where
     /// the particle lifts off, which its neighbours' stretch dominates anyway, and the minimiser
-    /// is unchanged (measured on the dragged thread: 2–4 iterations in most steps, 6.5× fewer
-    /// halvings).
+    /// is unchanged (measured on the dragged thread, this change alone: 2–4 iterations in most
+    /// steps, 12× fewer halvings per step).
     pub fn solve(&mut self, dt: f64, y: &[V3], attachments: &[Attachment], contacts: &[ContactPlane], mut body: Option<&mut RigidEnd>, iterations: usize) {
         let n = self.x.len();
         // Start from the velocity extrapolation, not from y: y also carries gravity's h²·g,

@@ -69,9 +69,10 @@ pub fn gather(x0: &[V3], start: &[V3], pinned: &[bool], held: &[Vec<bool>; 2], n
             continue;
         }
         let p = x0[i];
+        let pressed = normal_force[i] > 0.0;
         if let Some(t) = env.touch(&p, &start[i], radius + SKIN_M, mu_tissue) {
             let point = p - t.normal * (radius + SKIN_M - t.depth_m);
-            out.push(ContactPlane { particle: i, point, normal: t.normal, reach: radius, stiffness_n_m: k, friction: t.friction, anchor: start[i], friction_limit_n: t.friction * normal_force[i], pressed_before: normal_force[i] > 0.0 });
+            out.push(ContactPlane { particle: i, point, normal: t.normal, reach: radius, stiffness_n_m: k, friction: t.friction, anchor: start[i], friction_limit_n: t.friction * normal_force[i], pressed_before: pressed });
         }
         for (a, shape) in shapes.iter().enumerate() {
             let (c, r) = bounds[a];
@@ -93,7 +94,7 @@ pub fn gather(x0: &[V3], start: &[V3], pinned: &[bool], held: &[Vec<bool>; 2], n
                     continue;
                 };
                 if d.dot(&normal) < reach + SKIN_M {
-                    out.push(ContactPlane { particle: i, point: q, normal, reach, stiffness_n_m: k, friction: mu_jaw, anchor: start[i], friction_limit_n: mu_jaw * normal_force[i], pressed_before: normal_force[i] > 0.0 });
+                    out.push(ContactPlane { particle: i, point: q, normal, reach, stiffness_n_m: k, friction: mu_jaw, anchor: start[i], friction_limit_n: mu_jaw * normal_force[i], pressed_before: pressed });
                 }
             }
             for cap in [&shape.wrist, &shape.shaft] {
@@ -102,7 +103,7 @@ pub fn gather(x0: &[V3], start: &[V3], pinned: &[bool], held: &[Vec<bool>; 2], n
                 let dist = d.norm();
                 let reach = cap.radius + radius;
                 if dist < reach + SKIN_M && dist > 1e-12 {
-                    out.push(ContactPlane { particle: i, point: q, normal: d / dist, reach, stiffness_n_m: k, friction: mu_jaw, anchor: start[i], friction_limit_n: mu_jaw * normal_force[i], pressed_before: normal_force[i] > 0.0 });
+                    out.push(ContactPlane { particle: i, point: q, normal: d / dist, reach, stiffness_n_m: k, friction: mu_jaw, anchor: start[i], friction_limit_n: mu_jaw * normal_force[i], pressed_before: pressed });
                 }
             }
         }

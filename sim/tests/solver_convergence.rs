@@ -1,6 +1,6 @@
 //! The thread's implicit solve converges in a few Gauss–Newton iterations on the states a
 //! pickup spends its time in: a thread resting on the tissue and a thread dragged over it
-//! (docs/simulator.md, "What is simulated"). A regression here is a slower simulator and a
+//! (docs/simulator.md, Performance). A regression here is a slower simulator and a
 //! less converged one, not a failing pickup, so it is checked on its own.
 
 use reel_sim::reference_scenarios::{Drag, hard_world};

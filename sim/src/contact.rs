@@ -6,7 +6,8 @@
 //! it as one-sided penalties with Coulomb friction ([`gather`]; the friction limit is μ times
 //! the normal force of the step before, bounded by [`friction_load`]), so a stiff thread bends as a whole around a blade
 //! that pushes one of its points, and sticks or slides consistently with its own elasticity,
-//! instead of fighting corrections made after the solve. The position passes after the solve
+//! instead of fighting corrections made after the solve; a strand lying on another rests on it
+//! the same way ([`SelfContact::planes`]). The position passes after the solve
 //! ([`environment`], [`tool`], [`needle`], [`SelfContact`]) are the safety net for what the
 //! solve left, and self-contact (with friction: the tangential displacement of the step is
 //! removed up to μ·depth, shortened by μ·depth beyond).
@@ -297,6 +298,13 @@ impl SpatialHash {
     }
 }
 
+/// The closest points of the thread's segments (a, a + 1) and (b, b + 1) at positions `x`:
+/// their parameters along each segment and the points.
+fn segments_closest(x: &[V3], a: usize, b: usize) -> (f64, f64, V3, V3) {
+    let (s, t) = closest_params(&x[a], &x[a + 1], &x[b], &x[b + 1]);
+    (s, t, x[a] + (x[a + 1] - x[a]) * s, x[b] + (x[b + 1] - x[b]) * t)
+}
+
 /// Self-contact of the thread: candidate segment pairs from a spatial hash, rebuilt when a
 /// particle has moved by half the search margin since the last build (until then no pair
 /// outside the list can have come into contact).
@@ -310,6 +318,15 @@ pub struct SelfContact {
 
 /// Extra search distance for candidates (m).
 const PAIR_MARGIN_M: f64 = 0.002;
+
+/// A strand rests on another where the normal from the other to it is within 60° of up:
+/// only the upper strand of a crossing gets a plane (the lower one rests on the tissue, and
+/// strands side by side are left to the position pass).
+const RESTS_ON_COS: f64 = 0.5;
+
+/// Segments closer than this share of a diameter at the start of a step overlap: they get no
+/// plane in the solve ([`SelfContact::planes`]).
+const OVERLAP_SHARE: f64 = 0.9;
 
 impl SelfContact {
     /// Segments this close along the thread never collide (they are neighbours).
@@ -349,22 +366,73 @@ impl SelfContact {
         }
     }
 
-    /// Pushes crossing segments apart (with friction), given the largest particle speed.
-    pub fn resolve(&mut self, x: &mut [V3], start: &[V3], pinned: &[bool], radius: f64, mu: f64, max_speed: f64, dt: f64) {
-        let _ = (max_speed, dt);
+    /// The thread's contacts with itself for the solve, appended to `out`: for each pair of
+    /// segments closer than a diameter plus the skin at the first iterate `x0`, one lying on
+    /// the other ([`RESTS_ON_COS`]), the particles of the upper segment get a one-sided plane
+    /// at the lower segment's closest point, facing away from it, at a diameter's reach (one
+    /// plane per particle, its nearest). A strand lying across another then rests on it inside
+    /// the solve, as on the tissue, instead of falling through it in every step's solve and
+    /// being pushed back by [`SelfContact::resolve`] after it (which, with the Newton
+    /// iterations chasing the fall, kept a crossing awake and unconverged: 7–8 iterations per
+    /// step on most Hard scenes). `load`: the friction load of each particle
+    /// ([`friction_load`]).
+    pub fn planes(&mut self, x0: &[V3], start: &[V3], pinned: &[bool], radius: f64, mu: f64, load: &[f64], out: &mut Vec<ContactPlane>) {
+        self.refresh(x0, radius);
+        let rr = 2.0 * radius;
+        let mut nearest: Vec<Option<(f64, V3, V3)>> = vec![None; x0.len()];
+        for &(si, sj) in &self.pairs {
+            let (a0, a1, b0, b1) = (si as usize, si as usize + 1, sj as usize, sj as usize + 1);
+            let (_, _, p, q) = segments_closest(x0, a0, b0);
+            let d = p - q;
+            let dist = d.norm();
+            if dist >= rr + SKIN_M || dist < 1e-12 {
+                continue;
+            }
+            // Strands that overlapped at the start of the step (a loop laid down crossing
+            // itself) are parted by `resolve`'s position pass alone: a penalty a fraction of a
+            // diameter deep is an impulse that flings a light thread.
+            let (_, _, p0, q0) = segments_closest(start, a0, b0);
+            let gap0 = (p0 - q0).norm();
+            if gap0 < OVERLAP_SHARE * rr {
+                continue;
+            }
+            let nrm = d / dist;
+            // Each particle's plane is offset by the particle's height above its segment's
+            // contact point along the normal, so that at x0 it is exactly as deep as the contact
+            // point: the far end of a segment tilted against the other strand is not pushed.
+            for (i, other, own, normal) in [(a0, q, p, nrm), (a1, q, p, nrm), (b0, p, q, -nrm), (b1, p, q, -nrm)] {
+                if !pinned[i] && normal.z > RESTS_ON_COS && nearest[i].is_none_or(|(best, _, _)| dist < best) {
+                    nearest[i] = Some((dist, other + normal * (x0[i] - own).dot(&normal), normal));
+                }
+            }
+        }
+        for (i, c) in nearest.iter().enumerate() {
+            if let Some((dist, point, normal)) = *c {
+                // a contact already a little deep at x0 is held where it is
+                out.push(ContactPlane { particle: i, point, normal, reach: rr.min(dist), stiffness_n_m: CONTACT_STIFFNESS_N_M, friction: mu, anchor: start[i], friction_limit_n: mu * load[i], pressed_before: load[i] > 0.0 });
+            }
+        }
+    }
+
+    /// Rebuilds the candidate pairs if a particle has moved by half the search margin since.
+    fn refresh(&mut self, x: &[V3], radius: f64) {
         let half = 0.5 * PAIR_MARGIN_M;
         if self.built_at.len() != x.len() || x.iter().zip(&self.built_at).any(|(p, q)| (p - q).norm_squared() > half * half) {
             self.build(x, radius);
             self.built_at.clear();
             self.built_at.extend_from_slice(x);
         }
+    }
+
+    /// Pushes crossing segments apart (with friction), given the largest particle speed.
+    pub fn resolve(&mut self, x: &mut [V3], start: &[V3], pinned: &[bool], radius: f64, mu: f64, max_speed: f64, dt: f64) {
+        let _ = (max_speed, dt);
+        self.refresh(x, radius);
         let rr = 2.0 * radius;
         let w = |i: usize| if pinned[i] { 0.0 } else { 1.0 };
         for &(si, sj) in &self.pairs {
             let (a0, a1, b0, b1) = (si as usize, si as usize + 1, sj as usize, sj as usize + 1);
-            let (s, t) = closest_params(&x[a0], &x[a1], &x[b0], &x[b1]);
-            let p = x[a0] + (x[a1] - x[a0]) * s;
-            let q = x[b0] + (x[b1] - x[b0]) * t;
+            let (s, t, p, q) = segments_closest(x, a0, b0);
             let d = p - q;
             let dist = d.norm();
             if dist >= rr {

@@ -7,10 +7,16 @@
 //! is a pinned particle of the rod ([`crate::rod::Rod::pinned`]). It wakes when
 //! - a tool comes within [`TOOL_MARGIN_M`] of it or a jaw holds it;
 //! - a particle within [`CHAIN_REACH`] along the chain moves faster than [`WAKE_SPEED_M_S`];
-//! - static friction could no longer hold it: the elastic force of its awake neighbours plus
-//!   its weight leaves the friction cone of its support (μ · normal load), or pulls it off the
-//!   support. This is the condition under which the real thread would start to slide, so a
-//!   taut thread being pulled drags its sleeping part along instead of being anchored by it.
+//! - static friction could no longer hold it. Friction is judged per *island*, a run of
+//!   consecutive sleeping particles, as a rigid piece: the elastic force its awake neighbours
+//!   exert on it plus its weight must stay inside the friction cone of its supports (μ times
+//!   the island's normal load, on the mean support normal), or the whole island wakes. This
+//!   is the condition under which a real thread starts to slide, so a taut thread being
+//!   pulled drags its sleeping part along instead of being anchored by it. (Judged particle
+//!   by particle it misfires: an awake neighbour hands a resting particle a micro-newton of its
+//!   own balance through a stretch of 10 pm, about that particle's whole friction limit, and a
+//!   dragged thread's resting far half woke and fell asleep again forever.) An island's end
+//!   also wakes when its neighbour pulls it off the support (lifting peels the thread).
 //!
 //! Sleeping is on when the scene's `sim.sleep` is (the default), with the whole-thread sleep of
 //! the world.
@@ -32,8 +38,11 @@ pub const REST_S: f64 = 0.25;
 pub const CHAIN_REACH: usize = 3;
 /// A tool this close to a particle's position (beyond the tool's bounding sphere) wakes it (m).
 pub const TOOL_MARGIN_M: f64 = 0.005;
-/// Static friction is trusted up to this share of its limit before a particle is woken.
+/// Static friction is trusted up to this share of its limit before an island is woken.
 const FRICTION_SHARE: f64 = 0.8;
+/// An island's end peels off the support when pulled away from it by this many of its own
+/// weights beyond its weight.
+const PEEL_WEIGHTS: f64 = 0.5;
 
 /// The sleep state of each particle.
 #[derive(Debug, Clone, Default)]
@@ -74,20 +83,58 @@ impl ParticleSleep {
         let moving: Vec<bool> = (0..n).map(|i| !rod.pinned[i] && rod.v[i].norm() > WAKE_SPEED_M_S).collect();
         let mut wake = vec![false; n];
         for i in 0..n {
-            let Some((normal, mu)) = self.support[i] else { continue };
+            if self.support[i].is_none() {
+                continue;
+            }
             let lo = i.saturating_sub(CHAIN_REACH);
             let hi = (i + CHAIN_REACH).min(n - 1);
             if held[i] || near_tool(&rod.x[i]) || (lo..=hi).any(|j| moving[j]) {
                 wake[i] = true;
+            }
+        }
+        // Static friction, per island of consecutive sleeping particles (see the module doc).
+        let weight = |i: usize| V3::new(0.0, 0.0, -rod.mass[i] * gravity_m_s2);
+        let mut a = 0;
+        while a < n {
+            if self.support[a].is_none() {
+                a += 1;
                 continue;
             }
-            // Static friction: the support must push back −(F + m·g) inside its cone.
-            let load = rod.elastic_force(i) + V3::new(0.0, 0.0, -rod.mass[i] * gravity_m_s2);
+            let mut b = a;
+            while b + 1 < n && self.support[b + 1].is_some() {
+                b += 1;
+            }
+            let (mut load, mut normal, mut capacity_weight, mut mu_press_weight) = (rod.external_force(a, b), V3::zeros(), 0.0, 0.0);
+            for i in a..=b {
+                let (n_i, mu_i) = self.support[i].expect("an island's particles sleep");
+                load += weight(i);
+                normal += n_i;
+                capacity_weight += rod.mass[i];
+                mu_press_weight += rod.mass[i] * mu_i;
+            }
+            let normal = normal.try_normalize(1e-12).unwrap_or(V3::z());
+            let mu = mu_press_weight / capacity_weight;
             let press = -load.dot(&normal);
             let tangential = (load + normal * press).norm();
-            if press <= 0.0 || tangential > FRICTION_SHARE * mu * press {
-                wake[i] = true;
+            let slides = press <= 0.0 || tangential > FRICTION_SHARE * mu * press;
+            // An end of the island peels off when its neighbour pulls it away from the support
+            // by more than its own weight (by [`PEEL_WEIGHTS`] of it: the smaller forces are the
+            // awake neighbour's own balance, carried through the stiff stretch).
+            let peels = |i: usize| {
+                let (n_i, _) = self.support[i].expect("an island's particles sleep");
+                -(rod.elastic_force(i) + weight(i)).dot(&n_i) < -PEEL_WEIGHTS * rod.mass[i] * gravity_m_s2
+            };
+            if slides {
+                wake[a..=b].iter_mut().for_each(|w| *w = true);
+            } else {
+                if a > 0 && peels(a) {
+                    wake[a] = true;
+                }
+                if b + 1 < n && peels(b) {
+                    wake[b] = true;
+                }
             }
+            a = b + 1;
         }
         for i in 0..n {
             if wake[i] {

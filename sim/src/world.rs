@@ -225,6 +225,9 @@ impl World {
         }
         let radius = self.thread.radius_m;
         let props = self.thread.props;
+        // The planes before `supports` are the surroundings' and the tools'; after, the
+        // thread's own (not a support a particle may sleep on: the strand below can move).
+        let supports;
         {
             let rod = &self.thread.rod;
             let x0: Vec<V3> = (0..n).map(|i| if rod.pinned[i] { rod.x[i] } else { rod.x_start[i] + rod.v[i] * dt }).collect();
@@ -232,6 +235,8 @@ impl World {
             pinned[0] = true; // the swage: the needle's contacts hold it
             let load = contact::friction_load(&self.thread.normal_force, &rod.mass, GRAVITY.norm());
             contact::gather(&x0, &rod.x_start, &pinned, &held, &load, &self.env, shapes, radius, props.tissue_friction, props.jaw_friction, &mut self.planes);
+            supports = self.planes.len();
+            self.thread.self_contact.planes(&x0, &rod.x_start, &pinned, radius, props.self_friction, &load, &mut self.planes);
         }
         let iterations = self.scene.sim.iterations;
         self.thread.rod.solve(dt, &y, &attachments, &self.planes, Some(&mut body), iterations);
@@ -257,7 +262,7 @@ impl World {
             let mut held_any: Vec<bool> = (0..n).map(|i| held[0][i] || held[1][i]).collect();
             // the swage's particles follow the needle, which is integrated whenever the thread is
             held_any.iter_mut().take(particle_sleep::CHAIN_REACH).for_each(|h| *h = true);
-            self.particle_sleep.update(rod, &held_any, &self.planes, shapes, GRAVITY.norm(), dt);
+            self.particle_sleep.update(rod, &held_any, &self.planes[..supports], shapes, GRAVITY.norm(), dt);
         }
         // Rest and sleep.
         let held = !self.grips.is_empty() || self.needle.held.is_some();

@@ -1,4 +1,4 @@
-//! A symmetric positive-definite banded matrix and its in-place Cholesky factorisation: the
+//! A symmetric positive-definite banded matrix and its in-place L·D·Lᵀ (Cholesky) factorisation: the
 //! direct, linear-time solve behind the thread's implicit step.
 //!
 //! The thread's unknowns are ordered along the chain (3 coordinates per particle), and every
@@ -14,6 +14,8 @@ pub struct Banded<const P: usize> {
     n: usize,
     /// `n × (P + 1)` entries, row-major.
     data: Vec<f64>,
+    /// The reciprocals of L's diagonal, once factored.
+    inv_diag: Vec<f64>,
 }
 
 /// The factorisation met a non-positive pivot (the matrix is not positive definite).
@@ -25,7 +27,7 @@ pub struct NotPositiveDefinite {
 impl<const P: usize> Banded<P> {
     /// An all-zero n×n matrix.
     pub fn zeros(n: usize) -> Self {
-        Banded { n, data: vec![0.0; n * (P + 1)] }
+        Banded { n, data: vec![0.0; n * (P + 1)], inv_diag: Vec::new() }
     }
 
     /// Resets to zero, keeping the size (and the allocation) when it does not change.
@@ -70,49 +72,68 @@ impl<const P: usize> Banded<P> {
         self.data[Self::idx(i, i)] = 1.0;
     }
 
-    /// Cholesky factorisation A = L·Lᵀ in place (L in the lower band).
+    /// Factorisation A = L·D·Lᵀ in place (L unit lower triangular in the lower band below the
+    /// diagonal, D on it), column by column ("right-looking"): each column is scaled by its
+    /// pivot's reciprocal and its outer product taken off the P×P block below it. The entries
+    /// of a column, and the updates of the block, are independent of one another, so only the
+    /// pivot's reciprocal lies on the chain from one column to the next; the row-by-row (dot
+    /// product) Cholesky order instead waits on every entry of a row in turn and on a square
+    /// root per row, and took twice as long here. (D > 0 throughout is the test of positive
+    /// definiteness, as the square root's argument is for Cholesky.)
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
         let n = self.n;
-        let w = P + 1;
-        for i in 0..n {
-            // Row i's band starts at column j0; every row j of the band (j0 ≤ j ≤ i) overlaps
-            // it over the columns j0..j (j − P ≤ j0), stored contiguously in both rows.
-            let j0 = i.saturating_sub(P);
-            let base_i = i * w + P - i;
-            for j in j0..=i {
-                let base_j = j * w + P - j;
-                let dot: f64 = self.data[base_i + j0..base_i + j].iter().zip(&self.data[base_j + j0..base_j + j]).map(|(a, b)| a * b).sum();
-                let s = self.data[base_i + j] - dot;
-                if j == i {
-                    if !(s > 0.0) {
-                        return Err(NotPositiveDefinite { row: i });
-                    }
-                    self.data[base_i + i] = s.sqrt();
-                } else {
-                    self.data[base_i + j] = s / self.data[base_j + j];
+        self.inv_diag.clear();
+        self.inv_diag.resize(n, 0.0);
+        for k in 0..n {
+            let d = self.data[Self::idx(k, k)];
+            if !(d > 0.0) {
+                return Err(NotPositiveDefinite { row: k });
+            }
+            let r = 1.0 / d;
+            self.inv_diag[k] = r;
+            let hi = (k + P).min(n - 1);
+            // The column unscaled (A's entries, for the update) and L's entries (scaled).
+            let mut col = [0.0f64; P];
+            for i in k + 1..=hi {
+                let v = self.data[Self::idx(i, k)];
+                col[i - k - 1] = v;
+                self.data[Self::idx(i, k)] = v * r;
+            }
+            for i in k + 1..=hi {
+                let lik = col[i - k - 1] * r;
+                let row = Self::idx(i, k + 1);
+                for (a, aj) in self.data[row..row + (i - k)].iter_mut().zip(&col[..i - k]) {
+                    *a -= lik * aj;
                 }
             }
         }
         Ok(())
     }
 
-    /// Solves L·Lᵀ·x = b in place (after [`Banded::factor`]).
+    /// Solves L·D·Lᵀ·x = b in place (after [`Banded::factor`]), both triangles column by
+    /// column.
     pub fn solve(&self, b: &mut [f64]) {
         let n = self.n;
-        let w = P + 1;
         debug_assert_eq!(b.len(), n);
-        for i in 0..n {
-            let k0 = i.saturating_sub(P);
-            let base = i * w + P - i;
-            let dot: f64 = self.data[base + k0..base + i].iter().zip(&b[k0..i]).map(|(l, x)| l * x).sum();
-            b[i] = (b[i] - dot) / self.data[base + i];
-        }
-        for i in (0..n).rev() {
-            let mut s = b[i];
-            for k in i + 1..(i + P + 1).min(n) {
-                s -= self.data[k * w + P - k + i] * b[k];
+        // L·y = b: y_k once known is taken off the rows below it.
+        for k in 0..n {
+            let yk = b[k];
+            for i in k + 1..(k + P + 1).min(n) {
+                b[i] -= self.data[Self::idx(i, k)] * yk;
             }
-            b[i] = s / self.data[i * w + P - i + i];
+        }
+        // D·z = y, then Lᵀ·x = z: x_k once known is taken off the rows above it (row k of L,
+        // contiguous).
+        for (bk, r) in b.iter_mut().zip(&self.inv_diag) {
+            *bk *= r;
+        }
+        for k in (0..n).rev() {
+            let xk = b[k];
+            let j0 = k.saturating_sub(P);
+            let row = Self::idx(k, j0);
+            for (bj, l) in b[j0..k].iter_mut().zip(&self.data[row..row + (k - j0)]) {
+                *bj -= l * xk;
+            }
         }
     }
 }

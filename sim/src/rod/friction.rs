@@ -47,6 +47,24 @@ pub fn friction_term(rt: &V3, n: &V3, limit: f64) -> (V3, Matrix3<f64>) {
     }
 }
 
+/// What the thread's Gauss–Newton model adds to [`friction_term`]'s Jacobian for a sliding
+/// contact (slip beyond ε): the stiffness limit/|r_t| along the slip that the exact Jacobian
+/// lacks (there the force is constant, so the exact stiffness along the slip is zero). Without
+/// it a resting stretch of thread whose friction is just mobilised has only its inertia
+/// (m/h², 0.01 N/m for 2 mm of suture) against the micro-newtons left over along the slip, the
+/// Newton step moves it by tens of micrometres, the next finds it sticking again, and the
+/// iterations see-saw without converging. The model only shapes the path (the gradient is
+/// unchanged, so is the minimiser): at most limit/ε, the stiffness of sticking, and for a
+/// thread dragged through a step's worth of slip no more than its inertia.
+pub fn sliding_model_stiffness(rt: &V3, limit: f64) -> Matrix3<f64> {
+    let l = rt.norm();
+    if limit <= 0.0 || l < EPS_M {
+        return Matrix3::zeros();
+    }
+    let t = rt / l;
+    t * t.transpose() * (limit / l)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

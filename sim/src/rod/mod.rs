@@ -496,6 +496,7 @@ impl Rod {
             // friction whenever the contact pressed in the step before (a fixed set of terms
             // over the iterations of a step), the normal push while it presses now
             let (grad_t, hess_t) = friction::friction_term(&rt, &nrm, c.friction_limit_n);
+            let hess_t = hess_t + friction::sliding_model_stiffness(&rt, c.friction_limit_n);
             // The push acts while pressing; its stiffness stays in the model also for a contact
             // that pressed in the step before and is a hair off now (see `solve`).
             let kn = if pen > 0.0 { k } else { 0.0 };
@@ -569,6 +570,45 @@ impl Rod {
         f
     }
 
+    /// The net elastic force on the particles `a..=b` from the rest of the chain (N): the
+    /// stretch of the two segments leaving the run and the bending of the joints it shares
+    /// with its neighbours. (The sum of [`Rod::elastic_force`] over the run, whose terms within
+    /// the run cancel in pairs, without computing them.)
+    pub fn external_force(&self, a: usize, b: usize) -> V3 {
+        let n = self.x.len();
+        let l = self.material.segment_m;
+        let mut f = V3::zeros();
+        let mut stretch = |p: usize, q: usize, on_p: bool| {
+            let e = self.x[q] - self.x[p];
+            let len = e.norm();
+            if len > 1e-15 {
+                let pull = e / len * (self.k_stretch * (len - l));
+                f += if on_p { pull } else { -pull };
+            }
+        };
+        if a > 0 {
+            stretch(a - 1, a, false);
+        }
+        if b + 1 < n {
+            stretch(b, b + 1, true);
+        }
+        let w = [1.0, -2.0, 1.0];
+        let mut joints = [a.wrapping_sub(1), a, b, b + 1];
+        joints.sort_unstable();
+        for (k, &j) in joints.iter().enumerate() {
+            if j == usize::MAX || j == 0 || j + 1 >= n || (k > 0 && joints[k - 1] == j) || (a <= j - 1 && j + 1 <= b) {
+                continue;
+            }
+            let c = bend_residual(&self.x, &self.rest_bend, j);
+            for (p, wp) in w.iter().enumerate() {
+                if (a..=b).contains(&(j - 1 + p)) {
+                    f -= c * (self.k_bend * wp);
+                }
+            }
+        }
+        f
+    }
+
     /// The largest particle speed (m/s).
     pub fn max_speed(&self) -> f64 {
         self.v.iter().map(|v| v.norm()).fold(0.0, f64::max)
@@ -578,6 +618,17 @@ impl Rod {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_runs_external_force_is_the_sum_of_its_particles_forces() {
+        let pts: Vec<V3> = (0..12).map(|i| { let t = i as f64 * 0.3; V3::new(0.0021 * i as f64, 0.001 * t.sin(), 0.0005 * t.cos()) }).collect();
+        let rod = Rod::new(pts, nylon(0.002), 0.0);
+        for (a, b) in [(0, 11), (0, 3), (3, 8), (5, 5), (6, 7), (9, 11), (10, 11), (0, 0), (11, 11)] {
+            let sum: V3 = (a..=b).map(|i| rod.elastic_force(i)).sum();
+            let ext = rod.external_force(a, b);
+            assert!((sum - ext).norm() <= 1e-9 * sum.norm().max(1e-6), "run {a}..={b}: {ext:?} against {sum:?}");
+        }
+    }
 
     /// 3-0 nylon: EI from E = 2.5 GPa and d = 0.22 mm.
     fn nylon(segment_m: f64) -> RodMaterial {

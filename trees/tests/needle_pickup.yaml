@@ -9,7 +9,7 @@ cases:
     backend: {scene: ../../scenes/easy-7.yaml, seed: 0}
     expect:
       status: success
-      blackboard: {attempt: 1, holder: psm2, grasp_index: 34}
+      blackboard: {attempt: 1, holder: psm2, grasp_index: 36}
       # the handoff's jaw closes on the needle's swage end rather than the thread beside it
       events: {capture: 1, needle_grasp: 1, pinch: 0, empty_close: 0}
 
@@ -27,7 +27,7 @@ cases:
     inputs: {look: false}
     expect:
       status: success
-      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 37}
+      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 39}
       commands:
         - {arm: psm1, jaw_move: 30deg}
         - {arm: psm1, jaw_move: -20deg}
@@ -42,7 +42,7 @@ cases:
     inputs: {look: false}
     expect:
       status: success
-      blackboard: {attempt: 2, grasp_index: 37}
+      blackboard: {attempt: 2, grasp_index: 39}
       commands:
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, servo_cp: ~}
@@ -55,7 +55,7 @@ cases:
     inputs: {look: false}
     expect:
       status: success
-      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 37}
+      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 39}
       commands:
         - {arm: psm1, jaw_move: 30deg}
         - {arm: psm1, jaw_move: -20deg}

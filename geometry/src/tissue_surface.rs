@@ -38,6 +38,9 @@ impl std::fmt::Debug for TissueSurface {
     }
 }
 
+/// How many of the nearest tissue points a clearance is the median over.
+pub const CLEARANCE_NEIGHBOURS: usize = 12;
+
 /// The nearest tissue point of a query.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NearestTissue {
@@ -107,10 +110,17 @@ impl TissueSurface {
         NearestTissue { index, point_m: self.points[index], distance_m: nn.distance.sqrt() }
     }
 
-    /// Height of `p` above the tissue along the mean normal, measured from the nearest tissue
-    /// point (m; negative below the surface).
+    /// Height of `p` above the tissue along the mean normal (m; negative below the surface):
+    /// the median of its heights above the [`CLEARANCE_NEIGHBOURS`] nearest tissue points, so
+    /// that one stray stereo point does not decide it (measured from the single nearest point,
+    /// the safety filter refused 15 of 200 simulated pickups on such points; the median leaves
+    /// 1, with as many pickups and pinch-free trials: docs/trials.md).
     pub fn clearance(&self, p: &Vector3<f64>) -> f64 {
-        (p - self.nearest(p).point_m).dot(&self.normal)
+        let k = std::num::NonZeroUsize::new(CLEARANCE_NEIGHBOURS.min(self.points.len())).expect("a built surface has points");
+        let mut h: Vec<f64> = self.tree.query(&[p.x, p.y, p.z]).nearest_n::<SquaredEuclidean<f64>>(k).execute().iter().map(|n| (p - self.points[n.item as usize]).dot(&self.normal)).collect();
+        h.sort_by(f64::total_cmp);
+        let m = h.len();
+        if m % 2 == 1 { h[m / 2] } else { 0.5 * (h[m / 2 - 1] + h[m / 2]) }
     }
 }
 
@@ -133,6 +143,22 @@ mod tests {
         assert!((s.clearance(&q) - 0.005).abs() < 1e-12, "normal is unit, towards the camera");
         assert!(s.clearance(&Vector3::new(0.0, 0.0, 0.102)) < 0.0, "behind the surface");
         assert_eq!(s.normal(), Vector3::new(0.0, 0.0, -1.0));
+    }
+
+    #[test]
+    fn a_stray_point_does_not_move_the_clearance() {
+        // a 1 mm grid at z = 0.1 (the camera looks along +z) with one stray point 3 mm towards
+        // the camera right under the query: the nearest point alone would read 2 mm, the
+        // median of the neighbours reads the surface's 5 mm
+        let mut pts = plane(0.1).points().to_vec();
+        pts.push(Vector3::new(0.0, 0.0, 0.097));
+        let s = TissueSurface::new(pts, vec![], Vector3::new(0.0, 0.0, -1.0)).unwrap();
+        let q = Vector3::new(0.0, 0.0, 0.095);
+        assert!((s.nearest(&q).point_m.z - 0.097).abs() < 1e-12);
+        assert!((s.clearance(&q) - 0.005).abs() < 1e-12, "{}", s.clearance(&q));
+        // and a surface with fewer points than the neighbourhood still answers
+        let few = TissueSurface::new(vec![Vector3::new(0.0, 0.0, 0.1), Vector3::new(0.001, 0.0, 0.1)], vec![], Vector3::new(0.0, 0.0, -1.0)).unwrap();
+        assert!((few.clearance(&q) - 0.005).abs() < 1e-12);
     }
 
     #[test]

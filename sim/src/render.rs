@@ -205,7 +205,13 @@ impl Renderer {
         let left_t_world = world.world_t_camera.inverse();
         let right_t_world = Isometry3::translation(-cal.baseline_m, 0.0, 0.0) * left_t_world;
         let caps = capsules(world);
-        (self.draw(world, &cal, left_t_world, &caps, extra), self.draw(world, &cal, right_t_world, &caps, extra))
+        // the two views are independent: the right one drawn on a second thread (the pair in
+        // about half the time on two cores; each view is the same pixels either way)
+        std::thread::scope(|s| {
+            let right = s.spawn(|| self.draw(world, &cal, right_t_world, &caps, extra));
+            let left = self.draw(world, &cal, left_t_world, &caps, extra);
+            (left, right.join().expect("drawing a view does not panic"))
+        })
     }
 
     /// One view: the tissue, then the capsules, then the gauze sheets draped above the tissue.

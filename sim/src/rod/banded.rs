@@ -14,7 +14,7 @@ pub struct Banded<const P: usize> {
     n: usize,
     /// `n × (P + 1)` entries, row-major.
     data: Vec<f64>,
-    /// The reciprocals of L's diagonal, once factored.
+    /// The reciprocals of D (the factorisation's diagonal), once factored.
     inv_diag: Vec<f64>,
 }
 

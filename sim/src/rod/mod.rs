@@ -17,7 +17,7 @@
 //!
 //! Each step minimises inertia + these energies, (1/2h²)·Σ m_i|x_i − y_i|² + E(x), with y the
 //! position inertia and gravity predict, by Gauss–Newton iterations. Every energy couples
-//! particles at most two apart, so each iteration is one banded Cholesky solve ([`banded`]),
+//! particles at most two apart, so each iteration is one banded L·D·Lᵀ solve ([`banded`]),
 //! linear in the number of particles: stiff bending and near-inextensibility converge in one or
 //! two iterations where Gauss–Seidel sweeps would need hundreds. Pinned particles (held by a
 //! jaw with the needle, asleep at rest on a support) are fixed and left out of the system: the

@@ -385,7 +385,8 @@ impl SelfContact {
             let (_, _, p, q) = segments_closest(x0, a0, b0);
             let d = p - q;
             let dist = d.norm();
-            if dist >= rr + SKIN_M || dist < 1e-12 {
+            // close, and one of the two lying on the other
+            if dist >= rr + SKIN_M || dist < 1e-12 || (d.z / dist).abs() <= RESTS_ON_COS {
                 continue;
             }
             // Strands that overlapped at the start of the step (a loop laid down crossing

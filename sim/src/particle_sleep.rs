@@ -104,16 +104,17 @@ impl ParticleSleep {
             while b + 1 < n && self.support[b + 1].is_some() {
                 b += 1;
             }
-            let (mut load, mut normal, mut capacity_weight, mut mu_press_weight) = (rod.external_force(a, b), V3::zeros(), 0.0, 0.0);
+            // the island's load, mean support normal and mass-weighted friction coefficient
+            let (mut load, mut normal, mut mass, mut mu_mass) = (rod.external_force(a, b), V3::zeros(), 0.0, 0.0);
             for i in a..=b {
                 let (n_i, mu_i) = self.support[i].expect("an island's particles sleep");
                 load += weight(i);
                 normal += n_i;
-                capacity_weight += rod.mass[i];
-                mu_press_weight += rod.mass[i] * mu_i;
+                mass += rod.mass[i];
+                mu_mass += rod.mass[i] * mu_i;
             }
             let normal = normal.try_normalize(1e-12).unwrap_or(V3::z());
-            let mu = mu_press_weight / capacity_weight;
+            let mu = mu_mass / mass;
             let press = -load.dot(&normal);
             let tangential = (load + normal * press).norm();
             let slides = press <= 0.0 || tangential > FRICTION_SHARE * mu * press;

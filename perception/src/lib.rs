@@ -53,4 +53,4 @@ pub use ordering::NeedleEnd;
 pub use pair::StereoPair;
 pub use reconstructor::{ReconstructConfig, Reconstructor, ThreadHints};
 pub use thread_estimate::{Skipped, StageTimes, ThreadEstimate, ThreadSample};
-pub use tissue::{TissueConfig, TissueEstimate};
+pub use tissue::{SgbmMode, TissueConfig, TissueEstimate};

@@ -1,10 +1,11 @@
 //! Tissue reconstruction (docs/method.md §2: the paper's tissue point cloud Q and normal n):
-//! SGBM disparity on the rectified pair (optionally at reduced resolution) → point cloud;
-//! pixels on the (dilated) thread mask are dropped, then points within radius r of the
-//! thread samples (kiddo nearest neighbour); the cloud is downsampled on a regular pixel grid;
-//! per-point normals are the smallest-eigenvalue eigenvectors of the covariance of the k
-//! nearest neighbours, oriented consistently towards the camera (n·(−p) > 0, so n_i·n_j ≥ 0
-//! for a surface seen from one side); the tissue normal n is their normalised mean.
+//! SGBM disparity on the rectified pair (full resolution by default, optionally reduced) →
+//! point cloud; pixels on the (dilated) thread mask are dropped, then points within radius r
+//! of the thread samples (kiddo nearest neighbour); the cloud is downsampled on a regular pixel
+//! grid; per-point normals are the smallest-eigenvalue eigenvectors of the covariance of the
+//! points in a window of that grid about each (about k neighbours), oriented consistently
+//! towards the camera (n·(−p) > 0, so n_i·n_j ≥ 0 for a surface seen from one side); the tissue
+//! normal n is the smallest-eigenvalue direction of the windows' summed normalised covariances.
 
 use std::time::Instant;
 
@@ -28,8 +29,15 @@ pub struct TissueConfig {
     pub num_disparities: i32,
     /// SGBM block size (odd).
     pub block_size: i32,
-    /// Match at 1/downscale resolution (1 = full).
+    /// Match at 1/downscale resolution (1 = full). Full resolution halves the error of the
+    /// height above the tissue that grasp selection and the safety filter rely on (on the
+    /// simulator's renders, its 5th–95th percentile ±2 mm at half resolution, ±1 mm at full;
+    /// docs/perception.md, "Tissue").
     pub downscale: i32,
+    /// OpenCV's SGBM variant: `sgbm` (5 directions), `3way` (3 directions, about half the
+    /// time at full resolution and as accurate here), `hh` (8 directions, full-image memory),
+    /// `hh4` (4 directions).
+    pub mode: SgbmMode,
     /// Thread-mask dilation before dropping pixels (full-resolution pixels).
     pub mask_dilation_px: i32,
     /// Points closer than this to the thread are dropped, as a multiple of the pixel size at
@@ -37,13 +45,42 @@ pub struct TissueConfig {
     pub thread_radius_px: f64,
     /// At most this many points are kept (regular grid downsampling).
     pub max_points: usize,
-    /// Neighbours for each normal.
+    /// About how many neighbours each point's normal is fitted to: the square window of
+    /// ⌈√k⌉ downsampling-grid cells about the point.
     pub normal_neighbours: usize,
 }
 
 impl Default for TissueConfig {
     fn default() -> Self {
-        Self { min_disparity: 0, num_disparities: 64, block_size: 5, downscale: 2, mask_dilation_px: 4, thread_radius_px: 8.0, max_points: 4000, normal_neighbours: 100 }
+        Self { min_disparity: 0, num_disparities: 64, block_size: 5, downscale: 1, mode: SgbmMode::ThreeWay, mask_dilation_px: 4, thread_radius_px: 8.0, max_points: 4000, normal_neighbours: 100 }
+    }
+}
+
+/// OpenCV's semi-global matching variants (`StereoSGBM`'s `mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum SgbmMode {
+    /// Five directions (OpenCV's `MODE_SGBM`).
+    #[serde(rename = "sgbm")]
+    Sgbm,
+    /// Three directions, faster (`MODE_SGBM_3WAY`).
+    #[serde(rename = "3way")]
+    ThreeWay,
+    /// Eight directions over the full image (`MODE_HH`).
+    #[serde(rename = "hh")]
+    Hh,
+    /// Four directions (`MODE_HH4`).
+    #[serde(rename = "hh4")]
+    Hh4,
+}
+
+impl SgbmMode {
+    fn opencv(self) -> i32 {
+        match self {
+            SgbmMode::Sgbm => opencv::calib3d::StereoSGBM_MODE_SGBM,
+            SgbmMode::ThreeWay => opencv::calib3d::StereoSGBM_MODE_SGBM_3WAY,
+            SgbmMode::Hh => opencv::calib3d::StereoSGBM_MODE_HH,
+            SgbmMode::Hh4 => opencv::calib3d::StereoSGBM_MODE_HH4,
+        }
     }
 }
 
@@ -100,7 +137,7 @@ pub fn reconstruct(left: &Mat, right: &Mat, cam: &RectifiedCamera, unit_to_m: f6
     let min_d = cfg.min_disparity / ds;
     let num_d = (((cfg.num_disparities + ds - 1) / ds + 15) / 16 * 16).max(16);
     let b = cfg.block_size;
-    let mut sgbm = opencv::calib3d::StereoSGBM::create(min_d, num_d, b, 8 * b * b, 32 * b * b, 1, 31, 10, 100, 1, opencv::calib3d::StereoSGBM_MODE_SGBM).stage("SGBM create")?;
+    let mut sgbm = opencv::calib3d::StereoSGBM::create(min_d, num_d, b, 8 * b * b, 32 * b * b, 1, 31, 10, 100, 1, cfg.mode.opencv()).stage("SGBM create")?;
     let mut disp = Mat::default();
     sgbm.compute(&gl, &gr, &mut disp).stage("SGBM")?;
     times.sgbm_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -126,6 +163,8 @@ pub fn reconstruct(left: &Mat, right: &Mat, cam: &RectifiedCamera, unit_to_m: f6
         kiddo::ImmutableKdTree::<f64, 3>::new_from_slice(&pts).ok().map(|t| (t, cfg.thread_radius_px * z / cam.fx))
     });
     let mut points = Vec::new();
+    // each point's cell in the downsampling grid, for the windowed normals
+    let mut cells = Vec::new();
     for y in (0..h).step_by(stride as usize) {
         let row = disp.at_row::<i16>(y).stage("tissue cloud")?;
         for x in (0..w).step_by(stride as usize) {
@@ -153,6 +192,7 @@ pub fn reconstruct(left: &Mat, right: &Mat, cam: &RectifiedCamera, unit_to_m: f6
                 }
             }
             points.push(p);
+            cells.push(((y / stride) as usize, (x / stride) as usize));
         }
     }
     times.cloud_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -160,7 +200,8 @@ pub fn reconstruct(left: &Mat, right: &Mat, cam: &RectifiedCamera, unit_to_m: f6
         return Err(PerceptionError::Tissue { reason: format!("only {} valid tissue points", points.len()) });
     }
     let t = Instant::now();
-    let (normals, tensor) = point_normals_with_tensor(&points, cfg.normal_neighbours.max(3))?;
+    let grid = (((h + stride - 1) / stride) as usize, ((w + stride - 1) / stride) as usize);
+    let (normals, tensor) = grid_normals_with_tensor(&points, &cells, grid, cfg.normal_neighbours.max(3))?;
     // the average normal: the smallest-eigenvalue direction of the summed neighbourhood
     // covariances (the average structure tensor), oriented like the per-point normals; a plain
     // mean of unit normals is biased towards the optical axis by stereo depth noise
@@ -177,44 +218,59 @@ pub fn reconstruct(left: &Mat, right: &Mat, cam: &RectifiedCamera, unit_to_m: f6
     Ok(TissueEstimate { surface: std::sync::Arc::new(surface), times })
 }
 
-/// PCA normals of the k nearest neighbours, oriented towards the camera at the origin.
-pub fn point_normals(points: &[Vector3<f64>], k: usize) -> Result<Vec<Vector3<f64>>, PerceptionError> {
-    point_normals_with_tensor(points, k).map(|x| x.0)
-}
-
-/// PCA normals and the sum of the normalised neighbourhood covariances.
-fn point_normals_with_tensor(points: &[Vector3<f64>], k: usize) -> Result<(Vec<Vector3<f64>>, Matrix3<f64>), PerceptionError> {
-    let mut tensor = Matrix3::zeros();
-    let pts: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let tree: kiddo::ImmutableKdTree<f64, 3> = kiddo::ImmutableKdTree::new_from_slice(&pts).map_err(|e| PerceptionError::Tissue { reason: format!("kd-tree: {e:?}") })?;
-    let k = std::num::NonZeroUsize::new(k.min(points.len())).ok_or_else(|| PerceptionError::Tissue { reason: "no points".into() })?;
-    let mut out = Vec::with_capacity(points.len());
-    for p in points {
-        let nn = tree.query(&[p.x, p.y, p.z]).nearest_n::<kiddo::SquaredEuclidean<f64>>(k).execute();
-        let idx: Vec<usize> = nn.iter().map(|n| n.item as usize).collect();
-        let mean: Vector3<f64> = idx.iter().map(|&i| points[i]).sum::<Vector3<f64>>() / idx.len() as f64;
-        let mut cov = Matrix3::zeros();
-        for &i in &idx {
-            let d = points[i] - mean;
-            cov += d * d.transpose();
+/// PCA normals over the downsampling grid: each point's normal is the smallest-eigenvalue
+/// direction of the covariance of the points in the square window of grid cells about it
+/// (side ⌈√k⌉ cells, so about `k` neighbours where the cloud is complete), oriented towards
+/// the camera at the origin; also the sum of the windows' normalised covariances (the average
+/// structure tensor). The window sums come from summed-area tables of the points' first and
+/// second moments, so a normal costs the same whatever `k` (a k-nearest search of 100
+/// neighbours per point took about 30 ms for 4000 points).
+fn grid_normals_with_tensor(points: &[Vector3<f64>], cells: &[(usize, usize)], grid: (usize, usize), k: usize) -> Result<(Vec<Vector3<f64>>, Matrix3<f64>), PerceptionError> {
+    if points.is_empty() {
+        return Err(PerceptionError::Tissue { reason: "no points".into() });
+    }
+    // moments about the centroid (the window covariances then do not lose precision)
+    let centre = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
+    let (gh, gw) = grid;
+    let stride = gw + 1;
+    // per cell: count, x, y, z, xx, xy, xz, yy, yz, zz, as summed-area tables
+    let mut sat = vec![[0.0f64; 10]; (gh + 1) * stride];
+    for (p, &(r, c)) in points.iter().zip(cells) {
+        let d = p - centre;
+        let m = &mut sat[(r + 1) * stride + c + 1];
+        *m = [m[0] + 1.0, m[1] + d.x, m[2] + d.y, m[3] + d.z, m[4] + d.x * d.x, m[5] + d.x * d.y, m[6] + d.x * d.z, m[7] + d.y * d.y, m[8] + d.y * d.z, m[9] + d.z * d.z];
+    }
+    for r in 1..=gh {
+        for c in 1..=gw {
+            for i in 0..10 {
+                sat[r * stride + c][i] += sat[(r - 1) * stride + c][i] + sat[r * stride + c - 1][i] - sat[(r - 1) * stride + c - 1][i];
+            }
         }
+    }
+    let half = ((k as f64).sqrt().ceil() as usize).max(2) / 2;
+    let mut tensor = Matrix3::zeros();
+    let mut out = Vec::with_capacity(points.len());
+    for (p, &(r, c)) in points.iter().zip(cells) {
+        let (r0, r1, c0, c1) = (r.saturating_sub(half), (r + half + 1).min(gh), c.saturating_sub(half), (c + half + 1).min(gw));
+        let mut m = [0.0; 10];
+        for (i, v) in m.iter_mut().enumerate() {
+            *v = sat[r1 * stride + c1][i] - sat[r0 * stride + c1][i] - sat[r1 * stride + c0][i] + sat[r0 * stride + c0][i];
+        }
+        let n = m[0];
+        let mean = Vector3::new(m[1], m[2], m[3]) / n;
+        let second = Matrix3::new(m[4], m[5], m[6], m[5], m[7], m[8], m[6], m[8], m[9]) / n;
+        let cov = second - mean * mean.transpose();
         let tr = cov.trace();
-        if tr > 0.0 {
+        if n >= 3.0 && tr > 0.0 {
             tensor += cov / tr;
         }
         let eig = SymmetricEigen::new(cov);
-        let (mut imin, mut vmin) = (0, f64::INFINITY);
-        for (i, &v) in eig.eigenvalues.iter().enumerate() {
-            if v < vmin {
-                vmin = v;
-                imin = i;
-            }
+        let imin = (0..3).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b])).unwrap_or(0);
+        let mut normal: Vector3<f64> = eig.eigenvectors.column(imin).into_owned();
+        if normal.dot(p) > 0.0 {
+            normal = -normal;
         }
-        let mut n: Vector3<f64> = eig.eigenvectors.column(imin).into_owned();
-        if n.dot(p) > 0.0 {
-            n = -n;
-        }
-        out.push(n);
+        out.push(normal);
     }
     Ok((out, tensor))
 }

@@ -33,6 +33,15 @@ blackboard:
   # thread can be). Over 200 trials (seeds 0–24 and 100–124) it gave 165 pinch-free against
   # 154 and 42 pickups against 38 (docs/trials.md).
   grasp_opening: 30deg
+  # The gripper approaches the grasp along the tissue normal (`approach: normal`: the blades
+  # open parallel to the tissue), not in eq. 13's frame from the view ray, whose opening axis
+  # leaned 2–34° (median 17°) out of the tissue's plane on twelve grasps that pinched, so one
+  # open blade's tip corner was up to 1.3 mm lower than the thread (docs/trials.md).
+  approach: normal
+  # Fishing stops when the holder is within `reach` of the needle as last seen: 7 mm, the
+  # paper's 10 mm less a margin for the located swage's error (three trials of 100 ended 10.0–
+  # 10.4 mm from the swage believing 9.0–9.4 mm; docs/trials.md).
+  reach: 7mm
   # fishing looks at the hanging thread and the needle before each handoff (`--set look=false`:
   # the plan alone, as on a mock whose camera shows the scene as it started)
   look: true
@@ -53,7 +62,7 @@ trees:
         - arm_pose: {name: psm2_start, arm: psm2, pose: "{psm2_park}"}
         # Perceive once; no candidate on this image ends the run (re-imaging an unchanged
         # scene would give the same answer).
-        - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}"}}
+        - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", approach: "{approach}"}}
         - retry:
             name: grasp_attempts
             max_attempts: 3
@@ -65,12 +74,12 @@ trees:
                   # After a failed attempt: re-image, and select outside the exclusions.
                   - fallback:
                       - check: {key: "{attempt}", value: 1}
-                      - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}"}}
+                      - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", approach: "{approach}"}}
                   - subtree: {tree: grasp_and_lift, ports: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", lift: "{lift}", grasp_opening: "{grasp_opening}", psm1_park: "{psm1_park}", psm2_park: "{psm2_park}"}}
         - subtree:
             name: fish
             tree: fish
-            ports: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", holder: "{holder}", needle_distance: "{needle_distance}", cone_escapes: "{cone_escapes}", look: "{look}"}
+            ports: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", holder: "{holder}", needle_distance: "{needle_distance}", cone_escapes: "{cone_escapes}", look: "{look}", reach: "{reach}"}
         - log: {message: "needle reached: the holder's distance to the needle's swage, as last seen", value: "{needle_distance}"}
 
   # The thread and tissue from a fresh stereo pair, the best grasp outside the exclusions and
@@ -81,7 +90,7 @@ trees:
       children:
         - capture_stereo: {frame: "{frame}"}
         - reconstruct: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}"}
-        - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}"}
+        - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", approach: "{approach}"}
         - closest_arm: {pose: "{grasp}", arm: "{arm}"}
 
   # Grasp, lift on the arc, lengthen. A grasp that holds nothing (now or after the lift) is
@@ -140,9 +149,9 @@ trees:
             - failure_reason:
                 code: "{why}"
                 child:
-                  fishing: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", h_workspace: 60mm, reach: 10mm, look: "{look}", bite: 3mm, cone_escapes: "{cone_escapes}", holder: "{holder}", needle_distance: "{needle_distance}"}
+                  fishing: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", h_workspace: 60mm, reach: "{reach}", look: "{look}", bite: 3mm, cone_escapes: "{cone_escapes}", holder: "{holder}", needle_distance: "{needle_distance}"}
             - sequence:
                 name: re_approach_lower
                 children:
                   - reason_is: {code: "{why}", codes: [handoff_missed]}
-                  - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: 10mm, look: "{look}", bite: 3mm, lower: 5mm, cone_escapes: "{cone_escapes_lower}", holder: "{holder}", needle_distance: "{needle_distance}"}
+                  - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: "{reach}", look: "{look}", bite: 3mm, lower: 5mm, cone_escapes: "{cone_escapes_lower}", holder: "{holder}", needle_distance: "{needle_distance}"}

@@ -38,10 +38,11 @@ blackboard:
   # leaned 2–34° (median 17°) out of the tissue's plane on twelve grasps that pinched, so one
   # open blade's tip corner was up to 1.3 mm lower than the thread (docs/trials.md).
   approach: normal
-  # Fishing stops when the holder is within `reach` of the needle as last seen: 7 mm, the
-  # paper's 10 mm less a margin for the located swage's error (three trials of 100 ended 10.0–
-  # 10.4 mm from the swage believing 9.0–9.4 mm; docs/trials.md).
-  reach: 7mm
+  # Fishing stops when the holder is within `reach` of the needle as last seen (the paper's
+  # 10 mm). 7 mm, a margin for the located swage's error, gave 3 more pickups of 100 in process
+  # but over ROS on easy-7 a last handoff aimed 0.1 mm below the holder, where the thread left
+  # by its estimate had run out (docs/trials.md).
+  reach: 10mm
   # fishing looks at the hanging thread and the needle before each handoff (`--set look=false`:
   # the plan alone, as on a mock whose camera shows the scene as it started)
   look: true

@@ -146,6 +146,19 @@ async fn a_short_thread_is_taken_in_one_step_and_the_step_follows_from_w_and_the
 }
 
 #[tokio::test(start_paused = true)]
+async fn no_handoff_is_tried_for_less_thread_than_two_jaws_need() {
+    // 4 mm of thread below the holder, the needle to be reached within 1 mm: a handoff there
+    // would close the free jaw on the holder's; none is tried, and the thread left decides.
+    let (mock, reg) = setup();
+    let mut t = tree("failure_reason: {code: \"{why}\", child: {fishing: {arm: psm1, tissue: \"{tissue}\", thread_length: 4mm, reach: 1mm, needle_distance: \"{d}\"}}}", &reg);
+    assert_eq!(t.run().await.unwrap().status, Status::Failure);
+    assert_eq!(get(&t, "why").display(), "needle_not_reached");
+    assert!(grasps(&steps(&mock)).is_empty(), "no jaw closed: {:?}", steps(&mock));
+    let Value::Float(d) = get(&t, "d") else { panic!() };
+    assert!((d - 0.004).abs() < 1e-9, "{d}");
+}
+
+#[tokio::test(start_paused = true)]
 async fn a_missed_handoff_reopens_backs_off_and_leaves_the_holder_holding() {
     let (mock, reg) = setup();
     mock.mock_arm(ArmId::Psm2).script_jaw([Outcome::Succeed { after_ms: 10 }, Outcome::Empty { after_ms: 10 }]);

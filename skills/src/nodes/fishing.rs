@@ -31,7 +31,9 @@
 //! safety filter (the whole path checked first); a halt holds both arms. A free gripper that
 //! closes on nothing fails the node with `handoff_missed` after reopening and backing off, the
 //! holder still holding, and writes `holder`, `steps` and `needle_distance` so a recovery can
-//! fish on from there, `lower` on the thread.
+//! fish on from there, `lower` on the thread. A handoff that would take less than 5 mm of
+//! thread below the holder (two jaws that close would close on each other) is not tried: the
+//! distance to the needle then decides, `needle_not_reached` beyond `reach`.
 
 use nalgebra::Vector3;
 use reel_engine::value::Shared;
@@ -57,6 +59,12 @@ const LOOK_MARGIN_M: f64 = 0.005;
 
 /// The jaw half-opening the pictures assume when only the step is given (m).
 const PICTURE_W_M: f64 = 0.004;
+
+/// The least thread a handoff can take below the holder (m): the free jaw's blades are 3 mm
+/// wide along n in R_bi-grasp, like the holder's, so two jaws closer than that would close on
+/// each other rather than on thread between them. With less thread left (by the estimate), no
+/// further handoff is tried and the distance to the needle decides the outcome.
+const MIN_HANDOFF_DEPTH_M: f64 = 0.005;
 
 struct Params {
     stream: StreamParams,
@@ -251,6 +259,10 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
             );
         }
         let goal = observed.map(|o| o.point_m).unwrap_or(planned);
+        if (hold_at - goal).dot(&n) < MIN_HANDOFF_DEPTH_M {
+            tracing::info!("{}: handoff {i}: only {:.1} mm of thread below {} to hand off (at least {:.0} mm); no further handoff", p.node_path(), (hold_at - goal).dot(&n) * 1e3, holder.id(), MIN_HANDOFF_DEPTH_M * 1e3);
+            break;
+        }
         // The free gripper: open, to the pre-approach point in R_bi-grasp, in to the thread, close.
         record(&ctx, &robot, &p, &prm, hold_at, planned, n, observed.map(|o| o.point_m)).await;
         let free_at = position(&free)?;

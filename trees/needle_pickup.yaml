@@ -39,9 +39,9 @@ blackboard:
   # open blade's tip corner was up to 1.3 mm lower than the thread (docs/trials.md).
   approach: normal
   # Fishing stops when the holder is within `reach` of the needle as last seen (the paper's
-  # 10 mm). 7 mm, a margin for the located swage's error, gave 3 more pickups of 100 in process
-  # but over ROS on easy-7 a last handoff aimed 0.1 mm below the holder, where the thread left
-  # by its estimate had run out (docs/trials.md).
+  # 10 mm). 7 mm, a margin for the located swage's error, gives about 4 more pickups of 100,
+  # but where the thread left by the estimate runs out first (over ROS on easy-7, the needle as
+  # seen still 7–10 mm away) the run then ends `needle_not_reached` (docs/trials.md).
   reach: 10mm
   # fishing looks at the hanging thread and the needle before each handoff (`--set look=false`:
   # the plan alone, as on a mock whose camera shows the scene as it started)

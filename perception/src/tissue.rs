@@ -32,7 +32,7 @@ pub struct TissueConfig {
     /// Match at 1/downscale resolution (1 = full). Full resolution halves the error of the
     /// height above the tissue that grasp selection and the safety filter rely on (on the
     /// simulator's renders, its 5th–95th percentile ±2 mm at half resolution, ±1 mm at full;
-    /// docs/perception.md, "Tissue").
+    /// docs/perception.md, "Tissue: the height above it").
     pub downscale: i32,
     /// OpenCV's SGBM variant: `sgbm` (5 directions), `3way` (3 directions, about half the
     /// time at full resolution and as accurate here), `hh` (8 directions, full-image memory),

@@ -1,11 +1,11 @@
-//! The tissue estimate on the simulated dVRK's renders (docs/perception.md, "Tissue"): how well
-//! the height of a point above the tissue (`TissueSurface::clearance`, which grasp selection's
-//! eq. 10, the safety filter and lengthen rely on) matches the truth. On generated scenes of
-//! every setup, the stereo pair is reconstructed as the `reconstruct` node does it
-//! (config/reconstruct-sim.yaml) and, at each visible point of the true thread within 8 mm of
-//! a surface, the estimated height is compared with its true distance to the tissue or prop
-//! under it. The figures are printed (`cargo test --release -p reel-skills --test tissue_sim --
-//! --nocapture`).
+//! The tissue estimate on the simulated dVRK's renders (docs/perception.md, "Tissue: the
+//! height above it"): how well the height of a point above the tissue
+//! (`TissueSurface::clearance`, which grasp selection's eq. 10, the safety filter and lengthen
+//! rely on) matches the truth. On generated scenes of every setup, the stereo pair is
+//! reconstructed as the `reconstruct` node does it (config/reconstruct-sim.yaml) and, at each
+//! visible point of the true thread within 8 mm of a surface, the estimated height is compared
+//! with its true distance to the tissue or prop under it. The figures are printed (`cargo test
+//! --release -p reel-skills --test tissue_sim -- --nocapture`).
 
 mod common;
 
@@ -13,6 +13,7 @@ use nalgebra::Vector3;
 use reel_engine::{PortValue, tree_from_str};
 use reel_sim::SimRobot;
 use reel_sim::generate::{Setup, generate};
+use reel_skills::eval::sim_eval::quantile;
 
 /// Estimated minus true height above the surface (m) at the visible true thread points of one
 /// generated scene.
@@ -42,15 +43,12 @@ async fn clearance_errors(setup: Setup, seed: u64) -> Vec<f64> {
     errors
 }
 
-fn percentile(sorted: &[f64], f: f64) -> f64 {
-    sorted[((sorted.len() - 1) as f64 * f).round() as usize]
-}
-
 /// Reached (seeds 0–2 of each setup, full-resolution 3-way SGBM): the 5th–95th percentile of
 /// the error within about ±1 mm; at half resolution, the former default, it was about ±2 mm
-/// (docs/perception.md, "Tissue"). The worst points are where the thread lies on the Easy
-/// phantom, whose untextured top the matcher leaves without points: there the height is read
-/// from the tissue beside it, 3–5 mm too high — why the bounds are on the percentiles.
+/// (docs/perception.md, "Tissue: the height above it"). The worst points are where the thread
+/// lies on the Easy phantom, whose untextured top the matcher leaves without points: there the
+/// height is read from the tissue beside it, 3–5 mm too high — why the bounds are on the
+/// percentiles.
 #[tokio::test(flavor = "current_thread")]
 async fn the_height_above_the_tissue_is_measured_within_a_millimetre() {
     let mut all = Vec::new();
@@ -65,15 +63,15 @@ async fn the_height_above_the_tissue_is_measured_within_a_millimetre() {
             "{:<10} {} points: estimated − true height above the surface, mm: p5 {:+.2}  median {:+.2}  p95 {:+.2}  max {:+.2}",
             setup.name(),
             errors.len(),
-            percentile(&errors, 0.05) * 1e3,
-            percentile(&errors, 0.5) * 1e3,
-            percentile(&errors, 0.95) * 1e3,
+            quantile(&mut errors, 0.05) * 1e3,
+            quantile(&mut errors, 0.5) * 1e3,
+            quantile(&mut errors, 0.95) * 1e3,
             errors[errors.len() - 1] * 1e3
         );
         all.extend(errors);
     }
     all.sort_by(f64::total_cmp);
-    let (p5, p50, p95) = (percentile(&all, 0.05), percentile(&all, 0.5), percentile(&all, 0.95));
+    let (p5, p50, p95) = (quantile(&mut all, 0.05), quantile(&mut all, 0.5), quantile(&mut all, 0.95));
     eprintln!("all        {} points: p5 {:+.2}  median {:+.2}  p95 {:+.2} mm", all.len(), p5 * 1e3, p50 * 1e3, p95 * 1e3);
     assert!(p50.abs() < 0.4e-3, "median error {:.2} mm", p50 * 1e3);
     assert!(p5 > -1.4e-3 && p95 < 1.4e-3, "5th–95th percentile {:+.2} … {:+.2} mm", p5 * 1e3, p95 * 1e3);

@@ -69,7 +69,8 @@ pub struct DepthBoundCheck {
 /// A sample matches a true point this close in the left image (px).
 pub const BOUND_MATCH_PX: f64 = 2.0;
 
-fn quantile(v: &mut [f64], q: f64) -> f64 {
+/// The `q` quantile of `v` (sorted in place; the nearest rank).
+pub fn quantile(v: &mut [f64], q: f64) -> f64 {
     v.sort_by(f64::total_cmp);
     v[((v.len() - 1) as f64 * q).round() as usize]
 }

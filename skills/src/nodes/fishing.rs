@@ -243,6 +243,13 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
             break;
         }
         let observed = seen.point;
+        let goal = observed.map(|o| o.point_m).unwrap_or(planned);
+        // (checked before the observation counts: a handoff not tried escapes no cone)
+        let depth = (hold_at - goal).dot(&n);
+        if depth < MIN_HANDOFF_DEPTH_M {
+            tracing::info!("{}: handoff {i}: only {:.1} mm of thread below {} to hand off (at least {:.0} mm); no further handoff", p.node_path(), depth * 1e3, holder.id(), MIN_HANDOFF_DEPTH_M * 1e3);
+            break;
+        }
         if let Some(o) = &observed {
             if !o.inside_cone() {
                 cone_escapes += 1;
@@ -257,11 +264,6 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
                 if o.inside_cone() { "" } else { ": outside" },
                 (o.point_m - planned).norm() * 1e3
             );
-        }
-        let goal = observed.map(|o| o.point_m).unwrap_or(planned);
-        if (hold_at - goal).dot(&n) < MIN_HANDOFF_DEPTH_M {
-            tracing::info!("{}: handoff {i}: only {:.1} mm of thread below {} to hand off (at least {:.0} mm); no further handoff", p.node_path(), (hold_at - goal).dot(&n) * 1e3, holder.id(), MIN_HANDOFF_DEPTH_M * 1e3);
-            break;
         }
         // The free gripper: open, to the pre-approach point in R_bi-grasp, in to the thread, close.
         record(&ctx, &robot, &p, &prm, hold_at, planned, n, observed.map(|o| o.point_m)).await;

@@ -46,6 +46,8 @@ blackboard:
   # fishing looks at the hanging thread and the needle before each handoff (`--set look=false`:
   # the plan alone, as on a mock whose camera shows the scene as it started)
   look: true
+  # After the pickup, the free jaw takes the needle on its body (docs/method.md §10).
+  grasp_needle: true
 main: needle_pickup
 trees:
   needle_pickup:
@@ -82,6 +84,11 @@ trees:
             tree: fish
             ports: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", holder: "{holder}", needle_distance: "{needle_distance}", cone_escapes: "{cone_escapes}", look: "{look}", reach: "{reach}"}
         - log: {message: "needle reached: the holder's distance to the needle's swage, as last seen", value: "{needle_distance}"}
+        # Beyond the paper: take the needle itself in the free jaw (`--set grasp_needle=false`
+        # ends at the paper's pickup, the holder within reach of the needle).
+        - fallback:
+            - check: {key: "{grasp_needle}", value: false}
+            - subtree: {name: grasp_needle, tree: grasp_needle, ports: {holder: "{holder}", tissue: "{tissue}", arc_from_swage: "{needle_arc}"}}
 
   # The thread and tissue from a fresh stereo pair, the best grasp outside the exclusions and
   # the arm that reaches it.
@@ -156,3 +163,72 @@ trees:
                 children:
                   - reason_is: {code: "{why}", codes: [handoff_missed]}
                   - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: "{reach}", look: "{look}", bite: 3mm, lower: 5mm, cone_escapes: "{cone_escapes_lower}", holder: "{holder}", needle_distance: "{needle_distance}"}
+
+  # The needle in the free jaw (docs/method.md §10, "Grasping the needle"): on its body, 0.4 of
+  # the arc from the swage, its plane perpendicular to the jaw, as a needle driver holds it for
+  # a throw. Each attempt looks again — the needle hangs from the thread and swings, and a jaw
+  # that closed on nothing has pushed it — so a second attempt aims where the needle is now,
+  # not where the first one missed it. A needle too near the tissue to take without pinching
+  # it (`needle_on_tissue`) or not found ends the attempt before any arm moves.
+  grasp_needle:
+    retry:
+      name: needle_attempts
+      max_attempts: 2
+      attempt: "{needle_attempt}"
+      child:
+        sequence:
+          name: needle_attempt
+          children:
+            # Again only after a jaw that closed on nothing: the needle moved. Not found or too
+            # near the tissue, it would be seen the same again.
+            - fallback:
+                - check: {key: "{needle_attempt}", value: 1}
+                - reason_is: {code: "{why}", codes: [empty_grasp]}
+            - other_arm: {arm: "{holder}", other: "{free}"}
+            - failure_reason:
+                code: "{why}"
+                child:
+                  sequence:
+                    name: look_at_the_needle
+                    children:
+                      # the holder shows the needle to the camera: its tips on the optical
+                      # axis 45 mm above the tissue (after fishing they are at the top of the
+                      # workspace, often out of the view); the needle hangs below them
+                      - view_pose: {arm: "{holder}", tissue: "{tissue}", height: 45mm, pose: "{holder_tips}"}
+                      - move_arm: {name: show_the_needle, arm: "{holder}", goal: "{holder_tips}"}
+                      # the needle swings after the move: looked at once it hangs still
+                      - wait: {name: needle_settles, duration: 2s}
+                      # looked for near the holder's tips, not the thread's end (a few
+                      # millimetres of thread, half in the jaw)
+                      - capture_stereo: {frame: "{needle_frame}"}
+                      - locate_needle: {frame: "{needle_frame}", near: "{holder_tips}", needle: "{needle}"}
+                      - needle_grasp: {needle: "{needle}", arm: "{free}", tissue: "{tissue}", fraction: 0.4, bite: 3mm, open_angle: 40deg, via: "{needle_via}", grasp: "{needle_grasp}", pre_grasp: "{needle_pre_grasp}", arc_from_swage: "{arc_from_swage}"}
+            - fallback:
+                - failure_reason:
+                    code: "{why}"
+                    child:
+                      sequence:
+                        name: take_the_needle
+                        children:
+                          - open_jaw: {arm: "{free}", angle: 40deg}
+                          # turn to the grasp's orientation 20 mm above the pre-grasp, the
+                          # shaft clear of the tissue, then down to it and in
+                          - move_arm: {name: above_the_needle, arm: "{free}", goal: "{needle_via}"}
+                          - move_arm: {name: to_needle_pre_grasp, arm: "{free}", goal: "{needle_pre_grasp}"}
+                          - move_arm: {name: to_needle, arm: "{free}", goal: "{needle_grasp}"}
+                          - close_jaw: {arm: "{free}", measured: "{needle_jaw_angle}"}
+                          # a 0.8 mm wire 6 mm from the pivot stops a real jaw near 8°, a 0.3 mm
+                          # thread near 3°, nothing at the closed angle; the simulator's jaw stops
+                          # where it first clamps (6–7° on the wire and on thread alike), so there
+                          # this tells a jaw that closed on nothing, not what it holds (the trials
+                          # score that from ground truth)
+                          - jaw_holds: {name: needle_held, arm: "{free}", min_angle: 4deg}
+                # a jaw that closed on nothing opens and backs off before the next look
+                - force_failure:
+                    child:
+                      sequence:
+                        name: release_and_back_off
+                        children:
+                          - reason_is: {code: "{why}", codes: [empty_grasp]}
+                          - open_jaw: {arm: "{free}", angle: 40deg}
+                          - move_arm: {name: back_to_needle_pre_grasp, arm: "{free}", goal: "{needle_pre_grasp}"}

@@ -48,7 +48,7 @@ pub mod tissue;
 
 pub use calibration::{Calibration, RectifiedCamera};
 pub use error::{CalibrationError, PerceptionError};
-pub use needle::{NeedleConfig, NeedleError, NeedleEstimate};
+pub use needle::{IgnoreMasks, NeedleConfig, NeedleError, NeedleEstimate};
 pub use ordering::NeedleEnd;
 pub use pair::StereoPair;
 pub use reconstructor::{ReconstructConfig, Reconstructor, ThreadHints};

@@ -69,7 +69,9 @@ pub struct NeedleConfig {
     pub max_end_distance_m: f64,
     /// Thin fragments this close to the chosen component are joined to it (px).
     pub merge_gap_px: i32,
-    /// Depths searched for matches: the thread's needle end ± this.
+    /// Depths searched for matches: the thread's needle end ± this. A needle hanging under the
+    /// holder reaches deeper than the thread's end by the thread below the holder (up to the
+    /// 10 mm fishing stops at) and its own height (the simulator's half circle: 23 mm).
     pub depth_window_m: f64,
     /// Fewest matched points a fit is made from.
     pub min_points: usize,
@@ -91,7 +93,7 @@ impl Default for NeedleConfig {
             min_bend: 0.1,
             max_end_distance_m: 0.01,
             merge_gap_px: 6,
-            depth_window_m: 0.025,
+            depth_window_m: 0.045,
             min_points: 20,
             min_radius_m: 0.002,
             max_radius_m: 0.04,
@@ -110,8 +112,19 @@ pub enum NeedleError {
     DegenerateFit { reason: String },
     #[error("needle: invalid configuration: field `needle.{field}`: {reason}")]
     Config { field: &'static str, reason: String },
+    #[error("needle: the mask of pixels to ignore is {mw}x{mh}, the images {w}x{h}")]
+    IgnoreMaskSize { w: i32, h: i32, mw: i32, mh: i32 },
     #[error(transparent)]
     Perception(#[from] PerceptionError),
+}
+
+/// Pixels the needle is not looked for in, one mask per rectified view (CV_8U, non-zero =
+/// ignore): the instruments as their kinematics put them in the images, whose metal wrists
+/// and highlights look like wire.
+#[derive(Debug, Clone)]
+pub struct IgnoreMasks {
+    pub left: Mat,
+    pub right: Mat,
 }
 
 impl From<CircleFitError> for NeedleError {
@@ -265,7 +278,10 @@ impl Component {
 
 /// The needle's component in one view: the mask of the chosen component (with the thin
 /// fragments beside it) and its width in px, or why there is none.
-fn choose_component(mask: &Mat, target: (f64, f64), px_per_m: f64, cfg: &NeedleConfig, side: &str) -> Result<Result<(Mat, f64), String>, PerceptionError> {
+/// With `allow_straight` (the instruments masked out, so no straight streak is a tool's
+/// highlight), a straight component is a needle seen edge-on when no bent one is near: its
+/// points' 3D circle decides.
+fn choose_component(mask: &Mat, target: (f64, f64), px_per_m: f64, cfg: &NeedleConfig, side: &str, allow_straight: bool) -> Result<Result<(Mat, f64), String>, PerceptionError> {
     let mut labels = Mat::default();
     let mut stats = Mat::default();
     let mut cents = Mat::default();
@@ -297,6 +313,7 @@ fn choose_component(mask: &Mat, target: (f64, f64), px_per_m: f64, cfg: &NeedleC
     // (label, distance, width px) of the components that may be needle, and of those that may be
     // a fragment of one (thin, not too big)
     let mut needles: Vec<(usize, f64, f64)> = Vec::new();
+    let mut straight: Vec<(usize, f64, f64)> = Vec::new();
     let mut thin: Vec<(usize, f64)> = Vec::new();
     let component_mask = |l: usize| -> Result<Mat, PerceptionError> {
         let mut m = Mat::default();
@@ -328,15 +345,19 @@ fn choose_component(mask: &Mat, target: (f64, f64), px_per_m: f64, cfg: &NeedleC
             rej.small += 1;
         } else if c.bend() < cfg.min_bend {
             rej.straight += 1;
+            if allow_straight && c.d2.sqrt() <= cfg.max_end_distance_m * px_per_m {
+                straight.push((l, c.d2.sqrt(), width));
+            }
         } else if c.d2.sqrt() > cfg.max_end_distance_m * px_per_m {
             rej.far += 1;
         } else {
             needles.push((l, c.d2.sqrt(), width));
         }
     }
-    let Some(&(best, dist, width)) = needles.iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
+    let nearest = |v: &[(usize, f64, f64)]| v.iter().min_by(|a, b| a.1.total_cmp(&b.1)).copied();
+    let Some((best, dist, width)) = nearest(&needles).or_else(|| nearest(&straight)) else {
         return Ok(Err(format!(
-            "no needle-shaped component within {:.0} px of the thread's needle end at ({:.0}, {:.0}) in the {side} image ({} components: {rej})",
+            "no needle-shaped component within {:.0} px of where it was looked for (the thread's needle end, or the point given) at ({:.0}, {:.0}) in the {side} image ({} components: {rej})",
             cfg.max_end_distance_m * px_per_m,
             target.0,
             target.1,
@@ -425,8 +446,17 @@ struct RowRuns {
     right: Vec<Vec<Run>>,
 }
 
+/// A needle's plane within this cosine of containing the view ray (within 10° of edge-on) has
+/// its arc's ends from its 3D points, the image showing a line.
+const EDGE_ON_COS: f64 = 0.174;
+
+/// Most runs of one row paired by their order (more is a tangle, not a needle's arc).
+const MAX_ORDERED_RUNS: usize = 3;
+
 /// Triangulated centroid pairs: with `predict`, each left run is matched to the right run
-/// nearest the disparity the circle predicts (within 2 px); without, only unambiguous pairs.
+/// nearest the disparity the circle predicts (within 2 px); without, only unambiguous pairs:
+/// unique both ways, or the row's runs paired in order (as many in both views, each pair
+/// fitting).
 fn match_rows(rr: &RowRuns, cam: &RectifiedCamera, d_range: (f64, f64), max_run: i32, predict: Option<&Circle3>) -> Vec<Vector3<f64>> {
     let mut pts = Vec::new();
     for (y, (lr, rr)) in rr.left.iter().zip(&rr.right).enumerate() {
@@ -436,15 +466,25 @@ fn match_rows(rr: &RowRuns, cam: &RectifiedCamera, d_range: (f64, f64), max_run:
             let (ll, rl) = (l.len(), r.len());
             d >= d_range.0 && d <= d_range.1 && (ll - rl).abs() <= 2.max(ll.max(rl) / 2)
         };
-        for l in lr.iter().filter(|l| l.len() <= max_run) {
-            let cands: Vec<&Run> = rr.iter().filter(|r| r.len() <= max_run && fits(l, r)).collect();
+        // The ordering constraint: as many wire runs on the row in both views (a needle seen
+        // nearly edge-on crosses a row twice, close together) pair in their left-to-right
+        // order, when every pair fits.
+        let ls: Vec<&Run> = lr.iter().filter(|l| l.len() <= max_run).collect();
+        let rs: Vec<&Run> = rr.iter().filter(|r| r.len() <= max_run).collect();
+        let in_order = ls.len() == rs.len() && ls.len() <= MAX_ORDERED_RUNS && ls.iter().zip(&rs).all(|(l, r)| fits(l, r));
+        for (k, l) in ls.iter().enumerate() {
+            let l: &Run = l;
+            let cands: Vec<&Run> = rs.iter().copied().filter(|r| fits(l, r)).collect();
             let chosen = match predict {
                 None => {
-                    // unique both ways
-                    if cands.len() != 1 || lr.iter().filter(|l2| l2.len() <= max_run && fits(l2, cands[0])).count() != 1 {
+                    // unique both ways, or in order
+                    if cands.len() == 1 && ls.iter().filter(|l2| fits(l2, cands[0])).count() == 1 {
+                        cands[0]
+                    } else if in_order {
+                        rs[k]
+                    } else {
                         continue;
                     }
-                    cands[0]
                 }
                 Some(circle) => {
                     let Some(d_pred) = predicted_disparity(cam, circle, l.c, y) else { continue };
@@ -553,14 +593,14 @@ fn arc_on_mask(circle: &Circle3, cam: &RectifiedCamera, mask: &Mat, half_width_p
 }
 
 /// Locates the needle in a rectified pair (BGR) near the thread estimate's needle end.
-pub fn locate_needle(left: &Mat, right: &Mat, thread: &ThreadEstimate, cfg: &NeedleConfig) -> Result<NeedleEstimate, NeedleError> {
+pub fn locate_needle(left: &Mat, right: &Mat, thread: &ThreadEstimate, cfg: &NeedleConfig, ignore: Option<&IgnoreMasks>) -> Result<NeedleEstimate, NeedleError> {
     let end = thread.samples.first().map(|s| s.position).ok_or_else(|| NeedleError::NotFound { reason: "the thread estimate has no samples".into() })?;
-    locate_near(left, right, &thread.camera, thread.unit_to_m, &end, cfg)
+    locate_near(left, right, &thread.camera, thread.unit_to_m, &end, cfg, ignore)
 }
 
 /// Locates the needle in a rectified pair (BGR) near `thread_end`, the thread's needle end
-/// (left camera frame, calibration units).
-pub fn locate_near(left: &Mat, right: &Mat, cam: &RectifiedCamera, unit_to_m: Option<f64>, thread_end: &Vector3<f64>, cfg: &NeedleConfig) -> Result<NeedleEstimate, NeedleError> {
+/// (left camera frame, calibration units), not in the pixels `ignore` marks.
+pub fn locate_near(left: &Mat, right: &Mat, cam: &RectifiedCamera, unit_to_m: Option<f64>, thread_end: &Vector3<f64>, cfg: &NeedleConfig, ignore: Option<&IgnoreMasks>) -> Result<NeedleEstimate, NeedleError> {
     let t0 = Instant::now();
     let bad = |field: &'static str, reason: &str| Err(NeedleError::Config { field, reason: reason.into() });
     if !(cfg.max_wire_width_m > 0.0 && cfg.max_extent_m > 0.0 && cfg.max_end_distance_m > 0.0 && cfg.depth_window_m > 0.0) {
@@ -579,10 +619,20 @@ pub fn locate_near(left: &Mat, right: &Mat, cam: &RectifiedCamera, unit_to_m: Op
     let target_l = cam.project_left(&end);
     let target_r = cam.project_right(&end);
     let max_wire_px = cfg.max_wire_width_m * px_per_m;
-    let (mask_l, weight_l) = candidate_mask(left, cfg, max_wire_px)?;
-    let (mask_r, weight_r) = candidate_mask(right, cfg, max_wire_px)?;
-    let (left_mask, width_px) = choose_component(&mask_l, target_l, px_per_m, cfg, "left")?.map_err(|reason| NeedleError::NotFound { reason })?;
-    let (right_mask, _) = choose_component(&mask_r, target_r, px_per_m, cfg, "right")?.map_err(|reason| NeedleError::NotFound { reason })?;
+    let (mut mask_l, weight_l) = candidate_mask(left, cfg, max_wire_px)?;
+    let (mut mask_r, weight_r) = candidate_mask(right, cfg, max_wire_px)?;
+    if let Some(ig) = ignore {
+        for (mask, drop) in [(&mut mask_l, &ig.left), (&mut mask_r, &ig.right)] {
+            if drop.rows() != mask.rows() || drop.cols() != mask.cols() {
+                return Err(NeedleError::IgnoreMaskSize { w: mask.cols(), h: mask.rows(), mw: drop.cols(), mh: drop.rows() });
+            }
+            let mut kept = Mat::default();
+            core::subtract(&*mask, drop, &mut kept, &core::no_array(), -1).stage("needle ignore mask")?;
+            *mask = kept;
+        }
+    }
+    let (left_mask, width_px) = choose_component(&mask_l, target_l, px_per_m, cfg, "left", ignore.is_some())?.map_err(|reason| NeedleError::NotFound { reason })?;
+    let (right_mask, _) = choose_component(&mask_r, target_r, px_per_m, cfg, "right", ignore.is_some())?.map_err(|reason| NeedleError::NotFound { reason })?;
     // runs of each row
     let mut rr = RowRuns { left: Vec::with_capacity(left.rows() as usize), right: Vec::with_capacity(left.rows() as usize) };
     for y in 0..left.rows() {
@@ -615,8 +665,15 @@ pub fn locate_near(left: &Mat, right: &Mat, cam: &RectifiedCamera, unit_to_m: Op
         return Err(NeedleError::DegenerateFit { reason: format!("the points lie {:.2} mm (RMS) from the circle of radius {:.1} mm", fit.rms * unit * 1e3, r_m * 1e3) });
     }
     // the arc's ends from the mask, less the wire's cap
-    let Some((a, b)) = arc_on_mask(&c, cam, &left_mask, 0.5 * width_px + 1.0, 10f64.to_radians())? else {
-        return Err(NeedleError::DegenerateFit { reason: "the fitted circle does not follow the needle's pixels (or follows all of it: a ring, not a needle)".into() });
+    let (a, b) = match arc_on_mask(&c, cam, &left_mask, 0.5 * width_px + 1.0, 10f64.to_radians())? {
+        Some(ab) => ab,
+        // seen edge-on the whole circle projects onto the needle's line: the arc the matched
+        // points cover in 3D
+        None if c.normal.dot(&c.centre.normalize()).abs() < EDGE_ON_COS => {
+            let (start, sweep) = crate::circle_fit::arc_extent(&kept.iter().map(|p| c.angle_of(p)).collect::<Vec<_>>()).ok_or_else(|| NeedleError::DegenerateFit { reason: "no points on the circle".into() })?;
+            (start, start + sweep)
+        }
+        None => return Err(NeedleError::DegenerateFit { reason: "the fitted circle does not follow the needle's pixels (or follows all of it: a ring, not a needle)".into() }),
     };
     // the mask reaches half the wire's width past each end (its round cap), in the image
     let px_per_rad = |t: f64| {
@@ -718,7 +775,7 @@ pub(crate) mod tests {
     fn a_rendered_arc_gives_its_circle_and_ends() {
         let cam = camera();
         let ((l, r), truth, end) = needle_scene();
-        let est = locate_near(&l, &r, &cam, Some(1.0), &end, &NeedleConfig::default()).unwrap();
+        let est = locate_near(&l, &r, &cam, Some(1.0), &end, &NeedleConfig::default(), None).unwrap();
         let mm = |v: Vector3<f64>| v.norm() * 1e3;
         eprintln!(
             "centre {:.3} mm, radius {:.3} mm, swage {:.3} mm, tip {:.3} mm off; normal · truth {:.4}; {} points, {} outliers, rms {:.3} mm, sweep {:.1}°",
@@ -759,7 +816,7 @@ pub(crate) mod tests {
         let pad: Vec<Vector3<f64>> = (0..2).map(|k| tip + Vector3::new(-0.004 - 0.01 * k as f64, 0.0, -0.003)).collect();
         draw(&mut pair, &cam, &pad, Scalar::new(230.0, 232.0, 235.0, 0.0), 40);
         (l, r) = pair;
-        let est = locate_near(&l, &r, &cam, Some(1.0), &end, &NeedleConfig::default()).unwrap();
+        let est = locate_near(&l, &r, &cam, Some(1.0), &end, &NeedleConfig::default(), None).unwrap();
         assert!((est.centre_m - truth.centre).norm() < 1e-3, "{:?}", est.centre_m - truth.centre);
         assert!((est.radius_m - truth.radius).abs() < 0.05 * truth.radius);
         assert!((est.swage_m - swage).norm() < 1.5e-3);
@@ -772,20 +829,89 @@ pub(crate) mod tests {
         let p0 = Vector3::new(0.0, 0.0, 0.15);
         let thread: Vec<Vector3<f64>> = (0..40).map(|k| p0 + Vector3::new(0.0006 * k as f64, 0.0008 * k as f64, 0.0)).collect();
         draw(&mut pair, &cam, &thread, scalar(BLUE), 2);
-        let err = locate_near(&pair.0, &pair.1, &cam, Some(1.0), &p0, &NeedleConfig::default()).unwrap_err();
+        let err = locate_near(&pair.0, &pair.1, &cam, Some(1.0), &p0, &NeedleConfig::default(), None).unwrap_err();
         assert!(matches!(err, NeedleError::NotFound { .. }), "{err}");
         assert!(err.to_string().starts_with("needle not found: no needle-shaped component"), "{err}");
         // a straight grey rod where the needle should be: too straight
         let rod: Vec<Vector3<f64>> = (0..2).map(|k| p0 + Vector3::new(0.001 + 0.015 * k as f64, 0.0, 0.0)).collect();
         draw(&mut pair, &cam, &rod, scalar(GREY), 4);
-        let err = locate_near(&pair.0, &pair.1, &cam, Some(1.0), &p0, &NeedleConfig::default()).unwrap_err();
+        let err = locate_near(&pair.0, &pair.1, &cam, Some(1.0), &p0, &NeedleConfig::default(), None).unwrap_err();
         assert!(err.to_string().contains("1 too straight"), "{err}");
+    }
+
+    fn blank_masks() -> IgnoreMasks {
+        let m = Mat::new_rows_cols_with_default(480, 640, core::CV_8UC1, Scalar::all(0.0)).unwrap();
+        IgnoreMasks { left: m.clone(), right: m }
+    }
+
+    #[test]
+    fn pixels_to_ignore_hide_a_bent_decoy_nearer_than_the_needle() {
+        let cam = camera();
+        let ((l, r), truth, end) = needle_scene();
+        let mut pair = (l, r);
+        // a bent grey streak (a tool's rounded highlight) 2 mm from the thread's end, nearer
+        // than the needle's wire
+        let decoy: Vec<Vector3<f64>> = (0..=16).map(|k| end + Vector3::new(-0.002 - 0.006 * (k as f64 / 16.0 * 1.5).sin(), -0.006 * k as f64 / 16.0, 0.0)).collect();
+        draw(&mut pair, &cam, &decoy, scalar(GREY), 4);
+        let wrong = locate_near(&pair.0, &pair.1, &cam, Some(1.0), &end, &NeedleConfig::default(), None);
+        assert!(wrong.as_ref().map_or(true, |e| (e.centre_m - truth.centre).norm() > 2e-3), "the decoy is taken without the mask");
+        // the decoy's pixels marked in both views: the needle is found
+        let mut ignore = blank_masks();
+        let mut both = (ignore.left.clone(), ignore.right.clone());
+        for (m, right) in [(&mut both.0, false), (&mut both.1, true)] {
+            for p in &decoy {
+                let (u, v) = if right { cam.project_right(p) } else { cam.project_left(p) };
+                imgproc::circle(m, Point::new(u.round() as i32, v.round() as i32), 6, Scalar::all(255.0), imgproc::FILLED, imgproc::LINE_8, 0).unwrap();
+            }
+        }
+        (ignore.left, ignore.right) = both;
+        let est = locate_near(&pair.0, &pair.1, &cam, Some(1.0), &end, &NeedleConfig::default(), Some(&ignore)).unwrap();
+        assert!((est.centre_m - truth.centre).norm() < 1e-3, "{:?}", est.centre_m - truth.centre);
+        // a mask of another size is an error, not a panic
+        let small = IgnoreMasks { left: Mat::new_rows_cols_with_default(10, 10, core::CV_8UC1, Scalar::all(0.0)).unwrap(), right: ignore.right.clone() };
+        assert!(matches!(locate_near(&pair.0, &pair.1, &cam, Some(1.0), &end, &NeedleConfig::default(), Some(&small)), Err(NeedleError::IgnoreMaskSize { mw: 10, mh: 10, .. })));
+    }
+
+    #[test]
+    fn a_needle_seen_edge_on_is_located_once_the_tools_are_masked() {
+        // a half circle hanging in a plane that contains the view ray: a straight line in
+        // both images, its depth changing along it (the needle under the holder, edge-on)
+        let cam = camera();
+        let c = Vector3::new(0.002, 0.0, 0.12);
+        let (u, v) = (Vector3::new(0.0, -1.0, 0.0), (c.normalize() - Vector3::new(0.0, -1.0, 0.0) * c.normalize().dot(&Vector3::new(0.0, -1.0, 0.0))).normalize());
+        let truth = Circle3 { centre: c, radius: 0.0115, normal: u.cross(&v), u, v };
+        let mut pair = tissue();
+        let arc: Vec<Vector3<f64>> = (0..=64).map(|k| truth.at(std::f64::consts::PI * k as f64 / 64.0)).collect();
+        draw(&mut pair, &cam, &arc, scalar(GREY), 4);
+        let end = truth.at(0.0) + Vector3::new(0.0, -0.001, 0.0);
+        let err = locate_near(&pair.0, &pair.1, &cam, Some(1.0), &end, &NeedleConfig::default(), None).unwrap_err();
+        assert!(err.to_string().contains("too straight"), "{err}");
+        let est = locate_near(&pair.0, &pair.1, &cam, Some(1.0), &end, &NeedleConfig::default(), Some(&blank_masks())).unwrap();
+        assert!((est.centre_m - truth.centre).norm() < 1.5e-3, "{:?}", est.centre_m - truth.centre);
+        assert!((est.radius_m - truth.radius).abs() < 0.1 * truth.radius, "{}", est.radius_m);
+        assert!((est.swage_m - truth.at(0.0)).norm() < 2e-3, "swage {:?}", est.swage_m - truth.at(0.0));
+        assert!(est.sweep_rad > 0.8 * std::f64::consts::PI, "{}", est.sweep_rad);
+    }
+
+    #[test]
+    fn two_runs_on_a_row_pair_in_their_order() {
+        // a row with two wire runs in each view whose pairs are ambiguous (the second left run
+        // fits both right ones, the first right run both left ones): the order tells them apart
+        let run = |x0: i32, x1: i32| Run { x0, x1, c: 0.5 * (x0 + x1) as f64 };
+        let rr = RowRuns { left: vec![vec![run(300, 303), run(312, 315)]], right: vec![vec![run(262, 265), run(268, 271)]] };
+        let pts = match_rows(&rr, &camera(), (35.0, 55.0), 8, None);
+        assert_eq!(pts.len(), 2);
+        let d: Vec<f64> = pts.iter().map(|p| camera().disparity_from_depth(p.z)).collect();
+        assert!((d[0] - 38.0).abs() < 1e-9 && (d[1] - 44.0).abs() < 1e-9, "{d:?}");
+        // three on the left, two on the right: no order to trust
+        let rr = RowRuns { left: vec![vec![run(300, 303), run(306, 308), run(312, 315)]], right: vec![vec![run(262, 265), run(268, 271)]] };
+        assert!(match_rows(&rr, &camera(), (35.0, 55.0), 8, None).is_empty());
     }
 
     #[test]
     fn a_bad_configuration_is_refused() {
         let ((l, r), _, end) = needle_scene();
         let cfg = NeedleConfig { min_radius_m: 0.05, ..Default::default() };
-        assert!(matches!(locate_near(&l, &r, &camera(), Some(1.0), &end, &cfg), Err(NeedleError::Config { .. })));
+        assert!(matches!(locate_near(&l, &r, &camera(), Some(1.0), &end, &cfg, None), Err(NeedleError::Config { .. })));
     }
 }

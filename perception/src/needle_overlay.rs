@@ -7,7 +7,8 @@
 //!   left view and, reprojected at its estimated depth, in the right view (a depth error shows
 //!   as a sideways offset from the right image's needle);
 //! - the matched 3D points as yellow dots in the left view;
-//! - the swage ringed magenta, the tip orange, the thread estimate's needle end a cyan cross;
+//! - the swage ringed magenta, the tip orange, where it was looked for (the thread estimate's
+//!   needle end, or the tips of the gripper it hangs from) a cyan cross;
 //! - a caption: radius, arc, points, RMS, distance to the thread's end, time.
 //!
 //! When the needle was not located: the whole pair with every needle-coloured pixel tinted,
@@ -20,7 +21,7 @@ use opencv::core::{self, Mat, Point, Scalar};
 use opencv::imgproc;
 use opencv::prelude::*;
 
-use super::calibration::Calibration;
+use super::calibration::{Calibration, RectifiedCamera};
 use super::error::{CvContext, PerceptionError};
 use super::needle::{NeedleError, NeedleEstimate, candidate_mask};
 use super::overlay::{Panel, SHIFT, ascii, bgr, bounds, canvas, panels, polyline, write_png};
@@ -86,7 +87,7 @@ fn cross(out: &mut Mat, p: &Panel, q: (f64, f64), label: &str) -> Result<(), Per
 }
 
 /// The picture of a needle estimate on the rectified pair it was located in.
-pub fn needle_picture(left: &Mat, right: &Mat, est: &NeedleEstimate, title: &str) -> Result<Mat, PerceptionError> {
+pub fn needle_picture(left: &Mat, right: &Mat, est: &NeedleEstimate, near_label: &str, title: &str) -> Result<Mat, PerceptionError> {
     let cam = &est.camera;
     let unit = est.unit_to_m;
     let full: Vec<Vector3<f64>> = (0..=180).map(|k| est.circle.at(std::f64::consts::TAU * k as f64 / 180.0) / unit).collect();
@@ -105,7 +106,7 @@ pub fn needle_picture(left: &Mat, right: &Mat, est: &NeedleEstimate, title: &str
         let c = lp.px(cam.project_left(&(q / unit)));
         imgproc::circle(&mut out, c, (lp.scale.max(2) << SHIFT) / 2, bgr(0.0, 230.0, 255.0), -1, imgproc::LINE_AA, SHIFT).stage("needle picture")?;
     }
-    cross(&mut out, &lp, est.thread_end_px, "thread end")?;
+    cross(&mut out, &lp, est.thread_end_px, near_label)?;
     ring(&mut out, &lp, arc_l[0], SWAGE, "swage")?;
     ring(&mut out, &lp, arc_l[arc_l.len() - 1], TIP, "tip")?;
     ring(&mut out, &rp, arc_r[0], SWAGE, "swage")?;
@@ -125,18 +126,34 @@ pub fn needle_picture(left: &Mat, right: &Mat, est: &NeedleEstimate, title: &str
     captions(out, &text)
 }
 
-/// The pair, every needle-coloured pixel tinted, the thread's needle end marked, and why the
-/// needle was not located.
-pub fn failure_picture(left: &Mat, right: &Mat, rec: &Reconstructor, thread: &ThreadEstimate, title: &str, reason: &str) -> Result<Mat, PerceptionError> {
+/// Where the needle was looked for: near a point (left rectified camera frame, calibration
+/// units) — the thread estimate's needle end, or the tips of the gripper it hangs from.
+#[derive(Debug, Clone, Copy)]
+pub struct LookedNear<'a> {
+    pub camera: &'a RectifiedCamera,
+    pub point: Vector3<f64>,
+    pub label: &'a str,
+}
+
+impl<'a> LookedNear<'a> {
+    /// Near the thread estimate's needle end (its first sample); `None` without samples.
+    pub fn thread_end(thread: &'a ThreadEstimate) -> Option<LookedNear<'a>> {
+        thread.samples.first().map(|s| LookedNear { camera: &thread.camera, point: s.position, label: "thread end" })
+    }
+}
+
+/// The pair, every needle-coloured pixel tinted, where the needle was looked for marked, and
+/// why it was not located.
+pub fn failure_picture(left: &Mat, right: &Mat, rec: &Reconstructor, near: Option<LookedNear>, title: &str, reason: &str) -> Result<Mat, PerceptionError> {
     let cfg = &rec.config().needle;
     // no opening: the picture shows what has the needle's colour, wide or thin
     let (ml, _) = candidate_mask(left, cfg, f64::INFINITY)?;
     let (mr, _) = candidate_mask(right, cfg, f64::INFINITY)?;
     let (lp, rp) = panels(left.cols(), left.rows(), None, None);
     let mut out = canvas([(left, Some(&ml), lp), (right, Some(&mr), rp)])?;
-    if let Some(s) = thread.samples.first() {
-        cross(&mut out, &lp, thread.camera.project_left(&s.position), "thread end")?;
-        cross(&mut out, &rp, thread.camera.project_right(&s.position), "thread end")?;
+    if let Some(n) = near {
+        cross(&mut out, &lp, n.camera.project_left(&n.point), n.label)?;
+        cross(&mut out, &rp, n.camera.project_right(&n.point), n.label)?;
     }
     captions(out, &format!("{title}  FAILED: {reason}"))
 }
@@ -144,12 +161,13 @@ pub fn failure_picture(left: &Mat, right: &Mat, rec: &Reconstructor, thread: &Th
 /// Draws the picture of one location (the estimate, or why it failed) on the rectified pair and
 /// writes it to `dir/<stem>.png`; returns the path written.
 #[allow(clippy::too_many_arguments)]
-pub fn record(dir: &Path, stem: &str, rec: &Reconstructor, pair: &StereoPair, calib: &Calibration, thread: &ThreadEstimate, outcome: Result<&NeedleEstimate, &NeedleError>, title: &str) -> Result<PathBuf, PerceptionError> {
+pub fn record(dir: &Path, stem: &str, rec: &Reconstructor, pair: &StereoPair, calib: &Calibration, near: Option<LookedNear>, outcome: Result<&NeedleEstimate, &NeedleError>, title: &str) -> Result<PathBuf, PerceptionError> {
     let path = dir.join(format!("{stem}.png"));
+    let label = near.map_or("looked near", |n| n.label);
     let img = match rec.rectify(pair, calib) {
         Ok(r) => match outcome {
-            Ok(est) => needle_picture(&r.left, &r.right, est, title)?,
-            Err(e) => failure_picture(&r.left, &r.right, rec, thread, title, &e.to_string())?,
+            Ok(est) => needle_picture(&r.left, &r.right, est, label, title)?,
+            Err(e) => failure_picture(&r.left, &r.right, rec, near, title, &e.to_string())?,
         },
         Err(e) => super::overlay::failure_picture(&pair.left, &pair.right, title, &e.to_string())?,
     };
@@ -166,8 +184,8 @@ mod tests {
     #[test]
     fn a_located_needle_is_drawn_with_its_arc_in_both_views() {
         let ((l, r), _, end) = crate::needle::tests::needle_scene();
-        let est = locate_near(&l, &r, &crate::needle::tests::camera(), Some(1.0), &end, &NeedleConfig::default()).unwrap();
-        let img = needle_picture(&l, &r, &est, "test").unwrap();
+        let est = locate_near(&l, &r, &crate::needle::tests::camera(), Some(1.0), &end, &NeedleConfig::default(), None).unwrap();
+        let img = needle_picture(&l, &r, &est, "thread end", "test").unwrap();
         assert!(img.cols() > l.cols() && img.rows() > 100, "{}x{}", img.cols(), img.rows());
         // the arc's green is drawn in both halves
         let half = img.cols() / 2;
@@ -190,7 +208,7 @@ mod tests {
         let thread = rec.reconstruct_thread(&pair, &calib, &ThreadHints::default()).unwrap();
         let err = rec.locate_needle(&pair, &calib, &thread).unwrap_err();
         let dir = tempfile::tempdir().unwrap();
-        let path = record(dir.path(), "locate_needle_001", &rec, &pair, &calib, &thread, Err(&err), "test").unwrap();
+        let path = record(dir.path(), "locate_needle_001", &rec, &pair, &calib, LookedNear::thread_end(&thread), Err(&err), "test").unwrap();
         assert!(path.is_file() && path.ends_with("locate_needle_001.png"));
     }
 }

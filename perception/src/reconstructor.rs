@@ -137,8 +137,23 @@ impl Reconstructor {
 
     /// The needle near the thread estimate's needle end (`needle.rs`; docs/perception.md, Needle).
     pub fn locate_needle(&self, pair: &StereoPair, calib: &Calibration, thread: &ThreadEstimate) -> Result<NeedleEstimate, NeedleError> {
+        self.locate_needle_ignoring(pair, calib, thread, None)
+    }
+
+    /// The needle as [`Self::locate_needle`] finds it, not looked for in the pixels `ignore`
+    /// marks in the rectified views (the instruments where their kinematics put them).
+    pub fn locate_needle_ignoring(&self, pair: &StereoPair, calib: &Calibration, thread: &ThreadEstimate, ignore: Option<&needle::IgnoreMasks>) -> Result<NeedleEstimate, NeedleError> {
         let rect = self.rectify(pair, calib)?;
-        needle::locate_needle(&rect.left, &rect.right, thread, &self.config.needle)
+        needle::locate_needle(&rect.left, &rect.right, thread, &self.config.needle, ignore)
+    }
+
+    /// The needle near `near_m` (left rectified camera frame, metres: e.g. the tips of the
+    /// gripper the needle hangs from) instead of a thread estimate's needle end; the swage is
+    /// the arc's end nearer it. Not looked for in the pixels `ignore` marks.
+    pub fn locate_needle_near(&self, pair: &StereoPair, calib: &Calibration, near_m: &nalgebra::Vector3<f64>, ignore: Option<&needle::IgnoreMasks>) -> Result<NeedleEstimate, NeedleError> {
+        let rect = self.rectify(pair, calib)?;
+        let unit = calib.unit_to_m.filter(|u| u.is_finite() && *u > 0.0).unwrap_or(1.0);
+        needle::locate_near(&rect.left, &rect.right, &rect.camera, calib.unit_to_m, &(near_m / unit), &self.config.needle, ignore)
     }
 
     /// Thread reconstruction (docs/method.md §1).

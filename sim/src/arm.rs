@@ -10,6 +10,9 @@ use reel_robot::interface::{ArmId, ArmState, OperatingState};
 use crate::scene::{ArmConfig, JawConfig};
 use crate::tool::{InstrumentShape, ToolShape};
 
+/// A jaw commanded to this angle or less is closing to grasp (the dVRK closes to about −20°).
+pub const CLOSE_RAD: f64 = 0.0;
+
 /// A straight-line move in progress (translation lerp, rotation slerp).
 #[derive(Debug, Clone)]
 pub struct Motion {
@@ -40,7 +43,9 @@ pub struct SimArm {
     pub state: OperatingState,
     pub jaw_rad: f64,
     pub jaw_target_rad: f64,
-    /// A close is in progress (commanded below the current angle, not finished yet).
+    /// A close is in progress (commanded below the current angle to [`CLOSE_RAD`] or less, not
+    /// finished yet): narrowing an open jaw (60° to 40° before a grasp) is no close, and
+    /// stopping there is no close on nothing.
     pub closing: bool,
     /// Tissue was found between the blades during the current close (reported once).
     pub pinched: bool,
@@ -134,8 +139,10 @@ impl SimArm {
 
     /// Starts a jaw motion.
     pub fn start_jaw(&mut self, angle_rad: f64) {
-        self.closing = angle_rad < self.jaw_rad;
-        if self.closing {
+        let narrowing = angle_rad < self.jaw_rad;
+        self.closing = narrowing && angle_rad <= CLOSE_RAD;
+        // any narrowing can pinch tissue between the blades: reported once per jaw motion
+        if narrowing {
             self.pinched = false;
         }
         self.jaw_target_rad = angle_rad;

@@ -12,7 +12,9 @@
 //!   2·μ·F_clamp, with F_clamp = torque / r at the distance r from the pivot, shared by the
 //!   clamped points. A pull beyond that slides the grip along the blades; past the tips or the
 //!   blades' edges the thread is lost (a slip).
-//! - **Needle.** The needle's wire clamped between the blades is held rigidly in the jaw.
+//! - **Needle.** The needle's wire clamped between the blades is held rigidly in the jaw. A
+//!   jaw closing on a needle the other jaw holds takes it over (a regrasp): the later grip
+//!   holds it, the earlier jaw stays closed on the wire and lets it slide.
 //! - **Pinch.** Tissue between the blades at any time while they close.
 
 use nalgebra::{Isometry3, Point3, Vector3};

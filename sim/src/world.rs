@@ -299,6 +299,11 @@ impl World {
             self.wake();
             self.events.push(SimEvent { t_s: now, arm: id, kind: EventKind::Release { particles, needle } });
         }
+        // a jaw stopped on a wire it no longer holds (the needle taken over by the other jaw)
+        // is stopped no more once it opens
+        if opening && !self.holds(a) {
+            self.arms[a].stop_rad = None;
+        }
         if closing {
             if !self.arms[a].pinched
                 && let Some((depth_m, p)) = jaw::tissue_between_blades(shape, &self.env.tissue)
@@ -353,7 +358,9 @@ impl World {
         let other: Vec<usize> = self.grips.iter().filter(|g| g.arm != a).map(|g| g.particle()).collect();
         let mut clamped = jaw::clamped_particles(shape, &self.thread.rod, self.thread.radius_m);
         clamped.retain(|i| !other.contains(i));
-        let needle = if self.needle.held.is_none() { jaw::clamped_needle(shape, &self.needle) } else { None };
+        // a needle the other jaw holds is taken over (a regrasp: the later grip holds it; the
+        // earlier jaw stays closed on the wire and lets it slide)
+        let needle = if self.needle.held.is_none_or(|(h, _)| h != a) { jaw::clamped_needle(shape, &self.needle) } else { None };
         if clamped.is_empty() && needle.is_none() {
             return;
         }

@@ -351,6 +351,55 @@ fn a_jaw_closed_on_the_needle_holds_it() {
 }
 
 #[test]
+fn a_jaw_closing_on_a_needle_the_other_jaw_holds_takes_it_over() {
+    // jaw 0 lifts the needle by the middle of its arc; jaw 1 closes on it near the tip: the
+    // later grip holds it (a regrasp), and jaw 0 opening afterwards lets nothing fall
+    let mut w = World::new(scene(0.1, straight(0.1, 0.0005)), 11);
+    w.run_for(0.4);
+    let n = w.needle.samples.len();
+    let p = w.needle.point(n / 2);
+    close_at(&mut w, 0, p - Vector3::new(0.0, 0.0, 0.0015));
+    move_to(&mut w, 0, p + Vector3::new(0.0, 0.0, 0.03));
+    w.run_for(0.5);
+    assert_eq!(w.needle.held.map(|(a, _)| a), Some(0));
+    let k = 7 * n / 8;
+    let q = w.needle.point(k);
+    let ev = close_at(&mut w, 1, q - Vector3::new(0.0, 0.0, 0.0015));
+    assert!(ev.iter().any(|e| matches!(e, EventKind::NeedleGrasp { .. })), "{ev:?}");
+    assert_eq!(w.needle.held.map(|(a, _)| a), Some(1), "the later grip holds the needle");
+    // jaw 0 opens: no release of the needle, and its jaw is no longer stopped
+    let before = w.events.len();
+    w.arms[0].start_jaw(0.8);
+    run_until_idle(&mut w, 0);
+    assert!(!w.events[before..].iter().any(|e| matches!(e.kind, EventKind::Release { needle: true, .. })));
+    assert!(w.arms[0].stop_rad.is_none());
+    assert_eq!(w.needle.held.map(|(a, _)| a), Some(1));
+    let held_at = w.arms[1].tip.inverse() * nalgebra::Point3::from(w.needle.point(k));
+    move_to(&mut w, 1, q + Vector3::new(0.0, 0.01, 0.01));
+    let now = w.arms[1].tip.inverse() * nalgebra::Point3::from(w.needle.point(k));
+    assert!((now - held_at).norm() < 1e-9, "the needle moves with jaw 1");
+}
+
+#[test]
+fn narrowing_an_open_jaw_is_no_close_on_nothing() {
+    let mut w = World::new(scene(0.1, straight(0.1, 0.0005)), 11);
+    w.run_for(0.2);
+    let a = &mut w.arms[0];
+    a.config.reach_m = 10.0;
+    a.setpoint = downward_gripper(Vector3::new(0.05, 0.05, 0.03));
+    a.tip = a.setpoint;
+    a.jaw_rad = 1.0;
+    a.jaw_target_rad = 1.0;
+    let before = w.events.len();
+    w.arms[0].start_jaw(0.7);
+    run_until_idle(&mut w, 0);
+    assert!(!w.events[before..].iter().any(|e| matches!(e.kind, EventKind::EmptyClose)), "60° → 40°: still open");
+    w.arms[0].start_jaw(-0.3);
+    run_until_idle(&mut w, 0);
+    assert!(w.events[before..].iter().any(|e| matches!(e.kind, EventKind::EmptyClose)), "closed on nothing");
+}
+
+#[test]
 fn a_thread_under_gauze_catches_when_lifted() {
     // A gauze sheet 2 mm above the tissue lies over the middle of the thread; lifting the
     // thread's far end pulls the covered part up against the gauze, which holds it down.

@@ -75,6 +75,16 @@ async fn two_moves_of_one_arm_in_a_parallel_are_serialised() {
     assert!(psm1[1] - psm1[0] >= 0.009, "the second PSM1 move starts after the first ends: {psm1:?}");
 }
 
+#[tokio::test(start_paused = true)]
+async fn other_arm_names_the_free_gripper() {
+    let (_mock, reg) = setup();
+    for (arm, other) in [("psm1", "psm2"), ("psm2", "psm1")] {
+        let src = format!("trees:\n  t:\n    sequence:\n      - other_arm: {{arm: {arm}, other: \"{{o}}\"}}\n      - check: {{key: \"{{o}}\", value: {other}}}\n");
+        let mut tree = tree_from_str(&src, &reg).unwrap();
+        assert_eq!(tree.run().await.unwrap().status, Status::Success, "{arm}");
+    }
+}
+
 #[test]
 fn trees_with_skills_check_without_a_robot() {
     let mut reg = Registry::default();

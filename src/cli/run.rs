@@ -324,10 +324,21 @@ pub(super) fn sim_report(sim: &reel_sim::SimRobot) -> String {
             })
             .min_by(|a, b| a.0.total_cmp(&b.0))
     });
-    let nearest = match nearest {
+    let mut nearest = match nearest {
         Some((d, arm, holds)) => format!("; nearest jaw to the needle's swage: {arm}, {:.1} mm ({holds})", d * 1e3),
         None => String::new(),
     };
+    // where the jaw holding the needle took it (its last grasp of it), along the arc
+    if let Ok(truth) = sim.ground_truth()
+        && let Some(arm) = truth.needle.held_by.as_deref()
+        && let Some(arc) = events.iter().rev().find_map(|e| match e.kind {
+            EventKind::NeedleGrasp { arc_from_swage_m } if e.arm.name() == arm => Some(arc_from_swage_m),
+            _ => None,
+        })
+    {
+        let length = std::f64::consts::PI * truth.needle.radius_m;
+        nearest.push_str(&format!("; the needle in {arm}'s jaw {:.1} mm along its arc from the swage ({:.0} %)", arc * 1e3, 100.0 * arc / length));
+    }
     format!(
         "simulation: {t:.2} s simulated; jaw closes on thread {captures} ({double} on two strands), on nothing {empty}; tissue pinched {pinches} times; needle dragged {:.1} mm{nearest}",
         drag * 1e3

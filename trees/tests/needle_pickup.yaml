@@ -2,7 +2,8 @@
 # per recovery branch, each forcing its failure on the mock (a scripted empty close, pinch, slip
 # or missed handoff), and the simulator cases. The mock's camera shows the scene as it started
 # (the thread and needle on the tissue, whatever the arms do), so on the mock fishing does not
-# look (`look: false`): its images could not show the hanging thread.
+# look (`look: false`) and the run ends at the pickup (`grasp_needle: false`): its images could
+# not show the hanging thread or the needle under the holder.
 tree: ../needle_pickup.yaml
 cases:
   - name: picks the needle up on the Easy scene at the first attempt
@@ -10,13 +11,16 @@ cases:
     expect:
       status: success
       blackboard: {attempt: 1, holder: psm2, grasp_index: 36}
-      # the handoff's jaw closes on the needle's swage end rather than the thread beside it
-      events: {capture: 1, needle_grasp: 1, pinch: 0, empty_close: 0}
+      # the handoff's jaw closes on the needle's swage end rather than the thread beside it;
+      # then the free jaw takes the needle on its body (grasp_needle): two needle grasps
+      events: {capture: 1, needle_grasp: 2, pinch: 0, empty_close: 0}
 
   # (the thread hanging outside the cone, and the handoff closing on it there, is
   # skills/src/manipulation/hanging_thread.rs's unit tests; on this scene it hangs inside)
   - name: on the Medium scene the handoff looks at the hanging thread and catches it
     backend: {scene: ../../scenes/medium-7.yaml, seed: 0}
+    # the pickup alone (on this scene the needle grasp after it misses: docs/method.md §9)
+    inputs: {grasp_needle: false}
     expect:
       status: success
       blackboard: {attempt: 1, holder: psm2, cone_escapes: 0}
@@ -24,7 +28,7 @@ cases:
 
   - name: an empty grasp is released and excluded, and the next attempt grasps elsewhere
     backend: {mock: mocks/miss_once.yaml}
-    inputs: {look: false}
+    inputs: {look: false, grasp_needle: false}
     expect:
       status: success
       blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 39}
@@ -39,7 +43,7 @@ cases:
 
   - name: a thread that slips out during the lift is released and excluded, and grasped elsewhere
     backend: {mock: mocks/easy-7-slip-once.yaml}
-    inputs: {look: false}
+    inputs: {look: false, grasp_needle: false}
     expect:
       status: success
       blackboard: {attempt: 2, grasp_index: 39}
@@ -52,7 +56,7 @@ cases:
 
   - name: a grasp that pinches tissue is released, the arms parked, the point excluded, and the next attempt grasps elsewhere
     backend: {mock: mocks/easy-7-pinch-once.yaml}
-    inputs: {look: false}
+    inputs: {look: false, grasp_needle: false}
     expect:
       status: success
       blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 39}
@@ -68,7 +72,7 @@ cases:
 
   - name: a missed handoff is answered by fishing on from the holder lower on the thread
     backend: {mock: mocks/easy-7-handoff-missed.yaml}
-    inputs: {look: false}
+    inputs: {look: false, grasp_needle: false}
     expect:
       status: success
       blackboard: {attempt: 1, holder: psm2}

@@ -7,6 +7,7 @@
 //!   reconstruction, and the cone check (§7).
 //! - [`jaw_footprint`]: the open jaw's points at a grasp pose and their clearance above the
 //!   tissue (§3, "The open jaw").
+//! - [`needle_grasp`]: the grasp that takes the needle itself on its body (§10).
 //! - [`lift`]: the circular lift (§5, eqs. 14–16), the direct lift, and lengthening (§6).
 
 pub mod fishing;
@@ -15,6 +16,7 @@ pub mod grasp_selection;
 pub mod hanging_thread;
 pub mod jaw_footprint;
 pub mod lift;
+pub mod needle_grasp;
 
 pub use grasp_pose::{GraspPose, grasp_pose, grasp_pose_normal};
 pub use grasp_selection::{GraspCandidate, GraspExclusions, GraspParams, GraspSelection, GraspSelectionError, Rejections, Verdict, classify, select_grasp};

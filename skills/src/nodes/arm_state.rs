@@ -3,8 +3,9 @@
 //! `max_angle`, a jaw stopped wider than that holds something thicker than a thread, tissue,
 //! and fails with `tissue_pinch`: a closed 9 mm jaw on a 0.3 mm suture stops below 4° unless
 //! the thread sits within 5 mm of the pivot, on a bite of tissue that stays 1–2 mm thick above
-//! 6°; the simulator crushes pinched tissue thin, so there it does not fire), `arm_pose` (writes the measured camera-frame pose) and `closest_arm`
-//! (which PSM's base is nearer a target, for choosing the arm that reaches it).
+//! 6°; the simulator crushes pinched tissue thin, so there it does not fire), `arm_pose` (writes the measured camera-frame pose), `closest_arm`
+//! (which PSM's base is nearer a target, for choosing the arm that reaches it) and `other_arm`
+//! (the PSM that is not the given one: the free gripper beside the holder).
 
 use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, Ports, Registry};
 
@@ -49,6 +50,17 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             let dist = |id: reel_robot::ArmId| (robot.arm(id).registration().camera_t_base.translation.vector - target).norm();
             let best = reel_robot::ArmId::ALL.into_iter().min_by(|a, b| dist(*a).total_cmp(&dist(*b))).unwrap_or(reel_robot::ArmId::Psm1);
             p.set("arm", best.name().to_ascii_lowercase())?;
+            Ok(true)
+        }))
+    });
+
+    let spec = NodeSpec::condition("other_arm", "Write to `other` the PSM that is not `arm` (the free gripper beside a holder).")
+        .port(PortSpec::typed("arm", Direction::In, ARM).doc("psm1 or psm2"))
+        .port(PortSpec::typed("other", Direction::Out, ARM).doc("the other one"));
+    reg.add_condition(spec, move |_| {
+        Ok(Box::new(move |p: &Ports| -> Result<bool, ActionError> {
+            let id = super::arm_id(p)?;
+            p.set("other", id.other().name().to_ascii_lowercase())?;
             Ok(true)
         }))
     });

@@ -169,7 +169,10 @@ async fn look(ctx: &SkillContext, robot: &SafeRobot, p: &Ports, prm: &Params, ho
     let arcs: Vec<f64> = thread.samples.iter().map(|s| s.arc_length * unit).collect();
     let rel: Vec<f64> = thread.samples.iter().map(|s| s.reliability).collect();
     let point = handoff_point(&pts, &arcs, &rel, prm.min_reliability, holder, thread_left_m + LOOK_MARGIN_M, n, depth_m, prm.cone_half_angle_rad, prm.min_arc_m);
-    let swage_m = match super::locate_needle::locate(ctx, robot, frame, Shared::new(thread), p.node_path()).await? {
+    // The instruments are not masked here: the needle hangs from the holder's jaw, and with the
+    // jaw's pixels ignored its swage end would look as far from the holder as the mask reaches
+    // (on scenes/easy-7.yaml 14 mm for a true 5: fishing would go on past the needle).
+    let swage_m = match super::locate_needle::locate(ctx, robot, frame, super::locate_needle::Near::ThreadEnd(Shared::new(thread)), None, p.node_path()).await? {
         Ok(needle) => Some(needle.swage_m),
         Err(e) => {
             tracing::info!("{}: the needle was not located ({e}); its distance is the thread left", p.node_path());

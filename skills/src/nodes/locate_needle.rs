@@ -4,8 +4,11 @@
 //! §7), the tip, and the circle the needle is an arc of.
 //!
 //! The needle is looked for near the thread estimate's needle end (its first sample), so
-//! `reconstruct` runs first. Fails with `needle_not_found` when no needle-shaped component is
-//! there in both views, or its points give no circle.
+//! `reconstruct` runs first — or near a point given as `near` (the tips of the gripper it
+//! hangs from) — and not where the instruments are (`tool_mask`: their kinematics projected
+//! into the views, widened by `tool_margin`; a wrist's metal looks like wire). Fails with
+//! `needle_not_found` when no needle-shaped component is there in both views, or its points
+//! give no circle.
 //!
 //! With a recording in the context (`reel run --record DIR`), every attempt leaves
 //! `DIR/locate_needle_001.png`, …: the needle's pixels, the fitted arc in both views, swage and
@@ -20,6 +23,7 @@ use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, PortValu
 use super::convert::from_isometry;
 use super::reasons::{self, ReasonCode};
 use super::{SkillContext, add_simple_action, failure};
+use reel_perception::needle_overlay::LookedNear;
 use reel_perception::{NeedleError, NeedleEstimate, ThreadEstimate};
 use reel_robot::StereoFrame;
 
@@ -32,26 +36,51 @@ impl ReasonCode for NeedleError {
         match self {
             NeedleError::NotFound { .. } | NeedleError::TooFewPoints { .. } | NeedleError::DegenerateFit { .. } => reasons::NEEDLE_NOT_FOUND,
             NeedleError::Config { .. } => reasons::INVALID_PARAMETER,
-            NeedleError::Perception(_) => reasons::PERCEPTION,
+            NeedleError::Perception(_) | NeedleError::IgnoreMaskSize { .. } => reasons::PERCEPTION,
         }
     }
 }
 
-/// The needle in `frame` near `thread`'s needle end with the context's reconstructor, on
-/// tokio's blocking pool or inline; with a recording, its picture. Shared by `locate_needle`
-/// and `fishing` with `look` (which locates the needle again before each handoff).
-pub(crate) async fn locate(ctx: &SkillContext, robot: &reel_robot::SafeRobot, frame: Shared<StereoFrame>, thread: Shared<ThreadEstimate>, node: &str) -> Result<Result<NeedleEstimate, NeedleError>, ActionError> {
+/// Where the needle is looked for.
+#[derive(Clone)]
+pub(crate) enum Near {
+    /// Near the thread estimate's needle end (its first sample).
+    ThreadEnd(Shared<ThreadEstimate>),
+    /// Near a point (camera frame, metres): the tips of the gripper the needle hangs from.
+    Point(nalgebra::Vector3<f64>, &'static str),
+}
+
+/// The needle in `frame` near `near` with the context's reconstructor, the instruments masked
+/// with `tool_margin_m` (none: not masked), on tokio's blocking pool or inline; with a
+/// recording, its picture. Shared by `locate_needle` and `fishing` with `look` (which locates
+/// the needle again before each handoff).
+pub(crate) async fn locate(ctx: &SkillContext, robot: &reel_robot::SafeRobot, frame: Shared<StereoFrame>, near: Near, tool_margin_m: Option<f64>, node: &str) -> Result<Result<NeedleEstimate, NeedleError>, ActionError> {
     let rec = ctx.reconstructor().map_err(|e| ActionError::fatal(format!("{node}: {e}")))?;
     let calib = super::robot_adapters::calibration(&robot.calibration());
+    // the instruments where their kinematics put them now (the arms stand still between the
+    // capture and this), in the rectified views (the robot's pair is rectified: the camera
+    // frame is the left rectified camera's, in metres)
+    let (camera, _) = calib.rectification().map_err(|e| ActionError::fatal(format!("{node}: {e}")))?;
+    let ignore = match tool_margin_m {
+        Some(margin) => Some(super::tool_mask::tool_masks(robot, &camera, 1.0, margin, node).map_err(|e| ActionError::fatal(format!("{node}: the instruments' mask: {e}")))?),
+        None => None,
+    };
     let recording = ctx.recording.clone();
     let name = node.to_string();
     let work = move || -> Result<NeedleEstimate, NeedleError> {
         let pair = super::robot_adapters::stereo_pair(&frame)?;
-        let est = rec.locate_needle(&pair, &calib, &thread);
+        let est = match &near {
+            Near::ThreadEnd(thread) => rec.locate_needle_ignoring(&pair, &calib, thread, ignore.as_ref()),
+            Near::Point(p, _) => rec.locate_needle_near(&pair, &calib, p, ignore.as_ref()),
+        };
         if let Some(r) = &recording {
             // A picture that cannot be written is reported, never a reason to stop the task.
             let stem = r.next_named("locate_needle");
-            if let Err(e) = reel_perception::needle_overlay::record(&r.dir, &stem, &rec, &pair, &calib, &thread, est.as_ref(), &format!("{stem} {name}")) {
+            let looked = match &near {
+                Near::ThreadEnd(thread) => LookedNear::thread_end(thread),
+                Near::Point(p, label) => Some(LookedNear { camera: &camera, point: *p, label }),
+            };
+            if let Err(e) = reel_perception::needle_overlay::record(&r.dir, &stem, &rec, &pair, &calib, looked, est.as_ref(), &format!("{stem} {name}")) {
                 tracing::warn!("{name}: {e}");
             }
         }
@@ -63,7 +92,10 @@ pub(crate) async fn locate(ctx: &SkillContext, robot: &reel_robot::SafeRobot, fr
 pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::action("locate_needle", "Locate the suture needle near the thread's needle end: its swage, tip and circle, from a stereo pair.")
         .port(PortSpec::typed("frame", Direction::In, Shared::<StereoFrame>::port_type()).optional().doc("a stereo pair from capture_stereo; default: grab one now"))
-        .port(PortSpec::typed("thread", Direction::In, Shared::<ThreadEstimate>::port_type()).doc("from reconstruct: the needle is looked for near its first sample"))
+        .port(PortSpec::typed("thread", Direction::In, Shared::<ThreadEstimate>::port_type()).optional().doc("from reconstruct: the needle is looked for near its first sample"))
+        .port(PortSpec::typed("near", Direction::In, PortType::Pose).optional().doc("instead of a thread: look near this point (camera frame), e.g. the tips of the gripper the needle hangs from (arm_pose); the swage is the arc's end nearer it"))
+        .port(PortSpec::typed("mask_tools", Direction::In, PortType::Bool).default("true").doc("ignore the instruments' pixels, where their kinematics put them (their metal looks like wire)"))
+        .port(PortSpec::typed("tool_margin", Direction::In, PortType::Length).default("1.5mm").doc("with mask_tools: the instruments' outline widened by this (kinematics and registration error)"))
         .port(PortSpec::typed("needle_end", Direction::Out, PortType::Pose).doc("the swage (camera frame): x from the needle's centre to the swage, z the normal of its plane, the arc turning from x through y to the tip"))
         .port(PortSpec::typed("needle", Direction::Out, Shared::<NeedleEstimate>::port_type()).doc("the needle estimate: swage, tip, centre, radius, normal, points"))
         .port(PortSpec::typed("needle_radius", Direction::Out, PortType::Length).doc("radius of the needle's circle (m)"))
@@ -71,13 +103,19 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     add_simple_action(reg, spec, ctx, |ctx: SkillContext, ports: Ports| async move {
         let node = ports.node_path().to_string();
         let robot = ctx.robot(&node)?;
-        let thread: Shared<ThreadEstimate> = ports.get("thread")?;
+        let near = match (ports.get_opt::<reel_engine::Pose>("near")?, ports.get_opt::<Shared<ThreadEstimate>>("thread")?) {
+            (Some(p), _) => Near::Point(nalgebra::Vector3::from(p.xyz_m), "looked near"),
+            (None, Some(t)) => Near::ThreadEnd(t),
+            (None, None) => return Err(ActionError::fatal(format!("{node}: give `thread` (look near its needle end) or `near` (a point)"))),
+        };
         let frame: Shared<StereoFrame> = match ports.get_opt("frame")? {
             Some(f) => f,
             None => Shared::new(robot.latest_frame().await.map_err(failure)?),
         };
-        let est = locate(&ctx, &robot, frame, thread, &node).await?.map_err(failure)?;
-        if est.thread_end_distance_m > SWAGE_WARNING_M {
+        let margin = if ports.get::<bool>("mask_tools")? { Some(ports.get::<f64>("tool_margin")?) } else { None };
+        let from_thread = matches!(near, Near::ThreadEnd(_));
+        let est = locate(&ctx, &robot, frame, near, margin, &node).await?.map_err(failure)?;
+        if from_thread && est.thread_end_distance_m > SWAGE_WARNING_M {
             tracing::warn!("{node}: the located swage is {:.1} mm from the thread's needle end: that end of the needle may be hidden (the arc stops where it disappears), or the thread's end is off", est.thread_end_distance_m * 1e3);
         }
         ports.set("needle_end", from_isometry(&est.swage_pose()))?;

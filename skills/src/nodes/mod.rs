@@ -37,12 +37,15 @@ pub mod jaw;
 pub mod lengthen;
 pub mod locate_needle;
 pub mod move_arm;
+pub mod needle_grasp;
 pub mod next_grasp;
 pub mod reasons;
 pub mod reconstruct;
 pub mod robot_adapters;
 pub mod select_grasp;
 pub mod stream;
+pub mod tool_mask;
+pub mod view_pose;
 
 use reel_engine::{ActionError, PortType, Ports, Registry};
 
@@ -233,6 +236,8 @@ pub fn register(registry: &mut Registry, ctx: SkillContext) {
     capture::register(registry, &ctx);
     reconstruct::register(registry, &ctx);
     locate_needle::register(registry, &ctx);
+    needle_grasp::register(registry, &ctx);
+    view_pose::register(registry, &ctx);
     select_grasp::register(registry, &ctx);
     next_grasp::register(registry, &ctx);
     exclude_grasp::register(registry, &ctx);

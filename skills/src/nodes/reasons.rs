@@ -23,6 +23,7 @@ pub const DEGENERATE_GEOMETRY: &str = "degenerate_geometry";
 pub const HANDOFF_MISSED: &str = "handoff_missed";
 pub const NEEDLE_NOT_REACHED: &str = "needle_not_reached";
 pub const NEEDLE_NOT_FOUND: &str = "needle_not_found";
+pub const NEEDLE_ON_TISSUE: &str = "needle_on_tissue";
 
 /// Every code with what it means.
 pub const CODES: &[(&str, &str)] = &[
@@ -44,6 +45,7 @@ pub const CODES: &[(&str, &str)] = &[
     (HANDOFF_MISSED, "the gripper taking the thread over closed on nothing"),
     (NEEDLE_NOT_REACHED, "fishing ran out of steps before the holder came within reach of the needle"),
     (NEEDLE_NOT_FOUND, "no needle-shaped component near the thread's needle end in both views, or its points fit no circle"),
+    (NEEDLE_ON_TISSUE, "the needle lies too near the tissue for a jaw to take it without pinching"),
 ];
 
 /// What a skill's error says about why it failed, as a code.

@@ -22,6 +22,9 @@ pub struct Row {
     pub pickup: usize,
     pub pickup_ci: (f64, f64),
     pub pinch_free: usize,
+    /// Trials ending with the needle in a jaw, and of those held on its body.
+    pub needle_in_jaw: usize,
+    pub needle_on_body: usize,
     pub median_drag_mm: f64,
     pub mean_attempts: Option<f64>,
     /// Failure reason codes (`none` for a failure without a code) and how often.
@@ -48,6 +51,18 @@ fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let m = v.len() / 2;
     if v.len() % 2 == 1 { v[m] } else { (v[m - 1] + v[m]) / 2.0 }
+}
+
+/// The needle held on its body: the jaw closed on it between these fractions of its arc from
+/// the swage (a needle driver's grip for a throw is a third to a half of the way; a jaw at the
+/// swage holds the needle by the thread's end, one near the tip cannot drive it).
+pub const BODY_FRACTION: (f64, f64) = (0.2, 0.7);
+
+fn on_body(r: &TrialRecord) -> bool {
+    match (r.needle_grasp_arc_mm, r.needle_arc_mm) {
+        (Some(at), Some(len)) if len > 0.0 => (BODY_FRACTION.0..=BODY_FRACTION.1).contains(&(at / len)),
+        _ => false,
+    }
 }
 
 /// The rows, ordered by tree (as first seen) and setup (easy, medium, hard, occlusion).
@@ -83,6 +98,8 @@ pub fn rows(records: &[TrialRecord]) -> Vec<Row> {
                 pickup,
                 pickup_ci: wilson_95(pickup, n),
                 pinch_free: rs.iter().filter(|r| r.tissue_pinches == 0).count(),
+                needle_in_jaw: rs.iter().filter(|r| r.needle_in_jaw).count(),
+                needle_on_body: rs.iter().filter(|r| r.needle_in_jaw && on_body(r)).count(),
                 median_drag_mm: median(rs.iter().map(|r| r.needle_drag_mm).collect()),
                 mean_attempts: (!attempts.is_empty()).then(|| attempts.iter().sum::<i64>() as f64 / attempts.len() as f64),
                 failures,
@@ -126,10 +143,10 @@ fn ci(c: (f64, f64)) -> String {
 pub fn render(records: &[TrialRecord]) -> String {
     let rows = rows(records);
     let mut s = String::new();
-    let _ = writeln!(s, "Table I — grasp / pickup success (Wilson 95 % intervals)");
-    let _ = writeln!(s, "{:<28} {:<10} {:>6} {:>18} {:>18}", "tree", "setup", "trials", "grasp", "pickup");
+    let _ = writeln!(s, "Table I — grasp / pickup success (Wilson 95 % intervals); beyond the paper, the needle in a jaw at the end (on its body: {:.0}–{:.0} % of the arc from the swage)", BODY_FRACTION.0 * 100.0, BODY_FRACTION.1 * 100.0);
+    let _ = writeln!(s, "{:<28} {:<10} {:>6} {:>18} {:>18} {:>16}", "tree", "setup", "trials", "grasp", "pickup", "needle (body)");
     for r in &rows {
-        let _ = writeln!(s, "{:<28} {:<10} {:>6} {:>7} {:>10} {:>7} {:>10}", r.tree, r.setup, r.trials, pct(r.grasp, r.trials), ci(r.grasp_ci), pct(r.pickup, r.trials), ci(r.pickup_ci));
+        let _ = writeln!(s, "{:<28} {:<10} {:>6} {:>7} {:>10} {:>7} {:>10} {:>16}", r.tree, r.setup, r.trials, pct(r.grasp, r.trials), ci(r.grasp_ci), pct(r.pickup, r.trials), ci(r.pickup_ci), format!("{} ({})", pct(r.needle_in_jaw, r.trials), pct(r.needle_on_body, r.trials)));
     }
     let _ = writeln!(s, "\nTable II quantities — pinch-free trials, needle drag, attempts, failure causes");
     let _ = writeln!(s, "{:<28} {:<10} {:>10} {:>16} {:>9}  failures", "tree", "setup", "pinch-free", "median drag mm", "attempts");
@@ -150,11 +167,11 @@ pub fn render(records: &[TrialRecord]) -> String {
 
 /// The records as CSV (one row per trial).
 pub fn csv(records: &[TrialRecord]) -> String {
-    let mut s = String::from("tree,setup,seed,status,grasp_success,pickup_success,tissue_pinches,two_strand_captures,empty_closes,slips,tool_tissue_contacts,needle_in_jaw,needle_drag_mm,needle_distance_mm,attempts,reason_code,sim_time_s,wall_time_s\n");
+    let mut s = String::from("tree,setup,seed,status,grasp_success,pickup_success,tissue_pinches,two_strand_captures,empty_closes,slips,tool_tissue_contacts,needle_in_jaw,needle_grasp_arc_mm,needle_drag_mm,needle_distance_mm,attempts,reason_code,sim_time_s,wall_time_s\n");
     for r in records {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{},{},{:.3},{:.3}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{},{},{:.3},{:.3}",
             r.tree,
             r.setup,
             r.seed,
@@ -167,6 +184,7 @@ pub fn csv(records: &[TrialRecord]) -> String {
             r.slips,
             r.tool_tissue_contacts,
             r.needle_in_jaw,
+            r.needle_grasp_arc_mm.map(|a| format!("{a:.1}")).unwrap_or_default(),
             r.needle_drag_mm,
             r.needle_distance_mm,
             r.attempts.map(|a| a.to_string()).unwrap_or_default(),
@@ -196,6 +214,8 @@ mod tests {
             slips: 0,
             tool_tissue_contacts: 0,
             needle_in_jaw: false,
+            needle_grasp_arc_mm: None,
+            needle_arc_mm: None,
             needle_drag_mm: seed as f64,
             needle_distance_mm: 5.0,
             attempts: Some(1),

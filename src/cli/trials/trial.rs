@@ -56,6 +56,13 @@ pub struct TrialRecord {
     /// A jaw holds the needle at the end (the grasp_needle extension).
     #[serde(default)]
     pub needle_in_jaw: bool,
+    /// Where the jaw holding the needle at the end closed on it: its arc length from the swage
+    /// (mm); a grip for a throw is on the needle's body, a third to a half of the arc.
+    #[serde(default)]
+    pub needle_grasp_arc_mm: Option<f64>,
+    /// The needle's arc length (mm), for the grip's place as a fraction of it.
+    #[serde(default)]
+    pub needle_arc_mm: Option<f64>,
     pub needle_drag_mm: f64,
     /// The closest gripper's distance to the needle at the end (mm).
     pub needle_distance_mm: f64,
@@ -125,6 +132,7 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
         _ => None,
     };
     let (mut pinches, mut two_strands, mut empty, mut slips, mut tool_tissue, mut grasp_success) = (0, 0, 0, 0, 0, false);
+    let mut needle_grasps: Vec<(String, f64)> = Vec::new();
     for e in &truth.events {
         match &e.kind {
             EventKind::Capture { particles, strands, .. } => {
@@ -141,12 +149,15 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
             EventKind::EmptyClose => empty += 1,
             EventKind::Slip { .. } => slips += 1,
             EventKind::ToolTissue { .. } => tool_tissue += 1,
-            EventKind::Release { .. } | EventKind::NeedleGrasp { .. } | EventKind::ToolProp { .. } | EventKind::ToolCollision { .. } => {}
+            EventKind::NeedleGrasp { arc_from_swage_m } => needle_grasps.push((e.arm.name().to_string(), *arc_from_swage_m)),
+            EventKind::Release { .. } | EventKind::ToolProp { .. } | EventKind::ToolCollision { .. } => {}
         }
     }
     // A grasp that pinched tissue is a failure, never a success.
     grasp_success &= pinches == 0;
-    let needle = [Vector3::from(truth.needle.swage_camera_m), Vector3::from(truth.needle.tip_camera_m)];
+    // the needle: points along its whole arc (a jaw holding it on its body is at the needle,
+    // though 16 mm from either end of a half circle)
+    let needle = needle_arc_points(&truth.needle);
     let needle_distance_m = truth
         .arms
         .iter()
@@ -181,6 +192,9 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
         slips,
         tool_tissue_contacts: tool_tissue,
         needle_in_jaw: truth.needle.held_by.is_some(),
+        // the holder's last grasp of the needle (the needle is held from its grasp on)
+        needle_grasp_arc_mm: truth.needle.held_by.as_ref().and_then(|arm| needle_grasps.iter().rev().find(|(a, _)| a == arm)).map(|(_, arc)| arc * 1e3),
+        needle_arc_mm: Some(std::f64::consts::PI * truth.needle.radius_m * 1e3),
         needle_drag_mm: truth.needle.drag_m * 1e3,
         needle_distance_mm: needle_distance_m * 1e3,
         attempts,
@@ -192,7 +206,41 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
     })
 }
 
+/// Points along the needle's arc (camera frame, m): the simulator's half circle from the swage
+/// (local +x) through +y to the tip (−x), every 1/32 of it.
+fn needle_arc_points(n: &reel_sim::ground_truth::NeedleTruth) -> Vec<Vector3<f64>> {
+    let [qx, qy, qz, qw] = n.pose_camera.quaternion_xyzw;
+    let rot = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qw, qx, qy, qz));
+    let centre = Vector3::from(n.pose_camera.translation_m);
+    (0..=32).map(|k| std::f64::consts::PI * k as f64 / 32.0).map(|t| centre + rot * (n.radius_m * Vector3::new(t.cos(), t.sin(), 0.0))).collect()
+}
+
 /// A tree's name in tables: its file name without the extension.
 pub fn tree_name(path: &Path) -> String {
     path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| path.display().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_needle_s_arc_runs_from_the_swage_to_the_tip() {
+        // a half circle of radius 10 mm, its centre 100 mm ahead, turned a quarter about z
+        let q = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+        let n = reel_sim::ground_truth::NeedleTruth {
+            pose_camera: (&nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(0.0, 0.0, 0.1), q)).into(),
+            swage_camera_m: [0.0, 0.01, 0.1],
+            tip_camera_m: [0.0, -0.01, 0.1],
+            radius_m: 0.01,
+            drag_m: 0.0,
+            touching_tissue: false,
+            held_by: None,
+        };
+        let pts = needle_arc_points(&n);
+        assert!((pts[0] - Vector3::from(n.swage_camera_m)).norm() < 1e-12);
+        assert!((pts[32] - Vector3::from(n.tip_camera_m)).norm() < 1e-12);
+        // half-way: local +y turned to −x
+        assert!((pts[16] - Vector3::new(-0.01, 0.0, 0.1)).norm() < 1e-12, "{:?}", pts[16]);
+    }
 }

@@ -10,17 +10,18 @@ cases:
     backend: {scene: ../../scenes/easy-7.yaml, seed: 0}
     expect:
       status: success
-      blackboard: {attempt: 1, holder: psm2, grasp_index: 36}
-      # the handoff's jaw closes on the needle's swage end rather than the thread beside it;
-      # then the free jaw takes the needle on its body (grasp_needle): two needle grasps
-      events: {capture: 1, needle_grasp: 2, pinch: 0, empty_close: 0}
+      blackboard: {attempt: 1, holder: psm2, grasp_index: 47}
+      # the thread grasped, handed over once; then the free jaw takes the needle on its body
+      # (grasp_needle)
+      events: {capture: 2, needle_grasp: 1, pinch: 0, empty_close: 0}
 
   # (the thread hanging outside the cone, and the handoff closing on it there, is
   # skills/src/manipulation/hanging_thread.rs's unit tests; on this scene it hangs inside)
   - name: on the Medium scene the handoff looks at the hanging thread and catches it
     backend: {scene: ../../scenes/medium-7.yaml, seed: 0}
-    # the pickup alone (on this scene the needle grasp after it misses: docs/method.md §9)
-    inputs: {grasp_needle: false}
+    # the pickup alone, with the paper's eq. 10 (at the grasp point eq. 10 along the normal
+    # picks on this scene, the handoffs miss: a draw, docs/method.md §9)
+    inputs: {grasp_needle: false, height_along_normal: false, safety_margin: 1mm}
     expect:
       status: success
       blackboard: {attempt: 1, holder: psm2, cone_escapes: 0}
@@ -31,7 +32,7 @@ cases:
     inputs: {look: false, grasp_needle: false}
     expect:
       status: success
-      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 39}
+      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 50}
       commands:
         - {arm: psm1, jaw_move: 30deg}
         - {arm: psm1, jaw_move: -20deg}
@@ -46,7 +47,7 @@ cases:
     inputs: {look: false, grasp_needle: false}
     expect:
       status: success
-      blackboard: {attempt: 2, grasp_index: 39}
+      blackboard: {attempt: 2, grasp_index: 50}
       commands:
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, servo_cp: ~}
@@ -59,7 +60,7 @@ cases:
     inputs: {look: false, grasp_needle: false}
     expect:
       status: success
-      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 39}
+      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 50}
       commands:
         - {arm: psm1, jaw_move: 30deg}
         - {arm: psm1, jaw_move: -20deg}

@@ -4,7 +4,13 @@
 //! end and d the distance to the nearest tissue point q*_i (kiddo), subject to
 //! - above tissue (eq. 10): k̄_{i,z} + δs < q*_{i,z} — the deepest the thread point can be,
 //!   plus a margin, is still in front of the tissue — and at least δs above the tissue as the
-//!   safety filter measures it, so the grasp it picks is one the arm may approach;
+//!   safety filter measures it, so the grasp it picks is one the arm may approach. With
+//!   [`GraspParams::height_along_normal`] only the latter: the deepest the point can be (its
+//!   viewing ray at k̄) at least δs above the tissue along its normal. The paper's form compares
+//!   depths with the nearest tissue point, which lies beside the thread rather than under it
+//!   (the cloud has no points under the thread, docs/method.md §2; on tissue tilted towards the
+//!   camera the nearest point left lies up the slope), so a thread millimetres above the tissue
+//!   fails it (docs/method.md §3);
 //! - reliable (eq. 11): r_i > δr, and the spline fit kept the reliability regions there (a fit
 //!   that needed the QP relaxation, docs/method.md §1 step 5, and leaves the region of the
 //!   keypoint nearest the sample is not reliable whatever r_i says);
@@ -54,11 +60,14 @@ pub struct GraspParams {
     /// Eq. 10 with the thread's upper depth bound k̄ (the paper's reliability-aware selection);
     /// false takes the depth estimate itself (the reliability ablation, with δr = 0).
     pub use_depth_bound: bool,
+    /// Eq. 10 as the height of the deepest point (along its viewing ray) above the tissue along
+    /// its normal alone, without the paper's depth comparison with the nearest tissue point.
+    pub height_along_normal: bool,
 }
 
 impl Default for GraspParams {
     fn default() -> Self {
-        GraspParams { alpha: 0.7, beta: 1.0, safety_margin_m: 1e-3, min_reliability: 0.4, max_depth_slope: 0.6, use_depth_bound: true }
+        GraspParams { alpha: 0.7, beta: 1.0, safety_margin_m: 1e-3, min_reliability: 0.4, max_depth_slope: 0.6, use_depth_bound: true, height_along_normal: false }
     }
 }
 
@@ -208,12 +217,20 @@ pub fn classify(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParam
         .enumerate()
         .map(|(i, s)| {
             let nn = tissue.nearest(&s.position);
-            Verdict {
+            let below_tissue = if params.height_along_normal {
+                // the deepest the point can be: along its viewing ray (from the camera at the
+                // origin) to the upper depth bound
+                let deepest = if params.use_depth_bound && s.position.z > 0.0 { s.position * (s.depth_upper.max(s.position.z) / s.position.z) } else { s.position };
+                !(tissue.clearance(&deepest) >= params.safety_margin_m)
+            } else {
                 // also as the safety filter measures it (along the surface's normal from the
                 // nearest point) at the depth the grasp reaches for: a point the arm may not
                 // approach is no candidate
-                below_tissue: !((if params.use_depth_bound { s.depth_upper } else { s.position.z }) + params.safety_margin_m < nn.point_m.z)
-                    || tissue.clearance(&Vector3::new(s.position.x, s.position.y, if params.use_depth_bound { s.depth_upper.max(s.position.z) } else { s.position.z })) < params.safety_margin_m,
+                !((if params.use_depth_bound { s.depth_upper } else { s.position.z }) + params.safety_margin_m < nn.point_m.z)
+                    || tissue.clearance(&Vector3::new(s.position.x, s.position.y, if params.use_depth_bound { s.depth_upper.max(s.position.z) } else { s.position.z })) < params.safety_margin_m
+            };
+            Verdict {
+                below_tissue,
                 unreliable: !(s.reliability > params.min_reliability),
                 relaxed_fit: !s.region_ok,
                 steep: (i > 0 && steep(&samples[i - 1], s)) || (i + 1 < samples.len() && steep(&samples[i + 1], s)),
@@ -411,5 +428,28 @@ mod tests {
         assert!(with.is_err());
         let without = select_grasp(&t, &plane(0.11), &GraspParams { use_depth_bound: false, ..Default::default() }, &GraspExclusions::default());
         assert!(without.is_ok());
+    }
+
+    #[test]
+    fn on_tilted_tissue_the_height_along_the_normal_keeps_a_thread_the_nearest_depth_rejects() {
+        // tissue z = 0.1 + x·tan 35° (tilted towards the camera at −x), no cloud points within
+        // 3 mm of the thread (as the reconstruction drops the thread's pixels); a thread along
+        // y at `h` above it along the normal, its depth bound 0.5 mm deep
+        let tilt = 35f64.to_radians();
+        let n = Vector3::new(tilt.sin(), 0.0, -tilt.cos());
+        let pts: Vec<Vector3<f64>> = (-40..=40).flat_map(|i| (-40..=40).map(move |j| (i, j))).filter(|(i, _)| (*i as i32).abs() >= 3).map(|(i, j)| Vector3::new(i as f64 * 1e-3, j as f64 * 1e-3, 0.1 + i as f64 * 1e-3 * tilt.tan())).collect();
+        let tissue = TissueSurface::new(pts, vec![], n).unwrap();
+        let thread = |h: f64| -> Vec<SampleM> {
+            (0..20).map(|k| {
+                let p = Vector3::new(0.0, (k as f64 - 10.0) * 1e-3, 0.1) + h * n;
+                SampleM { position: p, arc_length: k as f64 * 1e-3, reliability: 0.9, depth_upper: p.z + 5e-4, region_ok: true }
+            }).collect()
+        };
+        let along = GraspParams { height_along_normal: true, ..Default::default() };
+        let high = thread(0.003);
+        assert!(select_grasp(&high, &tissue, &GraspParams::default(), &GraspExclusions::default()).is_err(), "the paper's form: the nearest point lies up the slope");
+        assert!(select_grasp(&high, &tissue, &along, &GraspExclusions::default()).is_ok(), "3 mm above, its bound 0.4 mm lower");
+        // 1.2 mm above: the deepest bound is 0.8 mm above the tissue, under δs = 1 mm
+        assert!(select_grasp(&thread(0.0012), &tissue, &along, &GraspExclusions::default()).is_err());
     }
 }

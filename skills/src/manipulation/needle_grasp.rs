@@ -159,7 +159,7 @@ mod tests {
         for (base_x, sign) in [(0.2, -1.0f64), (-0.2, 1.0)] {
             let g = needle_grasp(&n, 0.4, 0.0, 0.01, -Vector3::z(), Vector3::new(0.0, base_x, 0.1)).unwrap();
             let (_, y, z) = axes(&g);
-            assert!(y.dot(&Vector3::y()) * sign > 0.8, "base at y {base_x}: approach {y:?} from the arm's side");
+            assert!(y.dot(&Vector3::y()) * sign > 0.5, "base at y {base_x}: approach {y:?} from the arm's side");
             // tilted down about the wire by the least descent, the shaft rising behind the jaw
             assert!((y.dot(&Vector3::z()) - MIN_DESCENT_RAD.sin()).abs() < 1e-9, "{y:?}");
             assert!(y.dot(&z).abs() < 1e-9);

@@ -151,7 +151,8 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("jaw_length", Direction::In, PortType::Length).default("9mm").doc("the jaw from pivot to tips (the open jaw's footprint must be δs clear of the tissue)"))
         .port(PortSpec::typed("jaw_width", Direction::In, PortType::Length).default("3mm").doc("a blade's width across the closing plane"))
         .port(PortSpec::typed("open_angle", Direction::In, PortType::Angle).default("60deg").doc("the opening the jaw approaches with (open_jaw's angle)"))
-        .port(PortSpec::typed("use_depth_bound", Direction::In, PortType::Bool).default("true").doc("eq. 10 with the upper depth bound k̄; false takes the estimate (the reliability ablation, with min_reliability 0)"));
+        .port(PortSpec::typed("use_depth_bound", Direction::In, PortType::Bool).default("true").doc("eq. 10 with the upper depth bound k̄; false takes the estimate (the reliability ablation, with min_reliability 0)"))
+        .port(PortSpec::typed("height_along_normal", Direction::In, PortType::Bool).default("false").doc("eq. 10 as the deepest point's height above the tissue along its normal alone (as the safety filter measures it), without the paper's depth comparison with the nearest tissue point"));
     let spec = outputs(spec)
         .port(PortSpec::typed("ranked", Direction::Out, Shared::<RankedGrasps>::port_type()).doc("every candidate, best first, with its poses (for next_grasp)"))
         .port(PortSpec::typed("candidates", Direction::Out, PortType::Int).doc("number of samples that met every constraint"));
@@ -169,6 +170,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
                 min_reliability: p.get("min_reliability")?,
                 max_depth_slope: p.get("max_depth_slope")?,
                 use_depth_bound: p.get("use_depth_bound")?,
+                height_along_normal: p.get("height_along_normal")?,
             };
             let approach = Approach { along_normal: p.get::<String>("approach")? == "normal", offset_m: p.get("offset")?, reach_depth_bound: p.get("reach_depth_bound")? };
             let samples = samples_m(&thread);

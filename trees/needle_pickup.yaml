@@ -13,7 +13,10 @@
 #   inside the jaws (`bite`);
 #   each look also locates the needle, whose swage decides when the holder is within 10 mm;
 # - a handoff missed the hanging thread (`handoff_missed`): the free gripper has reopened and
-#   backed off, the holder still holds; fish on from the holder, 5 mm lower on the thread.
+#   backed off, the holder still holds; fish on from the holder, 5 mm lower on the thread;
+# - then, beyond the paper, the free jaw takes the needle on its body (`grasp_needle`,
+#   docs/method.md §10); a close on nothing (`empty_grasp`) opens, backs off and looks again
+#   (the close moved the needle).
 #
 # Not answered yet: two strands caught (needs thread_in_jaw), and no grasp candidate at all
 # (needs a skill that changes the scene, e.g. lifting the thread with the other tool); those

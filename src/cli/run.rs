@@ -306,7 +306,8 @@ pub(super) fn sim_report(sim: &reel_sim::SimRobot) -> String {
     // The jaw nearest the needle's swage, from ground truth (docs/method.md §8: a pickup
     // succeeds when a gripper holding the thread, or the needle it hangs from, is within 10 mm
     // of the needle).
-    let nearest = sim.ground_truth().ok().and_then(|truth| {
+    let truth = sim.ground_truth().ok();
+    let nearest = truth.as_ref().and_then(|truth| {
         let swage = truth.needle.swage_camera_m;
         let dist = |p: [f64; 3]| p.iter().zip(&swage).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
         truth
@@ -329,7 +330,7 @@ pub(super) fn sim_report(sim: &reel_sim::SimRobot) -> String {
         None => String::new(),
     };
     // where the jaw holding the needle took it (its last grasp of it), along the arc
-    if let Ok(truth) = sim.ground_truth()
+    if let Some(truth) = &truth
         && let Some(arm) = truth.needle.held_by.as_deref()
         && let Some(arc) = events.iter().rev().find_map(|e| match e.kind {
             EventKind::NeedleGrasp { arc_from_swage_m } if e.arm.name() == arm => Some(arc_from_swage_m),

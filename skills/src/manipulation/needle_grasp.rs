@@ -74,7 +74,7 @@ pub struct NeedleGrasp {
 /// Why no needle grasp could be planned.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum NeedleGraspError {
-    #[error("the grasp's place on the needle must be a fraction of its arc in (0, 1), got {0}")]
+    #[error("port `fraction`: the grasp's place on the needle must be a fraction of its arc in (0, 1), got {0}")]
     Fraction(f64),
     #[error("the needle's circle is degenerate (radius {radius_m} m, sweep {sweep_rad} rad)")]
     Degenerate { radius_m: f64, sweep_rad: f64 },

@@ -47,7 +47,7 @@ pub(crate) enum Near {
     /// Near the thread estimate's needle end (its first sample).
     ThreadEnd(Shared<ThreadEstimate>),
     /// Near a point (camera frame, metres): the tips of the gripper the needle hangs from.
-    Point(nalgebra::Vector3<f64>, &'static str),
+    Point(nalgebra::Vector3<f64>),
 }
 
 /// The needle in `frame` near `near` with the context's reconstructor, the instruments masked
@@ -71,14 +71,14 @@ pub(crate) async fn locate(ctx: &SkillContext, robot: &reel_robot::SafeRobot, fr
         let pair = super::robot_adapters::stereo_pair(&frame)?;
         let est = match &near {
             Near::ThreadEnd(thread) => rec.locate_needle_ignoring(&pair, &calib, thread, ignore.as_ref()),
-            Near::Point(p, _) => rec.locate_needle_near(&pair, &calib, p, ignore.as_ref()),
+            Near::Point(p) => rec.locate_needle_near(&pair, &calib, p, ignore.as_ref()),
         };
         if let Some(r) = &recording {
             // A picture that cannot be written is reported, never a reason to stop the task.
             let stem = r.next_named("locate_needle");
             let looked = match &near {
                 Near::ThreadEnd(thread) => LookedNear::thread_end(thread),
-                Near::Point(p, label) => Some(LookedNear { camera: &camera, point: *p, label }),
+                Near::Point(p) => Some(LookedNear { camera: &camera, point: *p, label: "looked near" }),
             };
             if let Err(e) = reel_perception::needle_overlay::record(&r.dir, &stem, &rec, &pair, &calib, looked, est.as_ref(), &format!("{stem} {name}")) {
                 tracing::warn!("{name}: {e}");
@@ -104,7 +104,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         let node = ports.node_path().to_string();
         let robot = ctx.robot(&node)?;
         let near = match (ports.get_opt::<reel_engine::Pose>("near")?, ports.get_opt::<Shared<ThreadEstimate>>("thread")?) {
-            (Some(p), _) => Near::Point(nalgebra::Vector3::from(p.xyz_m), "looked near"),
+            (Some(p), _) => Near::Point(nalgebra::Vector3::from(p.xyz_m)),
             (None, Some(t)) => Near::ThreadEnd(t),
             (None, None) => return Err(ActionError::fatal(format!("{node}: give `thread` (look near its needle end) or `near` (a point)"))),
         };

@@ -19,7 +19,7 @@ use reel_perception::{NeedleEstimate, TissueEstimate};
 use super::convert::from_isometry;
 use super::{ARM, SkillContext, reasons};
 use crate::manipulation::jaw_footprint::JawGeometry;
-use crate::manipulation::needle_grasp::{NeedleArc, needle_grasp};
+use crate::manipulation::needle_grasp::{NeedleArc, NeedleGraspError, needle_grasp};
 
 impl From<&NeedleEstimate> for NeedleArc {
     fn from(n: &NeedleEstimate) -> NeedleArc {
@@ -53,8 +53,13 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             let base = arm.registration().camera_t_base.translation.vector;
             let normal = tissue.as_ref().map_or(-nalgebra::Vector3::z(), |t| t.surface.normal());
             let fraction: f64 = p.get("fraction")?;
-            let g = needle_grasp(&NeedleArc::from(&*needle), fraction, p.get("bite")?, p.get("offset")?, normal, base)
-                .map_err(|e| ActionError::failure(format!("{}: {e}", p.node_path())).with_code(if fraction > 0.0 && fraction < 1.0 { reasons::DEGENERATE_GEOMETRY } else { reasons::INVALID_PARAMETER }))?;
+            let g = needle_grasp(&NeedleArc::from(&*needle), fraction, p.get("bite")?, p.get("offset")?, normal, base).map_err(|e| {
+                let code = match e {
+                    NeedleGraspError::Fraction(_) => reasons::INVALID_PARAMETER,
+                    NeedleGraspError::Degenerate { .. } => reasons::DEGENERATE_GEOMETRY,
+                };
+                ActionError::failure(format!("{}: {e}", p.node_path())).with_code(code)
+            })?;
             if let Some(t) = &tissue {
                 let margin: f64 = p.get("safety_margin")?;
                 let jaw = JawGeometry { length_m: p.get("jaw_length")?, width_m: 0.0, open_rad: p.get("open_angle")? };

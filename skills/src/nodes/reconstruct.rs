@@ -1,8 +1,6 @@
 //! `reconstruct`: thread and tissue from the stereo endoscope (docs/method.md §1–2) onto the
 //! blackboard, and the tissue estimate into the safety filter (minimum clearance above the
-//! tissue is then checked against what was seen, not a configured plane). With `thread_only`
-//! the thread alone, the filter's tissue kept: once the instruments are in the view (holding
-//! the thread) a new tissue estimate would take their shafts for tissue.
+//! tissue is then checked against what was seen, not a configured plane).
 //!
 //! With a recording in the context (`reel run --record DIR`), every attempt leaves a picture
 //! (`perception::overlay`): the fit by reliability in both views, or the pair and why it failed.
@@ -24,9 +22,8 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::action("reconstruct", "Reconstruct the thread (spline, reliability, depth bounds) and the tissue (cloud, normal) from a stereo pair.")
         .port(PortSpec::typed("frame", Direction::In, Shared::<StereoFrame>::port_type()).optional().doc("a stereo pair from capture_stereo; default: grab one now"))
         .port(PortSpec::typed("needle_px", Direction::In, PortType::List(Box::new(PortType::Float))).optional().doc("[u, v]: a pixel near the needle end (left image)"))
-        .port(PortSpec::typed("thread_only", Direction::In, PortType::Bool).default("false").doc("the thread alone: no tissue estimate, and the safety filter keeps the one it has (a view with the instruments in it, once they hold the thread, would make their shafts tissue)"))
         .port(PortSpec::typed("thread", Direction::Out, Shared::<ThreadEstimate>::port_type()).doc("the thread estimate"))
-        .port(PortSpec::typed("tissue", Direction::Out, Shared::<TissueEstimate>::port_type()).doc("the tissue estimate (not written with thread_only)"))
+        .port(PortSpec::typed("tissue", Direction::Out, Shared::<TissueEstimate>::port_type()).doc("the tissue estimate"))
         .port(PortSpec::typed("thread_length", Direction::Out, PortType::Length).doc("arc length of the thread estimate (m)"))
         .resource("camera");
     add_simple_action(reg, spec, ctx, |ctx: SkillContext, ports: Ports| async move {
@@ -40,16 +37,14 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             Some(v) => return Err(ActionError::fatal(format!("{}: `needle_px` needs [u, v], got {} values", ports.node_path(), v.len()))),
             None => ThreadHints::default(),
         };
-        let thread_only: bool = ports.get("thread_only")?;
-        let (thread, tissue) = observe(&ctx, &robot, frame, hints, ports.node_path(), !thread_only).await?;
+        let (thread, Some(tissue)) = observe(&ctx, &robot, frame, hints, ports.node_path(), true).await? else {
+            return Err(ActionError::fatal(format!("{}: the reconstruction gave no tissue", ports.node_path())));
+        };
         let unit = thread.unit_to_m.unwrap_or(1.0);
+        robot.set_tissue(Some(tissue.surface.clone()));
         ports.set("thread_length", thread.length * unit)?;
         ports.set("thread", Shared::new(thread))?;
-        if !thread_only {
-            let tissue = tissue.ok_or_else(|| ActionError::fatal(format!("{}: the reconstruction gave no tissue", ports.node_path())))?;
-            robot.set_tissue(Some(tissue.surface.clone()));
-            ports.set("tissue", Shared::new(tissue))?;
-        }
+        ports.set("tissue", Shared::new(tissue))?;
         Ok(Status::Success)
     });
 }

@@ -18,9 +18,12 @@
 #   docs/method.md §10); a close on nothing (`empty_grasp`) opens, backs off and looks again
 #   (the close moved the needle).
 #
-# Not answered yet: two strands caught (needs thread_in_jaw), and no grasp candidate at all
-# (needs a skill that changes the scene, e.g. lifting the thread with the other tool); those
-# failures end the run with their reason.
+# - no point whose depth bound k̄ is δs clear of the tissue (`no_candidate`): grasp under the
+#   thread instead (tips δs above the tissue, below the thread as estimated: `capture_margin`).
+#
+# Not answered yet: two strands caught (needs thread_in_jaw), and a thread lying too flat even
+# for the grasp under it (needs a skill that changes the scene, e.g. lifting the thread with
+# the other tool); those failures end the run with their reason.
 #
 # run: --scene scenes/easy-7.yaml
 # expect: success
@@ -34,6 +37,12 @@ blackboard:
   # the thread, up the slope on tissue tilted towards the camera: docs/method.md §3).
   height_along_normal: true
   safety_margin: 2mm
+  # Where no point's depth bound is δs clear of the tissue, grasp under the thread: the tips δs
+  # above the tissue, the thread as estimated at least this much above them (about the 95th
+  # percentile of the thread's depth error, docs/perception.md). A thread within δs plus this
+  # of the tissue everywhere is still `no_candidate`; `--set capture_margin=1m` turns the
+  # grasp under the thread off.
+  capture_margin: 1mm
   lift: circular
   # The jaw opens 30° for the grasp, not 60°: every pinch of a grasp in the simulator was at an
   # open blade tip's corner, 4.5 mm aside at 60° (2.3 mm at 30°, still wider than where the
@@ -72,7 +81,7 @@ trees:
         - arm_pose: {name: psm2_start, arm: psm2, pose: "{psm2_park}"}
         # Perceive once; no candidate on this image ends the run (re-imaging an unchanged
         # scene would give the same answer).
-        - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}"}}
+        - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", grasp_opening: "{grasp_opening}"}}
         - retry:
             name: grasp_attempts
             max_attempts: 3
@@ -84,7 +93,7 @@ trees:
                   # After a failed attempt: re-image, and select outside the exclusions.
                   - fallback:
                       - check: {key: "{attempt}", value: 1}
-                      - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}"}}
+                      - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", grasp_opening: "{grasp_opening}"}}
                   - subtree: {tree: grasp_and_lift, ports: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", lift: "{lift}", grasp_opening: "{grasp_opening}", psm1_park: "{psm1_park}", psm2_park: "{psm2_park}"}}
         - subtree:
             name: fish
@@ -105,7 +114,17 @@ trees:
       children:
         - capture_stereo: {frame: "{frame}"}
         - reconstruct: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}"}
-        - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}"}
+        - fallback:
+            name: grasp_point
+            children:
+              - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}"}
+              # No point whose depth bound is δs clear of the tissue (the thread lies within a
+              # few millimetres of it): grasp under the thread instead, the tips δs above the
+              # tissue and below the thread as estimated, where that is `capture_margin` higher
+              # (docs/method.md §3, "Grasping under the thread"); the open blades must clear
+              # the tissue too. A thread lower than estimated is missed (an empty grasp, which
+              # the attempts answer), not pinched with the tissue.
+              - select_grasp: {name: under_the_thread, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", jaw_margin: 0mm, open_angle: "{grasp_opening}"}
         - closest_arm: {pose: "{grasp}", arm: "{arm}"}
 
   # Grasp, lift on the arc, lengthen. A grasp that holds nothing (now or after the lift) is

@@ -85,12 +85,36 @@ cases:
         - {arm: psm2, jaw_move: -20deg}
         - {arm: psm1, jaw_move: 60deg}
 
-  - name: no grasp candidate on the first image ends the run without retrying it
+  - name: where no point is clear of the tissue by its depth bound, the tree grasps under the thread
+    backend: {mock: mocks/easy-7.yaml}
+    inputs: {look: false, grasp_needle: false}
+    substitute:
+      - match: select_grasp
+        status: failure
+        reason: no safe grasp point
+        code: no_candidate
+    expect:
+      status: success
+      # nearer the needle than the depth bound's choice (sample 50, the cases below): there the
+      # thread is within δs + k̄'s depth of the tissue but 1 mm clear of the tips at δs
+      blackboard: {attempt: 1, holder: psm2, grasp_index: 32}
+      commands:
+        - {arm: psm1, jaw_move: 30deg}
+        - {arm: psm1, move_cp: ~}
+        - {arm: psm1, move_cp: ~}
+        - {arm: psm1, jaw_move: -20deg}
+        - {arm: psm1, servo_cp: ~}
+
+  - name: no grasp candidate on the first image, nor under the thread, ends the run without retrying it
     backend: {mock: mocks/no_camera.yaml}
     substitute:
       - match: reconstruct
         status: success
       - match: select_grasp
+        status: failure
+        reason: no safe grasp point
+        code: no_candidate
+      - match: under_the_thread
         status: failure
         reason: no safe grasp point
         code: no_candidate

@@ -63,11 +63,18 @@ pub struct GraspParams {
     /// Eq. 10 as the height of the deepest point (along its viewing ray) above the tissue along
     /// its normal alone, without the paper's depth comparison with the nearest tissue point.
     pub height_along_normal: bool,
+    /// Grasping under the thread (docs/method.md §3, "Grasping under the thread"): when given,
+    /// eq. 10 asks the estimated point itself to be δs plus this margin above the tissue along
+    /// its normal, instead of its depth bound k̄ to be δs above it; the tips then go to k̄ but
+    /// never nearer the tissue than δs (the `select_grasp` node's poses), so a thread that lies
+    /// between δs and k̄ is still between the blades when they close, and one that lies lower
+    /// is missed (an empty grasp), not pinched with the tissue (m).
+    pub capture_margin_m: Option<f64>,
 }
 
 impl Default for GraspParams {
     fn default() -> Self {
-        GraspParams { alpha: 0.7, beta: 1.0, safety_margin_m: 1e-3, min_reliability: 0.4, max_depth_slope: 0.6, use_depth_bound: true, height_along_normal: false }
+        GraspParams { alpha: 0.7, beta: 1.0, safety_margin_m: 1e-3, min_reliability: 0.4, max_depth_slope: 0.6, use_depth_bound: true, height_along_normal: false, capture_margin_m: None }
     }
 }
 
@@ -201,7 +208,7 @@ impl Verdict {
 }
 
 fn check_params(params: &GraspParams) -> Result<(), GraspSelectionError> {
-    for (name, value) in [("alpha", params.alpha), ("beta", params.beta), ("safety_margin_m", params.safety_margin_m), ("max_depth_slope", params.max_depth_slope)] {
+    for (name, value) in [("alpha", params.alpha), ("beta", params.beta), ("safety_margin_m", params.safety_margin_m), ("max_depth_slope", params.max_depth_slope), ("capture_margin_m", params.capture_margin_m.unwrap_or(0.0))] {
         if !value.is_finite() || value < 0.0 {
             return Err(GraspSelectionError::InvalidParameter { name, value });
         }
@@ -217,7 +224,10 @@ pub fn classify(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParam
         .enumerate()
         .map(|(i, s)| {
             let nn = tissue.nearest(&s.position);
-            let below_tissue = if params.height_along_normal {
+            let below_tissue = if let Some(capture) = params.capture_margin_m {
+                // under the thread: the estimate δs + the capture margin above the tissue
+                !(tissue.clearance(&s.position) >= params.safety_margin_m + capture)
+            } else if params.height_along_normal {
                 // the deepest the point can be: along its viewing ray (from the camera at the
                 // origin) to the upper depth bound
                 let deepest = if params.use_depth_bound && s.position.z > 0.0 { s.position * (s.depth_upper.max(s.position.z) / s.position.z) } else { s.position };
@@ -428,6 +438,29 @@ mod tests {
         assert!(with.is_err());
         let without = select_grasp(&t, &plane(0.11), &GraspParams { use_depth_bound: false, ..Default::default() }, &GraspExclusions::default());
         assert!(without.is_ok());
+    }
+
+    #[test]
+    fn under_the_thread_the_estimate_counts_not_the_depth_bound() {
+        // tissue 4 mm behind the thread (z 0.104), δs 2 mm: the depth bound k̄ 2.5 mm deeper
+        // than the estimate leaves 1.5 mm, under δs; grasping under the thread asks the estimate
+        // to be δs + 1 mm clear (it is 4 mm), whatever k̄
+        let mut t = thread(10);
+        t.iter_mut().for_each(|s| s.depth_upper = 0.1025);
+        let tissue = plane(0.104);
+        let bound = GraspParams { safety_margin_m: 2e-3, height_along_normal: true, ..Default::default() };
+        let under = GraspParams { capture_margin_m: Some(1e-3), ..bound };
+        assert!(matches!(select_grasp(&t, &tissue, &bound, &GraspExclusions::default()), Err(GraspSelectionError::NoSafeGraspPoint { .. })));
+        assert_eq!(select_grasp(&t, &tissue, &under, &GraspExclusions::default()).unwrap().best.index, 0);
+        // (thread, tissue z, capture margin, a candidate): the estimate's clearance against
+        // δs + the margin, along the normal
+        for (tissue_z, capture, want) in [(0.104, 1e-3, true), (0.1031, 1e-3, true), (0.1029, 1e-3, false), (0.1029, 0.5e-3, true), (0.1019, 0.0, false)] {
+            let p = GraspParams { capture_margin_m: Some(capture), ..bound };
+            assert_eq!(select_grasp(&t, &plane(tissue_z), &p, &GraspExclusions::default()).is_ok(), want, "tissue at {tissue_z}, margin {capture}");
+        }
+        // a negative margin is a bad parameter, named
+        let bad = GraspParams { capture_margin_m: Some(-1e-3), ..bound };
+        assert!(matches!(select_grasp(&t, &tissue, &bad, &GraspExclusions::default()), Err(GraspSelectionError::InvalidParameter { name: "capture_margin_m", .. })));
     }
 
     #[test]

@@ -29,6 +29,7 @@ use super::reasons;
 use crate::manipulation::grasp_selection::SampleM;
 use crate::manipulation::jaw_footprint::JawGeometry;
 use crate::manipulation::{GraspExclusions, GraspParams, GraspPose, GraspSelection, grasp_pose, grasp_pose_normal, select_grasp};
+use reel_geometry::TissueSurface;
 use reel_perception::{ThreadEstimate, TissueEstimate};
 
 /// The ranked grasp candidates of one selection, best first, each with its grasp and
@@ -46,10 +47,14 @@ struct Approach {
     along_normal: bool,
     offset_m: f64,
     reach_depth_bound: bool,
+    /// Grasping under the thread: the tips no nearer the tissue than this (δs), measured along
+    /// its normal (m).
+    min_tip_clearance_m: Option<f64>,
 }
 
 /// The grasp and pre-grasp poses at sample `i` (eq. 13 or its normal variant).
-fn pose_at(samples: &[SampleM], i: usize, normal: Vector3<f64>, a: Approach) -> Option<GraspPose> {
+fn pose_at(samples: &[SampleM], i: usize, tissue: &TissueSurface, a: Approach) -> Option<GraspPose> {
+    let normal = tissue.normal();
     let prev = if i > 0 { samples[i - 1].position } else { 2.0 * samples[i].position - samples[(i + 1).min(samples.len() - 1)].position };
     let mut pose = if a.along_normal { grasp_pose_normal(samples[i].position, prev, normal, a.offset_m) } else { grasp_pose(samples[i].position, prev, normal, a.offset_m) }?;
     if a.reach_depth_bound {
@@ -58,6 +63,23 @@ fn pose_at(samples: &[SampleM], i: usize, normal: Vector3<f64>, a: Approach) -> 
         // Along y until the depth (z) has grown by the bound; y points into the tissue.
         if y.z > 0.2 {
             pose.grasp.translation.vector += y * (extra_depth / y.z);
+        }
+    }
+    if let Some(min_clearance) = a.min_tip_clearance_m {
+        // Back along y (towards the camera, on the line to the pre-grasp point, which stays)
+        // until the tips are δs above the tissue: y goes
+        // into it, at `into` metres of height per metre. The clearance is a median over the
+        // nearest cloud points, so measured again after each step.
+        let y = pose.grasp.rotation * Vector3::y();
+        let into = -y.dot(&normal);
+        if into > 0.2 {
+            for _ in 0..3 {
+                let short = min_clearance - tissue.clearance(&pose.grasp.translation.vector);
+                if short <= 1e-6 {
+                    break;
+                }
+                pose.grasp.translation.vector -= y * (short / into);
+            }
         }
     }
     Some(pose)
@@ -152,6 +174,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("jaw_width", Direction::In, PortType::Length).default("3mm").doc("a blade's width across the closing plane"))
         .port(PortSpec::typed("open_angle", Direction::In, PortType::Angle).default("60deg").doc("the opening the jaw approaches with (open_jaw's angle)"))
         .port(PortSpec::typed("use_depth_bound", Direction::In, PortType::Bool).default("true").doc("eq. 10 with the upper depth bound k̄; false takes the estimate (the reliability ablation, with min_reliability 0)"))
+        .port(PortSpec::typed("capture_margin", Direction::In, PortType::Length).optional().doc("grasping under the thread: eq. 10 asks the estimate to be δs + this above the tissue along its normal (not k̄ δs above it), and the tips go to k̄ but never nearer the tissue than δs (docs/method.md §3)"))
         .port(PortSpec::typed("height_along_normal", Direction::In, PortType::Bool).default("false").doc("eq. 10 as the deepest point's height above the tissue along its normal alone (as the safety filter measures it), without the paper's depth comparison with the nearest tissue point"));
     let spec = outputs(spec)
         .port(PortSpec::typed("ranked", Direction::Out, Shared::<RankedGrasps>::port_type()).doc("every candidate, best first, with its poses (for next_grasp)"))
@@ -171,8 +194,14 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
                 max_depth_slope: p.get("max_depth_slope")?,
                 use_depth_bound: p.get("use_depth_bound")?,
                 height_along_normal: p.get("height_along_normal")?,
+                capture_margin_m: p.get_opt("capture_margin")?,
             };
-            let approach = Approach { along_normal: p.get::<String>("approach")? == "normal", offset_m: p.get("offset")?, reach_depth_bound: p.get("reach_depth_bound")? };
+            let approach = Approach {
+                along_normal: p.get::<String>("approach")? == "normal",
+                offset_m: p.get("offset")?,
+                reach_depth_bound: p.get("reach_depth_bound")?,
+                min_tip_clearance_m: params.capture_margin_m.map(|_| params.safety_margin_m),
+            };
             let samples = samples_m(&thread);
             let record = |verdicts: &[crate::manipulation::Verdict], ranked: &[usize], chosen: Option<(usize, GraspPose)>, rejected: crate::manipulation::Rejections| {
                 let Some(rec) = &ctx.recording else { return };
@@ -194,9 +223,8 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
                     return Err(ActionError::failure(e).with_code(code));
                 }
             };
-            let normal = tissue.surface.normal();
             // Each candidate's poses, by sample index, computed once.
-            let pose_of: std::collections::HashMap<usize, Option<GraspPose>> = sel.candidates.iter().map(|c| (c.index, pose_at(&samples, c.index, normal, approach))).collect();
+            let pose_of: std::collections::HashMap<usize, Option<GraspPose>> = sel.candidates.iter().map(|c| (c.index, pose_at(&samples, c.index, &tissue.surface, approach))).collect();
             // With `jaw_margin`, the open jaw at each candidate's pose must stay that far in
             // front of the tissue.
             if let Some(margin) = p.get_opt::<f64>("jaw_margin")? {
@@ -227,6 +255,24 @@ mod tests {
     use super::*;
     use reel_perception::RectifiedCamera;
     use reel_perception::reliability::Region;
+
+    #[test]
+    fn under_the_thread_the_tips_reach_for_the_depth_bound_but_stop_delta_s_above_the_tissue() {
+        // tissue plane at z 0.104 seen from above (normal towards the camera), a thread along x
+        // at 0.1; approach along the normal, δs 2 mm
+        let pts: Vec<Vector3<f64>> = (-20..=20).flat_map(|i| (-20..=20).map(move |j| Vector3::new(i as f64 * 1e-3, j as f64 * 1e-3, 0.104))).collect();
+        let tissue = TissueSurface::new(pts, vec![], Vector3::new(0.0, 0.0, -1.0)).unwrap();
+        let thread = |upper: f64| -> Vec<SampleM> { (0..5).map(|i| SampleM { position: Vector3::new(i as f64 * 1e-3, 0.0, 0.1), arc_length: i as f64 * 1e-3, reliability: 0.9, depth_upper: upper, region_ok: true }).collect() };
+        let approach = |under: bool| Approach { along_normal: true, offset_m: 0.02, reach_depth_bound: true, min_tip_clearance_m: under.then_some(0.002) };
+        // (k̄, grasping under the thread, the tips' depth)
+        for (upper, under, tip_z) in [(0.1025, false, 0.1025), (0.1025, true, 0.102), (0.101, true, 0.101)] {
+            let pose = pose_at(&thread(upper), 2, &tissue, approach(under)).unwrap();
+            let tip = pose.grasp.translation.vector;
+            assert!((tip.z - tip_z).abs() < 1e-6 && (tip.x - 0.002).abs() < 1e-9, "k̄ {upper}, under {under}: tips at {tip:?}");
+            // the pre-grasp point stays on the approach line, 20 mm above the point
+            assert!((pose.pre_grasp.translation.vector - Vector3::new(0.002, 0.0, 0.08)).norm() < 1e-6);
+        }
+    }
 
     #[test]
     fn a_relaxed_fit_is_checked_against_the_constraints_it_dropped() {

@@ -221,7 +221,7 @@ mod tests {
             attempts: Some(1),
             reason_code: (!pickup).then(|| "cone_escape".into()),
             reason: None,
-            last_reason: None,
+            first_reason: None,
             sim_time_s: 1.0,
             wall_time_s: 0.1,
         }

@@ -67,12 +67,15 @@ pub struct TrialRecord {
     /// The closest gripper's distance to the needle at the end (mm).
     pub needle_distance_mm: f64,
     pub attempts: Option<i64>,
-    /// The first failing node's reason code and message (none when the tree succeeded): the
-    /// root cause, before retries and cleanups fail in their turn.
+    /// Why the run failed (none when the tree succeeded): the reason code and message of the
+    /// last failure that carried a code, what a `failure_reason` around the whole tree would
+    /// write. In a recovery tree the earlier failures were answered (an empty grasp retried
+    /// elsewhere, no candidate by the depth bound grasped under the thread).
     pub reason_code: Option<String>,
     pub reason: Option<String>,
-    /// The last failing node's message (a cleanup that failed too shows here).
-    pub last_reason: Option<String>,
+    /// The first failing node's message: what went wrong first, often recovered from.
+    #[serde(default)]
+    pub first_reason: Option<String>,
     pub sim_time_s: f64,
     pub wall_time_s: f64,
 }
@@ -175,9 +178,10 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
         _ => None,
     };
     let failures = failures.lock().unwrap_or_else(|e| e.into_inner()).clone();
-    let (reason_code, reason, last_reason) = match (outcome.status, failures.first(), failures.last()) {
+    let ended = failures.iter().rev().find(|(code, _)| code.is_some()).or(failures.last());
+    let (reason_code, reason, first_reason) = match (outcome.status, ended, failures.first()) {
         (Status::Success, _, _) | (_, None, _) | (_, _, None) => (None, None, None),
-        (_, Some((code, first)), Some((_, last))) => (code.clone(), Some(first.clone()), Some(last.clone())),
+        (_, Some((code, message)), Some((_, first))) => (code.clone(), Some(message.clone()), Some(first.clone())),
     };
     Ok(TrialRecord {
         tree: spec.label.clone(),
@@ -200,7 +204,7 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
         attempts,
         reason_code,
         reason,
-        last_reason,
+        first_reason,
         sim_time_s: truth.time_s,
         wall_time_s: wall.elapsed().as_secs_f64(),
     })

@@ -11,7 +11,7 @@
 # - the hanging thread off the plan's line (the thread leaving the cone): before each handoff
 #   fishing looks again (`look`) and closes on the thread where it is, with the thread 3 mm
 #   inside the jaws (`bite`);
-#   each look also locates the needle, whose swage decides when the holder is within 10 mm;
+#   each look also locates the needle, which decides when the holder is within 10 mm of it;
 # - a handoff missed the hanging thread (`handoff_missed`): the free gripper has reopened and
 #   backed off, the holder still holds; fish on from the holder, 5 mm lower on the thread;
 # - then, beyond the paper, the free jaw takes the needle on its body (`grasp_needle`,
@@ -21,9 +21,10 @@
 # - no point whose depth bound k̄ is δs clear of the tissue (`no_candidate`): grasp under the
 #   thread instead (tips δs above the tissue, below the thread as estimated: `capture_margin`).
 #
-# Not answered yet: two strands caught (needs thread_in_jaw), and a thread lying too flat even
-# for the grasp under it (needs a skill that changes the scene, e.g. lifting the thread with
-# the other tool); those failures end the run with their reason.
+# Not answered yet: two strands caught (the `thread_in_jaw` check exists, not used here yet:
+# docs/perception.md, "Thread in the jaw"), and a thread lying too flat even for the grasp
+# under it (needs a skill that changes the scene, e.g. lifting the thread with the other
+# tool); those failures end the run with their reason.
 #
 # run: --scene scenes/easy-7.yaml
 # expect: success
@@ -99,7 +100,7 @@ trees:
             name: fish
             tree: fish
             ports: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", holder: "{holder}", needle_distance: "{needle_distance}", cone_escapes: "{cone_escapes}", look: "{look}", reach: "{reach}"}
-        - log: {message: "needle reached: the holder's distance to the needle's swage, as last seen", value: "{needle_distance}"}
+        - log: {message: "needle reached: the holder's distance to the needle as last seen (or the thread left, when shorter at the end)", value: "{needle_distance}"}
         # Beyond the paper: take the needle itself in the free jaw (`--set grasp_needle=false`
         # ends at the paper's pickup, the holder within reach of the needle).
         - fallback:

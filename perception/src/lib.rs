@@ -20,6 +20,7 @@
 //! | pipeline | `reconstructor.rs` | Runs the stages in order with one [`ReconstructConfig`] and times them. |
 //! | §2 tissue | `tissue.rs` | Makes the tissue point cloud without the thread (SGBM), its normals and mean normal. |
 //! | needle | `needle.rs` | Finds the suture needle near the thread's needle end in both views, matches it along the rows and gives its circle, swage and tip ([`Reconstructor::locate_needle`]). |
+//! | thread in the jaw | `jaw_crossings.rs` | Counts the thread strands through a closed jaw: the thread crossing a ring around the jaw's projection at its depth. |
 //! | needle picture | `needle_overlay.rs` | Draws a needle location (or why it failed) over the pair. |
 //! | circle | `circle_fit.rs` | Fits a circle in 3D (plane by PCA, least-squares circle in it, outliers dropped), for the needle. |
 //! | pictures | `overlay.rs` | Draws a reconstruction over the pair for people to look at. |
@@ -32,6 +33,7 @@
 pub mod calibration;
 pub mod circle_fit;
 pub mod error;
+pub mod jaw_crossings;
 pub mod needle;
 pub mod needle_overlay;
 pub mod ordering;

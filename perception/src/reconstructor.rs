@@ -135,6 +135,15 @@ impl Reconstructor {
         Ok(Rectified { left, right, camera })
     }
 
+    /// The thread's masks in both rectified views (the segmentation of §1, step 1) and the
+    /// rectified camera: for checks that look at the thread near a point, not along it.
+    pub fn thread_masks(&self, pair: &StereoPair, calib: &Calibration) -> Result<(Mat, Mat, RectifiedCamera), PerceptionError> {
+        let rect = self.rectify(pair, calib)?;
+        let left = self.segmenter.segment(&rect.left)?;
+        let right = self.segmenter.segment(&rect.right)?;
+        Ok((left.mask, right.mask, rect.camera))
+    }
+
     /// The needle near the thread estimate's needle end (`needle.rs`; docs/perception.md, Needle).
     pub fn locate_needle(&self, pair: &StereoPair, calib: &Calibration, thread: &ThreadEstimate) -> Result<NeedleEstimate, NeedleError> {
         self.locate_needle_ignoring(pair, calib, thread, None)

@@ -19,13 +19,21 @@ cases:
   # skills/src/manipulation/hanging_thread.rs's unit tests; on this scene it hangs inside)
   - name: on the Medium scene the handoff looks at the hanging thread and catches it
     backend: {scene: ../../scenes/medium-7.yaml, seed: 0}
-    # the pickup alone, with the paper's eq. 10 (at the grasp point eq. 10 along the normal
-    # picks on this scene, the handoffs miss: a draw, docs/method.md §9)
+    # the pickup alone, with the paper's eq. 10
     inputs: {grasp_needle: false, height_along_normal: false, safety_margin: 1mm}
     expect:
       status: success
       blackboard: {attempt: 1, holder: psm2, cone_escapes: 0}
       events: {capture: 2, pinch: 0, empty_close: 0}
+
+  - name: on the Medium scene the thread left decides the reach where the needle under the jaw looks farther, and the free jaw takes the needle
+    backend: {scene: ../../scenes/medium-7.yaml, seed: 0}
+    # the holder ends 2.5 mm from the swage; the needle as located there is 10.8 mm away, the
+    # thread left 3 mm (docs/method.md §7)
+    expect:
+      status: success
+      blackboard: {attempt: 1, holder: psm2, cone_escapes: 1}
+      events: {capture: 2, needle_grasp: 1, pinch: 0, empty_close: 0}
 
   - name: an empty grasp is released and excluded, and the next attempt grasps elsewhere
     backend: {mock: mocks/miss_once.yaml}

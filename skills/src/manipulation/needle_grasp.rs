@@ -59,6 +59,15 @@ impl NeedleArc {
     pub fn normal(&self) -> Vector3<f64> {
         self.u.cross(&self.v)
     }
+
+    /// The distance from `p` to the arc's nearest point (m): at p's angle about the centre
+    /// when that lies on the arc (the whole circle's nearest point), else at the end nearer in
+    /// angle (the distance grows with the angle from there).
+    pub fn distance_m(&self, p: &Vector3<f64>) -> f64 {
+        let d = p - self.centre_m;
+        let theta = d.dot(&self.v).atan2(d.dot(&self.u)).rem_euclid(std::f64::consts::TAU);
+        if theta <= self.sweep_rad { (p - self.at(theta)).norm() } else { (p - self.at(0.0)).norm().min((p - self.at(self.sweep_rad)).norm()) }
+    }
 }
 
 /// A needle grasp: the poses and where on the needle the jaw closes.
@@ -128,6 +137,24 @@ mod tests {
     use std::f64::consts::PI;
 
     /// A half-circle needle of radius 10 mm centred 100 mm in front of the camera.
+    #[test]
+    fn the_distance_to_the_needle_is_to_the_nearest_point_of_its_arc() {
+        // a half circle of 10 mm about (0, 0, 0.1), swage at +x, through +y to the tip at −x
+        let n = needle(Vector3::x(), Vector3::y());
+        let c = Vector3::new(0.0, 0.0, 0.1);
+        // (point, distance): over the middle of the arc, beside the swage, below the arc's
+        // open side (nearest: an end), above the plane at the swage, the centre
+        for (p, want) in [
+            (c + Vector3::new(0.0, 0.015, 0.0), 0.005),
+            (c + Vector3::new(0.013, 0.0, 0.0), 0.003),
+            (c + Vector3::new(0.0, -0.01, 0.0), 0.01 * 2f64.sqrt()),
+            (c + Vector3::new(0.01, 0.0, 0.004), 0.004),
+            (c, 0.01),
+        ] {
+            assert!((n.distance_m(&p) - want).abs() < 1e-12, "{p:?}: {} against {want}", n.distance_m(&p));
+        }
+    }
+
     fn needle(u: Vector3<f64>, v: Vector3<f64>) -> NeedleArc {
         NeedleArc { centre_m: Vector3::new(0.0, 0.0, 0.1), radius_m: 0.01, u, v, sweep_rad: PI }
     }

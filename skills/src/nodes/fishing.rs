@@ -19,10 +19,13 @@
 //! observation measured along the curve. Without a usable observation (the reconstruction
 //! failed, nothing far enough from the needle) the handoff falls back on the plan. Each look
 //! also locates the needle near the thread's needle end (`locate_needle`'s perception), and
-//! the holder's distance to its swage, as seen since the last handoff, decides "within reach"
+//! the holder's distance to it (to the nearest point of its located arc, as the pickup is
+//! judged), as seen since the last handoff, decides "within reach"
 //! (the needle rises with every handoff, so an older sighting, or a `needle_end` given at the
 //! start, would be stale; unseen, the thread left decides); a last look after the last
-//! handoff measures where it ended.
+//! handoff measures where it ended. When the thread below the holder is too short for another
+//! handoff, the distance is at most the thread left (the thread does not stretch; under the
+//! holder's jaw the located needle can look farther than it is).
 //!
 //! With `reel run --record DIR` each handoff leaves a picture of the cone under the holder
 //! ([`super::fishing_picture`]), with the observed point when it looked.
@@ -49,6 +52,7 @@ use super::{ARM, MovingArm, SkillContext, arm_id, failure, reasons};
 use crate::manipulation::fishing::{FishingPlan, bi_grasp_rotation, fishing_step, pose, pose_path};
 use crate::manipulation::hanging_thread::{HandoffPoint, handoff_point};
 use crate::manipulation::lift::straight_path;
+use crate::manipulation::needle_grasp::NeedleArc;
 
 /// The angular speed of the grippers' turns (rad/s).
 const ANGULAR_SPEED_RAD_S: f64 = 0.5;
@@ -139,11 +143,11 @@ fn position(arm: &SafeArm) -> Result<Vector3<f64>, ActionError> {
     Ok(arm.measured_cp().map_err(failure)?.translation.vector)
 }
 
-/// What a look (`look`) saw: the thread point to close on, and the needle's swage.
+/// What a look (`look`) saw: the thread point to close on, and the needle.
 #[derive(Default)]
 struct Seen {
     point: Option<HandoffPoint>,
-    swage_m: Option<Vector3<f64>>,
+    needle: Option<NeedleArc>,
 }
 
 /// With `look`: the hanging thread from a fresh pair, its point `depth_m` below the holder,
@@ -172,14 +176,14 @@ async fn look(ctx: &SkillContext, robot: &SafeRobot, p: &Ports, prm: &Params, ho
     // The instruments are not masked here: the needle hangs from the holder's jaw, and with the
     // jaw's pixels ignored its swage end would look as far from the holder as the mask reaches
     // (on scenes/easy-7.yaml 14 mm for a true 5: fishing would go on past the needle).
-    let swage_m = match super::locate_needle::locate(ctx, robot, frame, super::locate_needle::Near::ThreadEnd(Shared::new(thread)), None, p.node_path()).await? {
-        Ok(needle) => Some(needle.swage_m),
+    let needle = match super::locate_needle::locate(ctx, robot, frame, super::locate_needle::Near::ThreadEnd(Shared::new(thread)), None, p.node_path()).await? {
+        Ok(needle) => Some(NeedleArc::from(&needle)),
         Err(e) => {
             tracing::info!("{}: the needle was not located ({e}); its distance is the thread left", p.node_path());
             None
         }
     };
-    Ok(Seen { point, swage_m })
+    Ok(Seen { point, needle })
 }
 
 /// With `reel run --record`, the picture of the cone under the holder before a handoff.
@@ -218,18 +222,21 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
     // in, or after a handoff at an observed point, the thread the observation measured there.
     // With `look`, the needle as located since the last handoff (it rises with every one)
     // before the one given.
-    let needle_distance = |holder: &SafeArm, thread_left: f64, seen: Option<Vector3<f64>>| -> Result<f64, ActionError> {
-        Ok(match seen.or(prm.needle_end) {
-            Some(e) => (position(holder)? - e).norm(),
-            None => thread_left.max(0.0),
+    let needle_distance = |holder: &SafeArm, thread_left: f64, seen: Option<NeedleArc>| -> Result<f64, ActionError> {
+        Ok(match (seen, prm.needle_end) {
+            (Some(arc), _) => arc.distance_m(&position(holder)?),
+            (None, Some(e)) => (position(holder)? - e).norm(),
+            (None, None) => thread_left.max(0.0),
         })
     };
-    let mut needle_seen: Option<Vector3<f64>> = None;
+    let mut needle_seen: Option<NeedleArc> = None;
     // Whether a look has been taken since the last handoff (the needle has not moved since).
     let mut looked = false;
     let mut thread_left = prm.thread_length_m;
     let mut steps = 0i64;
     let mut cone_escapes = 0i64;
+    // Set when the thread below the holder was too short for another handoff.
+    let mut thread_ran_out = false;
     // Looking may take less thread per handoff than planned: a few handoffs more are allowed.
     let max_handoffs = plan.depths_m.len() + if prm.look { 2 } else { 0 };
     for i in 1..=max_handoffs {
@@ -240,7 +247,7 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
             hold_at - prm.step_m.min(thread_left) * n
         };
         let seen = if prm.look { look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, (hold_at - planned).dot(&n)).await? } else { Seen::default() };
-        needle_seen = seen.swage_m;
+        needle_seen = seen.needle;
         looked = prm.look;
         if needle_distance(&holder, thread_left, needle_seen)? <= prm.reach_m {
             break;
@@ -251,6 +258,7 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
         let depth = (hold_at - goal).dot(&n);
         if depth < MIN_HANDOFF_DEPTH_M {
             tracing::info!("{}: handoff {i}: only {:.1} mm of thread below {} to hand off (at least {:.0} mm); no further handoff", p.node_path(), depth * 1e3, holder.id(), MIN_HANDOFF_DEPTH_M * 1e3);
+            thread_ran_out = true;
             break;
         }
         if let Some(o) = &observed {
@@ -322,9 +330,16 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
     // Out of handoffs right after one: the needle hangs higher than last seen, look once more.
     if prm.look && !looked {
         let hold_at = position(&holder)?;
-        needle_seen = look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, 0.0).await?.swage_m;
+        needle_seen = look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, 0.0).await?.needle;
     }
-    let d = needle_distance(&holder, thread_left, needle_seen)?;
+    let mut d = needle_distance(&holder, thread_left, needle_seen)?;
+    if thread_ran_out && needle_seen.is_some() && thread_left < d {
+        // No thread left for a handoff: the holder is as near the needle as fishing brings it,
+        // and no farther from it than the thread between them is long (the located needle
+        // under the holder's jaw, its swage hidden, can look farther).
+        tracing::info!("{}: the needle as located is {:.1} mm from {}, the thread left to it {:.1} mm: the thread's length bounds the distance", p.node_path(), d * 1e3, holder.id(), thread_left * 1e3);
+        d = thread_left.max(0.0);
+    }
     p.set("steps", steps)?;
     p.set("cone_escapes", cone_escapes)?;
     p.set("holder", holder.id().name().to_ascii_lowercase())?;

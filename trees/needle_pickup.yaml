@@ -9,8 +9,8 @@
 #   re-image (the release moved the thread) and take the best grasp outside the exclusions: a
 #   different point, not the same one again;
 # - the hanging thread off the plan's line (the thread leaving the cone): before each handoff
-#   fishing looks again (`look`) and closes on the thread where it is, with the thread 3 mm
-#   inside the jaws (`bite`);
+#   fishing looks again (`look`, the check `thread_in_cone` makes as a node) and closes on the
+#   thread where it is, with the thread 3 mm inside the jaws (`bite`);
 #   each look also locates the needle, which decides when the holder is within 10 mm of it;
 # - a handoff missed the hanging thread (`handoff_missed`): the free gripper has reopened and
 #   backed off, the holder still holds; fish on from the holder, 5 mm lower on the thread;

@@ -44,6 +44,7 @@ pub mod reconstruct;
 pub mod robot_adapters;
 pub mod select_grasp;
 pub mod stream;
+pub mod thread_in_cone;
 pub mod thread_in_jaw;
 pub mod tool_mask;
 pub mod view_pose;
@@ -238,6 +239,7 @@ pub fn register(registry: &mut Registry, ctx: SkillContext) {
     reconstruct::register(registry, &ctx);
     locate_needle::register(registry, &ctx);
     thread_in_jaw::register(registry, &ctx);
+    thread_in_cone::register(registry, &ctx);
     needle_grasp::register(registry, &ctx);
     view_pose::register(registry, &ctx);
     select_grasp::register(registry, &ctx);

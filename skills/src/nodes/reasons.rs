@@ -24,6 +24,7 @@ pub const HANDOFF_MISSED: &str = "handoff_missed";
 pub const NEEDLE_NOT_REACHED: &str = "needle_not_reached";
 pub const NEEDLE_NOT_FOUND: &str = "needle_not_found";
 pub const NEEDLE_ON_TISSUE: &str = "needle_on_tissue";
+pub const CONE_ESCAPE: &str = "cone_escape";
 
 /// Every code with what it means.
 pub const CODES: &[(&str, &str)] = &[
@@ -46,6 +47,7 @@ pub const CODES: &[(&str, &str)] = &[
     (NEEDLE_NOT_REACHED, "fishing ran out of steps before the holder came within reach of the needle"),
     (NEEDLE_NOT_FOUND, "no needle-shaped component near the thread's needle end in both views, or its points fit no circle"),
     (NEEDLE_ON_TISSUE, "the needle lies too near the tissue for a jaw to take it without pinching"),
+    (CONE_ESCAPE, "the hanging thread lies outside the uncertainty cone under the holder"),
 ];
 
 /// What a skill's error says about why it failed, as a code.

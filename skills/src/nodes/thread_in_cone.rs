@@ -77,7 +77,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             } else {
                 format!("reliable thread from {:.1} to {:.1} mm below it", below.iter().cloned().fold(f64::INFINITY, f64::min) * 1e3, below.iter().cloned().fold(f64::NEG_INFINITY, f64::max) * 1e3)
             };
-            return Err(ActionError::failure(format!("{node}: no reliable thread crossing {:.1} mm below {id:?} ({seen}; the holder out of the view, or the thread there hidden or unreliable)", depth_m * 1e3)).with_code(reasons::PERCEPTION));
+            return Err(ActionError::failure(format!("{node}: no reliable thread crossing {:.1} mm below {id} ({seen}; the holder out of the view, or the thread there hidden or unreliable)", depth_m * 1e3)).with_code(reasons::PERCEPTION));
         };
         let mut at = hold;
         at.translation.vector = hp.point_m;
@@ -86,14 +86,14 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         ports.set("allowed", hp.allowed_m)?;
         if !hp.inside_cone() {
             return Err(ActionError::failure(format!(
-                "{node}: {:.1} mm below {id:?} the thread is {:.1} mm from the cone's axis (cone radius {:.1} mm)",
+                "{node}: {:.1} mm below {id} the thread is {:.1} mm from the cone's axis (cone radius {:.1} mm)",
                 hp.depth_m * 1e3,
                 hp.radial_m * 1e3,
                 hp.allowed_m * 1e3
             ))
             .with_code(reasons::CONE_ESCAPE));
         }
-        tracing::info!("{node}: {:.1} mm below {id:?} the thread is {:.1} mm from the cone's axis, inside (radius {:.1} mm)", hp.depth_m * 1e3, hp.radial_m * 1e3, hp.allowed_m * 1e3);
+        tracing::info!("{node}: {:.1} mm below {id} the thread is {:.1} mm from the cone's axis, inside (radius {:.1} mm)", hp.depth_m * 1e3, hp.radial_m * 1e3, hp.allowed_m * 1e3);
         Ok(Status::Success)
     });
 }

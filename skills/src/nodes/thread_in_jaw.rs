@@ -101,7 +101,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         let calib = super::robot_adapters::calibration(&robot.calibration());
         let (camera, _) = calib.rectification().map_err(|e| ActionError::fatal(format!("{node}: {e}")))?;
         let Some(jaw) = jaw_in_image(&tip, jaw_rad, &camera, &ring) else {
-            return Err(ActionError::failure(format!("{node}: {id:?}'s jaw is not in front of the camera")).with_code(reasons::PERCEPTION));
+            return Err(ActionError::failure(format!("{node}: {id}'s jaw is not in front of the camera")).with_code(reasons::PERCEPTION));
         };
         // every instrument's outline: the other arm's blades can be next to this one's
         let outline = ToolOutline::default();
@@ -120,9 +120,9 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         };
         let c = if ctx.inline_compute { work()? } else { tokio::task::spawn_blocking(work).await.map_err(|e| ActionError::fatal(format!("{node}: {e}")))?? };
         let unseen = if c.visible < MIN_VISIBLE {
-            Some(format!("{node}: {id:?}'s jaw is out of the view ({:.0} % of the ring around it shown; tips at {:.0}, {:.0} px)", c.visible * 100.0, jaw.tips_px.x, jaw.tips_px.y))
+            Some(format!("{node}: {id}'s jaw is out of the view ({:.0} % of the ring around it shown; tips at {:.0}, {:.0} px)", c.visible * 100.0, jaw.tips_px.x, jaw.tips_px.y))
         } else if c.crossings == 0 && c.ambiguous > 0 {
-            Some(format!("{node}: the thread near {id:?}'s jaw runs along the image rows ({} crossing(s) of the ring whose depth the views cannot tell)", c.ambiguous))
+            Some(format!("{node}: the thread near {id}'s jaw runs along the image rows ({} crossing(s) of the ring whose depth the views cannot tell)", c.ambiguous))
         } else {
             None
         };
@@ -136,12 +136,12 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         let strands = c.strands() as i64;
         ports.set("strands", strands)?;
         ports.set("crossings", c.crossings as i64)?;
-        tracing::info!("{node}: {strands} strand(s) through {id:?}'s jaw ({} crossing(s) of the ring at its depth, {} off it, {} of a depth the views cannot tell; {:.0} % of the ring shown)", c.crossings, c.off_depth, c.ambiguous, c.visible * 100.0);
+        tracing::info!("{node}: {strands} strand(s) through {id}'s jaw ({} crossing(s) of the ring at its depth, {} off it, {} of a depth the views cannot tell; {:.0} % of the ring shown)", c.crossings, c.off_depth, c.ambiguous, c.visible * 100.0);
         if strands == 0 {
-            return Err(ActionError::failure(format!("{node}: no thread passes {id:?}'s jaw ({} crossing(s) of the ring off its depth)", c.off_depth)).with_code(reasons::EMPTY_GRASP));
+            return Err(ActionError::failure(format!("{node}: no thread passes {id}'s jaw ({} crossing(s) of the ring off its depth)", c.off_depth)).with_code(reasons::EMPTY_GRASP));
         }
         if strands > max_strands {
-            return Err(ActionError::failure(format!("{node}: {strands} strands pass {id:?}'s jaw ({} crossings of the ring), more than {max_strands}", c.crossings)).with_code(reasons::TWO_STRANDS));
+            return Err(ActionError::failure(format!("{node}: {strands} strands pass {id}'s jaw ({} crossings of the ring), more than {max_strands}", c.crossings)).with_code(reasons::TWO_STRANDS));
         }
         Ok(Status::Success)
     });

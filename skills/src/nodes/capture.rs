@@ -5,7 +5,16 @@ use reel_engine::value::Shared;
 use reel_engine::{Direction, NodeSpec, PortSpec, PortValue, Ports, Registry, Status};
 
 use super::{SkillContext, add_simple_action, failure};
-use reel_robot::StereoFrame;
+use reel_engine::ActionError;
+use reel_robot::{SafeRobot, StereoFrame};
+
+/// The perception nodes' `frame` input when given, else the latest pair grabbed now.
+pub(crate) async fn frame_or_latest(ports: &Ports, robot: &SafeRobot) -> Result<Shared<StereoFrame>, ActionError> {
+    Ok(match ports.get_opt("frame")? {
+        Some(f) => f,
+        None => Shared::new(robot.latest_frame().await.map_err(failure)?),
+    })
+}
 
 pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::action("capture_stereo", "Grab the latest rectified stereo pair.")

@@ -119,10 +119,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             (None, Some(t)) => Near::ThreadEnd(t),
             (None, None) => return Err(ActionError::fatal(format!("{node}: give `thread` (look near its needle end) or `near` (a point)"))),
         };
-        let frame: Shared<StereoFrame> = match ports.get_opt("frame")? {
-            Some(f) => f,
-            None => Shared::new(robot.latest_frame().await.map_err(failure)?),
-        };
+        let frame = super::capture::frame_or_latest(&ports, &robot).await?;
         let margin = if ports.get::<bool>("mask_tools")? { Some(ports.get::<f64>("tool_margin")?) } else { None };
         let from_thread = matches!(near, Near::ThreadEnd(_));
         let est = locate(&ctx, &robot, frame, near, margin, &node).await?.map_err(failure)?;

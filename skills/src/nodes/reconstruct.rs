@@ -28,10 +28,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .resource("camera");
     add_simple_action(reg, spec, ctx, |ctx: SkillContext, ports: Ports| async move {
         let robot = ctx.robot(ports.node_path())?;
-        let frame: Shared<StereoFrame> = match ports.get_opt("frame")? {
-            Some(f) => f,
-            None => Shared::new(robot.latest_frame().await.map_err(failure)?),
-        };
+        let frame = super::capture::frame_or_latest(&ports, &robot).await?;
         let hints = match ports.get_opt::<Vec<f64>>("needle_px")? {
             Some(v) if v.len() == 2 => ThreadHints { needle: NeedleEnd::NearPixel(v[0], v[1]), ..Default::default() },
             Some(v) => return Err(ActionError::fatal(format!("{}: `needle_px` needs [u, v], got {} values", ports.node_path(), v.len()))),

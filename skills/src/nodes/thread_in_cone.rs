@@ -57,10 +57,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
                 return Err(ActionError::failure(format!("{node}: `{name}` out of range: {v}")).with_code(reasons::INVALID_PARAMETER));
             }
         }
-        let frame: Shared<StereoFrame> = match ports.get_opt("frame")? {
-            Some(f) => f,
-            None => Shared::new(robot.latest_frame().await.map_err(failure)?),
-        };
+        let frame = super::capture::frame_or_latest(&ports, &robot).await?;
         let hold = robot.arm(id).measured_cp().map_err(failure)?;
         let holder = hold.translation.vector;
         let (thread, _) = super::reconstruct::observe(&ctx, &robot, frame, Default::default(), &node, false).await?;

@@ -19,7 +19,7 @@ use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, PortValu
 use reel_perception::jaw_crossings::{JawCrossings, JawInImage, jaw_crossings};
 use reel_robot::StereoFrame;
 
-use super::tool_mask::{ToolOutline, draw_capsules};
+use super::tool_mask::{ToolOutline, tool_masks};
 use super::{ARM, SkillContext, add_simple_action, arm_id, failure, reasons};
 use reel_robot::ArmId;
 
@@ -54,12 +54,13 @@ fn jaw_in_image(tip: &nalgebra::Isometry3<f64>, jaw_rad: f64, cam: &reel_percept
     let (ut, vt) = cam.project_left(&tips.coords);
     let (up, vp) = cam.project_left(&pivot.coords);
     let px = |m: f64| cam.fx * m / z;
-    let disparity = |depth: f64| cam.fx * cam.baseline / depth + (cam.cx_right - cam.cx);
+    // left u − right u of a point at `depth`
+    let disparity = |depth: f64| cam.fx * cam.baseline / depth + (cam.cx - cam.cx_right);
     Some(JawInImage {
         tips_px: Vector2::new(ut, vt),
         pivot_px: Vector2::new(up, vp),
-        disparity_px: cam.cx - cam.cx_right + cam.fx * cam.baseline / z,
-        disparity_tolerance_px: (disparity(z) - disparity(z + ring.depth_tolerance_m)).abs(),
+        disparity_px: disparity(z),
+        disparity_tolerance_px: disparity(z) - disparity(z + ring.depth_tolerance_m),
         radius_px: px(blades.radius_m.max(BLADE_HALF_WIDTH_M)),
         margin_px: px(ring.margin_m),
         width_px: px(ring.width_m),
@@ -90,10 +91,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
                 return Err(ActionError::failure(format!("{node}: `{name}` must be a {} length, got {v} m", if name == "width" { "positive" } else { "non-negative" })).with_code(reasons::INVALID_PARAMETER));
             }
         }
-        let frame: Shared<StereoFrame> = match ports.get_opt("frame")? {
-            Some(f) => f,
-            None => Shared::new(robot.latest_frame().await.map_err(failure)?),
-        };
+        let frame = super::capture::frame_or_latest(&ports, &robot).await?;
         let arm = robot.arm(id);
         let tip = arm.measured_cp().map_err(failure)?;
         let jaw_rad = arm.jaw_measured().map_err(failure)?;
@@ -104,15 +102,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
             return Err(ActionError::failure(format!("{node}: {id}'s jaw is not in front of the camera")).with_code(reasons::PERCEPTION));
         };
         // every instrument's outline: the other arm's blades can be next to this one's
-        let outline = ToolOutline::default();
-        let mut capsules = Vec::new();
-        for other in ArmId::ALL {
-            let a = robot.arm(other);
-            if let (Ok(t), Ok(j)) = (a.measured_cp(), a.jaw_measured()) {
-                capsules.extend(outline.capsules(&t, j));
-            }
-        }
-        let tool = draw_capsules(&capsules, &camera, 1.0, ring.tool_margin_m, false).map_err(|e| ActionError::fatal(format!("{node}: the instruments' mask: {e}")))?;
+        let tool = tool_masks(&robot, &camera, 1.0, ring.tool_margin_m, &node).map_err(|e| ActionError::fatal(format!("{node}: the instruments' mask: {e}")))?.left;
         let work = move || -> Result<JawCrossings, ActionError> {
             let pair = super::robot_adapters::stereo_pair(&frame).map_err(|e| ActionError::failure(e).with_code(reasons::PERCEPTION))?;
             let (left, right, _) = rec.thread_masks(&pair, &calib).map_err(|e| ActionError::failure(e).with_code(reasons::PERCEPTION))?;

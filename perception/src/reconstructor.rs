@@ -160,14 +160,9 @@ impl Reconstructor {
     /// gripper the needle hangs from) instead of a thread estimate's needle end; the swage is
     /// the arc's end nearer it. Not looked for in the pixels `ignore` marks.
     pub fn locate_needle_near(&self, pair: &StereoPair, calib: &Calibration, near_m: &nalgebra::Vector3<f64>, ignore: Option<&needle::IgnoreMasks>) -> Result<NeedleEstimate, NeedleError> {
-        self.locate_needle_near_with(pair, calib, near_m, ignore, &self.config.needle)
-    }
-
-    /// [`Self::locate_needle_near`] with another needle configuration (e.g. a wider reach).
-    pub fn locate_needle_near_with(&self, pair: &StereoPair, calib: &Calibration, near_m: &nalgebra::Vector3<f64>, ignore: Option<&needle::IgnoreMasks>, cfg: &NeedleConfig) -> Result<NeedleEstimate, NeedleError> {
         let rect = self.rectify(pair, calib)?;
         let unit = calib.unit_to_m.filter(|u| u.is_finite() && *u > 0.0).unwrap_or(1.0);
-        needle::locate_near(&rect.left, &rect.right, &rect.camera, calib.unit_to_m, &(near_m / unit), cfg, ignore)
+        needle::locate_near(&rect.left, &rect.right, &rect.camera, calib.unit_to_m, &(near_m / unit), &self.config.needle, ignore)
     }
 
     /// Thread reconstruction (docs/method.md §1).

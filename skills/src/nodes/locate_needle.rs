@@ -22,7 +22,6 @@ use reel_engine::{ActionError, Direction, NodeSpec, PortSpec, PortType, PortValu
 
 use super::convert::from_isometry;
 use super::reasons::{self, ReasonCode};
-use super::tool_mask::ToolOutline;
 use super::{SkillContext, add_simple_action, failure};
 use reel_perception::needle_overlay::LookedNear;
 use reel_perception::{NeedleError, NeedleEstimate, ThreadEstimate};
@@ -72,17 +71,7 @@ pub(crate) async fn locate(ctx: &SkillContext, robot: &reel_robot::SafeRobot, fr
         let pair = super::robot_adapters::stereo_pair(&frame)?;
         let est = match &near {
             Near::ThreadEnd(thread) => rec.locate_needle_ignoring(&pair, &calib, thread, ignore.as_ref()),
-            Near::Point(p) => match &ignore {
-                // Near a gripper's tips with the instruments masked: the needle the jaw holds (or
-                // hangs from it) can be hidden for the jaw's length behind the tips and the
-                // mask's margin beside it, so its visible end may be that much farther.
-                Some(_) => {
-                    let mut cfg = rec.config().needle.clone();
-                    cfg.max_end_distance_m += ToolOutline::default().jaw_length_m + tool_margin_m.unwrap_or(0.0);
-                    rec.locate_needle_near_with(&pair, &calib, p, ignore.as_ref(), &cfg)
-                }
-                None => rec.locate_needle_near(&pair, &calib, p, None),
-            },
+            Near::Point(p) => rec.locate_needle_near(&pair, &calib, p, ignore.as_ref()),
         };
         if let Some(r) = &recording {
             // A picture that cannot be written is reported, never a reason to stop the task.

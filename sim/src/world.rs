@@ -320,7 +320,17 @@ impl World {
         if self.arms[a].closing && !self.arms[a].jaw_moving() {
             self.arms[a].closing = false;
             if !self.holds(a) {
-                self.events.push(SimEvent { t_s: now, arm: id, kind: EventKind::EmptyClose });
+                // where the thread was left, for the user: its nearest particle in the jaw's frame
+                let tip = shape.tip.translation.vector;
+                let nearest = self.thread.rod.x.iter().min_by(|p, q| (*p - tip).norm_squared().total_cmp(&(*q - tip).norm_squared()));
+                let (thread_distance_m, thread_jaw_local_m) = match nearest {
+                    Some(p) => {
+                        let l = shape.local(p);
+                        (Some((p - tip).norm()), Some([l.x, l.y, l.z]))
+                    }
+                    None => (None, None),
+                };
+                self.events.push(SimEvent { t_s: now, arm: id, kind: EventKind::EmptyClose { thread_distance_m, thread_jaw_local_m } });
             }
         }
         // Grips pulled harder than friction holds slide, and may leave the jaw.

@@ -393,10 +393,20 @@ fn narrowing_an_open_jaw_is_no_close_on_nothing() {
     let before = w.events.len();
     w.arms[0].start_jaw(0.7);
     run_until_idle(&mut w, 0);
-    assert!(!w.events[before..].iter().any(|e| matches!(e.kind, EventKind::EmptyClose)), "60° → 40°: still open");
+    assert!(!w.events[before..].iter().any(|e| matches!(e.kind, EventKind::EmptyClose { .. })), "60° → 40°: still open");
     w.arms[0].start_jaw(-0.3);
     run_until_idle(&mut w, 0);
-    assert!(w.events[before..].iter().any(|e| matches!(e.kind, EventKind::EmptyClose)), "closed on nothing");
+    // the event says where the thread was left: the jaw at (0.05, 0.05, 0.03), the thread
+    // along the x axis on the tissue, some 58 mm away
+    let missed = w.events[before..].iter().find_map(|e| match e.kind {
+        EventKind::EmptyClose { thread_distance_m, thread_jaw_local_m } => Some((thread_distance_m, thread_jaw_local_m)),
+        _ => None,
+    });
+    let (Some(d), Some(local)) = missed.expect("closed on nothing") else { panic!("no thread position in the event: {missed:?}") };
+    let tip = w.arms[0].tip.translation.vector;
+    let nearest = w.thread.rod.x.iter().map(|p| (p - tip).norm()).fold(f64::INFINITY, f64::min);
+    assert!((d - nearest).abs() < 1e-9 && d > 0.01, "{d} against {nearest}");
+    assert!((Vector3::from(local).norm() - d).abs() < 1e-9, "the local point is as far from the tips: {local:?}");
 }
 
 #[test]

@@ -300,7 +300,7 @@ pub(super) fn sim_report(sim: &reel_sim::SimRobot) -> String {
     let count = |f: fn(&EventKind) -> bool| events.iter().filter(|e| f(&e.kind)).count();
     let captures = count(|k| matches!(k, EventKind::Capture { .. }));
     let double = count(|k| matches!(k, EventKind::Capture { strands, .. } if *strands > 1));
-    let empty = count(|k| matches!(k, EventKind::EmptyClose));
+    let empty = count(|k| matches!(k, EventKind::EmptyClose { .. }));
     let pinches = count(|k| matches!(k, EventKind::Pinch { .. }));
     let (t, drag) = sim.with_world(|w| (w.time_s, w.needle_drag_m)).unwrap_or((0.0, 0.0));
     // The jaw nearest the needle's swage, from ground truth (docs/method.md §8: a pickup

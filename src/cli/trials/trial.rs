@@ -149,7 +149,7 @@ pub fn run_trial(spec: &TrialSpec, perception: &reel_perception::ReconstructConf
                 }
             }
             EventKind::Pinch { .. } => pinches += 1,
-            EventKind::EmptyClose => empty += 1,
+            EventKind::EmptyClose { .. } => empty += 1,
             EventKind::Slip { .. } => slips += 1,
             EventKind::ToolTissue { .. } => tool_tissue += 1,
             EventKind::NeedleGrasp { arc_from_swage_m } => needle_grasps.push((e.arm.name().to_string(), *arc_from_swage_m)),

@@ -15,8 +15,9 @@
 # - a handoff missed the hanging thread (`handoff_missed`): the free gripper has reopened and
 #   backed off, the holder still holds; fish on from the holder, 5 mm lower on the thread;
 # - then, beyond the paper, the free jaw takes the needle on its body (`grasp_needle`,
-#   docs/method.md §10); a close on nothing (`empty_grasp`) opens, backs off and looks again
-#   (the close moved the needle).
+#   docs/method.md §10): the free arm steps back out of the view, the holder shows the needle
+#   to the camera; a close on nothing (`empty_grasp`) opens, backs off and looks again (the
+#   close moved the needle).
 #
 # - no point whose depth bound k̄ is δs clear of the tissue (`no_candidate`): grasp under the
 #   thread instead (tips δs above the tissue, below the thread as estimated: `capture_margin`).
@@ -105,7 +106,7 @@ trees:
         # ends at the paper's pickup, the holder within reach of the needle).
         - fallback:
             - check: {key: "{grasp_needle}", value: false}
-            - subtree: {name: grasp_needle, tree: grasp_needle, ports: {holder: "{holder}", tissue: "{tissue}", arc_from_swage: "{needle_arc}"}}
+            - subtree: {name: grasp_needle, tree: grasp_needle, ports: {holder: "{holder}", tissue: "{tissue}", arc_from_swage: "{needle_arc}", psm1_park: "{psm1_park}", psm2_park: "{psm2_park}"}}
 
   # The thread and tissue from a fresh stereo pair, the best grasp outside the exclusions and
   # the arm that reaches it.
@@ -218,6 +219,14 @@ trees:
                   sequence:
                     name: look_at_the_needle
                     children:
+                      # the free arm steps back to where it started: after fishing it is
+                      # beside the holder, and its jaw (open after letting the thread go)
+                      # hides the needle from one view or both
+                      - fallback:
+                          name: free_arm_aside
+                          children:
+                            - sequence: {children: [{check: {key: "{free}", value: psm1}}, {move_arm: {arm: psm1, goal: "{psm1_park}"}}]}
+                            - sequence: {children: [{check: {key: "{free}", value: psm2}}, {move_arm: {arm: psm2, goal: "{psm2_park}"}}]}
                       # the holder shows the needle to the camera: its tips on the optical
                       # axis 45 mm above the tissue (after fishing they are at the top of the
                       # workspace, often out of the view); the needle hangs below them

@@ -50,7 +50,7 @@ use super::stream::{StreamParams, stream_path};
 use super::fishing_picture::FishingPicture;
 use super::{ARM, MovingArm, SkillContext, arm_id, failure, reasons};
 use crate::manipulation::fishing::{FishingPlan, bi_grasp_rotation, fishing_step, pose, pose_path};
-use crate::manipulation::hanging_thread::{HandoffPoint, handoff_point};
+use crate::manipulation::hanging_thread::{HandoffPoint, SeenThread};
 use crate::manipulation::lift::straight_path;
 use crate::manipulation::needle_grasp::NeedleArc;
 
@@ -88,6 +88,8 @@ struct Params {
     look: bool,
     min_arc_m: f64,
     min_reliability: f64,
+    max_lateral_error_m: f64,
+    tissue_clearance_m: f64,
     bite_m: f64,
 }
 
@@ -103,6 +105,12 @@ fn params(p: &Ports) -> Result<Params, ActionError> {
         }
         _ => return Err(ActionError::fatal(format!("{}: give both `jaw_half_opening` and `cone_half_angle` (s = w / tan θ), or neither", p.node_path()))),
     };
+    for name in ["max_lateral_error", "tissue_clearance", "bite"] {
+        let v: f64 = p.get(name)?;
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(ActionError::failure(format!("{}: `{name}` must be a non-negative length, got {v}", p.node_path())).with_code(reasons::INVALID_PARAMETER));
+        }
+    }
     Ok(Params {
         stream: StreamParams::from_ports(p)?,
         step_m,
@@ -121,11 +129,20 @@ fn params(p: &Ports) -> Result<Params, ActionError> {
         look: p.get("look")?,
         min_arc_m: p.get("min_arc")?,
         min_reliability: p.get("min_reliability")?,
+        max_lateral_error_m: p.get("max_lateral_error")?,
+        tissue_clearance_m: p.get("tissue_clearance")?,
         bite_m: p.get("bite")?,
     })
 }
 
+/// `p`, raised along `n` until it is at least `clearance_m` above the tissue.
+fn above_tissue(tissue: &TissueEstimate, p: Vector3<f64>, n: Vector3<f64>, clearance_m: f64) -> Vector3<f64> {
+    let low = clearance_m - tissue.surface.clearance(&p);
+    if low > 0.0 { p + low * n } else { p }
+}
+
 /// One streamed move of `arm` to `goal` (pose path), through the safety filter.
+
 async fn go(robot: &SafeRobot, arm: &SafeArm, goal: Pose, s: &StreamParams, moving: &MovingArm) -> Result<(), ActionError> {
     let start = arm.setpoint_cp().map_err(failure)?;
     let path = pose_path(&start, &goal, s.step_m(), ANGULAR_SPEED_RAD_S / s.rate_hz);
@@ -168,11 +185,11 @@ async fn look(ctx: &SkillContext, robot: &SafeRobot, p: &Ports, prm: &Params, ho
             return Ok(Seen::default());
         }
     };
-    let unit = thread.unit_to_m.unwrap_or(1.0);
-    let pts: Vec<Vector3<f64>> = thread.samples.iter().map(|s| s.position * unit).collect();
-    let arcs: Vec<f64> = thread.samples.iter().map(|s| s.arc_length * unit).collect();
-    let rel: Vec<f64> = thread.samples.iter().map(|s| s.reliability).collect();
-    let point = handoff_point(&pts, &arcs, &rel, prm.min_reliability, holder, thread_left_m + LOOK_MARGIN_M, n, depth_m, prm.cone_half_angle_rad, prm.min_arc_m);
+    let seen = SeenThread::from_estimate(&thread, prm.min_reliability, prm.max_lateral_error_m);
+    let point = seen.handoff_point(holder, thread_left_m + LOOK_MARGIN_M, n, depth_m, prm.cone_half_angle_rad, prm.min_arc_m);
+    if point.is_none() && depth_m > 0.0 {
+        tracing::info!("{}: no trusted thread crossing {:.1} mm below the holder in the fresh pair; handing off on the plan", p.node_path(), depth_m * 1e3);
+    }
     // The instruments are not masked here: the needle hangs from the holder's jaw, and with the
     // jaw's pixels ignored its swage end would look as far from the holder as the mask reaches
     // (on scenes/easy-7.yaml 14 mm for a true 5: fishing would go on past the needle).
@@ -246,6 +263,10 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
         } else {
             hold_at - prm.step_m.min(thread_left) * n
         };
+        // Handoffs happen in the air: a goal nearer the tissue than `tissue_clearance` (the
+        // thread there lies on it) is raised along n to it, so that the free jaw's blades do
+        // not close on the tissue.
+        let planned = above_tissue(&tissue, planned, n, prm.tissue_clearance_m);
         let seen = if prm.look { look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, (hold_at - planned).dot(&n)).await? } else { Seen::default() };
         needle_seen = seen.needle;
         looked = prm.look;
@@ -253,7 +274,7 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
             break;
         }
         let observed = seen.point;
-        let goal = observed.map(|o| o.point_m).unwrap_or(planned);
+        let goal = above_tissue(&tissue, observed.map(|o| o.point_m).unwrap_or(planned), n, prm.tissue_clearance_m);
         // (checked before the observation counts: a handoff not tried escapes no cone)
         let depth = (hold_at - goal).dot(&n);
         if depth < MIN_HANDOFF_DEPTH_M {
@@ -317,9 +338,16 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
         }
         let left_below = (hold_at - position(&free)?).dot(&n);
         let taken = (hold_at - goal).dot(&n);
+        // The thread left by the bookkeeping: what the new holder took below the old one, less
+        // what still hangs between them. An observation measures it along the curve, but only
+        // a curve that ends at the needle (located there) measures it to the needle: a curve
+        // that ends where the thread goes behind an instrument or under gauze measures less,
+        // and fishing would stop short.
+        let booked = thread_left - (taken - left_below.max(0.0));
         thread_left = match observed {
-            Some(o) => o.arc_from_needle_m,
-            None => thread_left - (taken - left_below.max(0.0)),
+            Some(o) if needle_seen.is_some() => o.arc_from_needle_m,
+            Some(o) => o.arc_from_needle_m.max(booked),
+            None => booked,
         };
         // The needle rose with the lift: where it was seen before no longer holds.
         needle_seen = None;
@@ -363,9 +391,11 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("lower", Direction::In, PortType::Length).default("0").doc("take every goal this much further down the thread (a re-approach after a missed handoff)"))
         .port(PortSpec::typed("look", Direction::In, PortType::Bool).default("false").doc("before each handoff, reconstruct the hanging thread and close on it where it is, not where the plan puts it"))
         .port(PortSpec::typed("min_arc", Direction::In, PortType::Length).default("3mm").doc("with look: close on the thread at least this far from the needle end"))
-        .port(PortSpec::typed("min_reliability", Direction::In, PortType::Float).default("0.4").doc("with look: trust the thread seen only where its reliability is at least this"))
+        .port(PortSpec::typed("min_reliability", Direction::In, PortType::Float).default("0.4").doc("with look: trust the thread seen where its reliability is at least this"))
+        .port(PortSpec::typed("max_lateral_error", Direction::In, PortType::Length).default("0").doc("with look: or, when above 0, where its depth error moves it at most this far across the thread (the hanging strand runs along the line of sight; docs/method.md §7)"))
         .port(PortSpec::typed("reach", Direction::In, PortType::Length).default("10mm").doc("done when the holder is this close to the needle"))
         .port(PortSpec::typed("approach_offset", Direction::In, PortType::Length).default("20mm").doc("the free gripper's pre-approach distance along its approach axis"))
+        .port(PortSpec::typed("tissue_clearance", Direction::In, PortType::Length).default("4mm").doc("no handoff nearer the tissue than this (along n): the blades are 1.5 mm either side of the goal, δs 1 mm, and the open jaw reaches 9 mm over a tissue that may slope"))
         .port(PortSpec::typed("bite", Direction::In, PortType::Length).default("0").doc("the free gripper's tips go this far past the thread along its approach axis, so the thread sits inside the jaws"))
         .port(PortSpec::typed("retract", Direction::In, PortType::Length).default("20mm").doc("how far the releasing holder backs off"))
         .port(PortSpec::typed("open_angle", Direction::In, PortType::Angle).default("60deg").doc("jaw open"))

@@ -44,7 +44,7 @@ struct Ring {
 /// The closed jaw of the arm with tool-tip pose `tip` (camera frame, metres) in the views.
 fn jaw_in_image(tip: &nalgebra::Isometry3<f64>, jaw_rad: f64, cam: &reel_perception::RectifiedCamera, ring: &Ring) -> Option<JawInImage> {
     let outline = ToolOutline::default();
-    let blades = outline.capsules(tip, jaw_rad)[0];
+    let blades = outline.jaw_envelope(tip, jaw_rad);
     let tips = tip * Point3::origin();
     let pivot = tip * Point3::new(0.0, -outline.jaw_length_m, 0.0);
     let z = 0.5 * (tips.z + pivot.z);

@@ -42,18 +42,33 @@ pub struct Capsule {
 }
 
 impl ToolOutline {
-    /// The blades (one capsule as wide as the open tips), the wrist and the shaft at the tool-tip
-    /// pose `tip` (camera frame) with the jaw open by `jaw_rad`.
-    pub fn capsules(&self, tip: &Isometry3<f64>, jaw_rad: f64) -> [Capsule; 3] {
-        let at = |y: f64| (tip * Point3::new(0.0, y, 0.0)).coords;
+    /// The instrument at the tool-tip pose `tip` (camera frame) with the jaw open by `jaw_rad`:
+    /// each blade as a capsule along its middle from the pivot to its tip, at half the jaw
+    /// angle from the midplane, as thick as the blade (its 3 mm width across the closing plane
+    /// lies within the 1.5 mm of the margin the masks are drawn with), then the wrist and the
+    /// shaft. The space between open blades is not the instrument: a needle hanging from one
+    /// jaw is often seen through the other's open jaw. A closed jaw's two blades are one
+    /// capsule from the tips to the pivot.
+    pub fn capsules(&self, tip: &Isometry3<f64>, jaw_rad: f64) -> [Capsule; 4] {
+        let at = |p: Point3<f64>| (tip * p).coords;
         let pivot = -self.jaw_length_m;
         let wrist_end = pivot - self.wrist_length_m;
-        let half_gap = self.jaw_length_m * (0.5 * jaw_rad.max(0.0)).sin();
+        let half = 0.5 * jaw_rad.max(0.0);
+        let blade = |side: f64| Capsule { a: at(Point3::new(0.0, pivot, 0.0)), b: at(Point3::new(side * self.jaw_length_m * half.sin(), pivot + self.jaw_length_m * half.cos(), 0.0)), radius_m: self.blade_half_thickness_m };
         [
-            Capsule { a: at(0.0), b: at(pivot), radius_m: half_gap + self.blade_half_thickness_m },
-            Capsule { a: at(pivot), b: at(wrist_end), radius_m: self.wrist_radius_m },
-            Capsule { a: at(wrist_end), b: at(wrist_end - self.shaft_length_m), radius_m: self.shaft_radius_m },
+            blade(1.0),
+            blade(-1.0),
+            Capsule { a: at(Point3::new(0.0, pivot, 0.0)), b: at(Point3::new(0.0, wrist_end, 0.0)), radius_m: self.wrist_radius_m },
+            Capsule { a: at(Point3::new(0.0, wrist_end, 0.0)), b: at(Point3::new(0.0, wrist_end - self.shaft_length_m, 0.0)), radius_m: self.shaft_radius_m },
         ]
+    }
+
+    /// The jaw as one capsule from the tips to the pivot, as wide as the open tips (the
+    /// envelope of both blades).
+    pub fn jaw_envelope(&self, tip: &Isometry3<f64>, jaw_rad: f64) -> Capsule {
+        let at = |y: f64| (tip * Point3::new(0.0, y, 0.0)).coords;
+        let half_gap = self.jaw_length_m * (0.5 * jaw_rad.max(0.0)).sin();
+        Capsule { a: at(0.0), b: at(-self.jaw_length_m), radius_m: half_gap + self.blade_half_thickness_m }
     }
 }
 
@@ -141,15 +156,34 @@ mod tests {
     }
 
     #[test]
-    fn the_open_jaw_is_as_wide_as_its_tips_and_points_behind_the_camera_are_skipped() {
-        let tip = Isometry3::translation(0.0, 0.0, 0.1);
+    fn the_open_jaw_is_its_two_blades_and_points_behind_the_camera_are_skipped() {
+        // tips 100 mm in front of the camera, the tool pointing down the image (+y), the jaw
+        // open by 60°: the blades' tips 4.5 mm either side of the midplane (27 px at 600 px
+        // per 100 mm), the space between them free
+        let q = UnitQuaternion::identity();
+        let tip = Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.1), q);
         let open = ToolOutline::default().capsules(&tip, 60f64.to_radians());
-        assert!((open[0].radius_m - (0.009 * 0.5 + 0.0005)).abs() < 1e-12);
+        let m = draw_capsules(&open, &camera(), 1.0, 0.0, false).unwrap();
+        let (half_gap_px, back_px) = (0.009 * 30f64.to_radians().sin() * 6000.0, 0.009 * (1.0 - 30f64.to_radians().cos()) * 6000.0);
+        let (tip_u, tip_v) = ((320.0 + half_gap_px).round() as i32, (240.0 - back_px).round() as i32);
+        assert_eq!(at(&m, tip_u, tip_v), 255, "a blade's tip");
+        assert_eq!(at(&m, 640 - tip_u, tip_v), 255, "the other blade's tip");
+        assert_eq!(at(&m, 320, 235), 0, "between the open blades");
+        assert_eq!(at(&m, 320, 240 - 54 - 10), 255, "the wrist behind the pivot");
+        // the envelope, for a check inside the jaw: as wide as the open tips
+        let env = ToolOutline::default().jaw_envelope(&tip, 60f64.to_radians());
+        assert!((env.radius_m - (0.009 * 0.5 + 0.0005)).abs() < 1e-12);
+        // a closed jaw: one capsule from the tips to the pivot, as thick as a blade (3 px)
+        let closed = ToolOutline::default().capsules(&tip, 0.0);
+        assert!((closed[0].a - closed[1].a).norm() < 1e-12 && (closed[0].b - closed[1].b).norm() < 1e-12);
+        let c = draw_capsules(&closed, &camera(), 1.0, 0.0, false).unwrap();
+        assert_eq!(at(&c, 320, 220), 255);
+        assert_eq!(at(&c, 326, 220), 0);
         // a tool pointing at the camera: its shaft runs through z < 0, drawn only in front
         let q = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
         let towards = Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.05), q);
         let caps = ToolOutline::default().capsules(&towards, 0.0);
-        assert!(caps[2].b.z < 0.0);
+        assert!(caps[3].b.z < 0.0);
         let m = draw_capsules(&caps, &camera(), 1.0, 0.0, false).unwrap();
         assert_eq!(at(&m, 320, 240), 255);
     }

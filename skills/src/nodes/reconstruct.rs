@@ -22,6 +22,8 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     let spec = NodeSpec::action("reconstruct", "Reconstruct the thread (spline, reliability, depth bounds) and the tissue (cloud, normal) from a stereo pair.")
         .port(PortSpec::typed("frame", Direction::In, Shared::<StereoFrame>::port_type()).optional().doc("a stereo pair from capture_stereo; default: grab one now"))
         .port(PortSpec::typed("needle_px", Direction::In, PortType::List(Box::new(PortType::Float))).optional().doc("[u, v]: a pixel near the needle end (left image)"))
+        .port(PortSpec::typed("waypoints", Direction::In, PortType::List(Box::new(PortType::Float))).optional().doc("[u1, v1, u2, v2, …]: the paper's manual ordering, pixel waypoints (left rectified image) from the needle end to the tail, at least two; replaces the automatic ordering (docs/method.md §1, step 3)"))
+        .port(PortSpec::typed("waypoints_file", Direction::In, PortType::String).optional().doc("the same from a file, one \"u v\" or \"u,v\" per line, `#` comments (the format `reel eval` reads)"))
         .port(PortSpec::typed("thread", Direction::Out, Shared::<ThreadEstimate>::port_type()).doc("the thread estimate"))
         .port(PortSpec::typed("tissue", Direction::Out, Shared::<TissueEstimate>::port_type()).doc("the tissue estimate"))
         .port(PortSpec::typed("thread_length", Direction::Out, PortType::Length).doc("arc length of the thread estimate (m)"))
@@ -29,10 +31,16 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
     add_simple_action(reg, spec, ctx, |ctx: SkillContext, ports: Ports| async move {
         let robot = ctx.robot(ports.node_path())?;
         let frame = super::capture::frame_or_latest(&ports, &robot).await?;
-        let hints = match ports.get_opt::<Vec<f64>>("needle_px")? {
+        let mut hints = match ports.get_opt::<Vec<f64>>("needle_px")? {
             Some(v) if v.len() == 2 => ThreadHints { needle: NeedleEnd::NearPixel(v[0], v[1]), ..Default::default() },
             Some(v) => return Err(ActionError::fatal(format!("{}: `needle_px` needs [u, v], got {} values", ports.node_path(), v.len()))),
             None => ThreadHints::default(),
+        };
+        hints.waypoints = match (ports.get_opt::<Vec<f64>>("waypoints")?, ports.get_opt::<String>("waypoints_file")?) {
+            (Some(_), Some(_)) => return Err(ActionError::fatal(format!("{}: give `waypoints` or `waypoints_file`, not both", ports.node_path()))),
+            (Some(v), None) => Some(waypoints(&v).map_err(|e| ActionError::fatal(format!("{}: `waypoints`: {e}", ports.node_path())))?),
+            (None, Some(f)) => Some(reel_perception::ordering::read_waypoints(std::path::Path::new(&f)).map_err(|e| ActionError::fatal(format!("{}: `waypoints_file`: {e}", ports.node_path())))?),
+            (None, None) => None,
         };
         let (thread, Some(tissue)) = observe(&ctx, &robot, frame, hints, ports.node_path(), true).await? else {
             return Err(ActionError::fatal(format!("{}: the reconstruction gave no tissue", ports.node_path())));
@@ -44,6 +52,18 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         ports.set("tissue", Shared::new(tissue))?;
         Ok(Status::Success)
     });
+}
+
+/// Pixel waypoints from a flat list [u1, v1, u2, v2, …]: an even number of finite values, at
+/// least two waypoints.
+pub fn waypoints(flat: &[f64]) -> Result<Vec<(f64, f64)>, String> {
+    if flat.len() % 2 != 0 || flat.len() < 4 {
+        return Err(format!("needs [u1, v1, u2, v2, …], at least two waypoints; got {} values", flat.len()));
+    }
+    if let Some((i, v)) = flat.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(format!("value {} ({}) is not a finite pixel coordinate", i + 1, v));
+    }
+    Ok(flat.chunks(2).map(|c| (c[0], c[1])).collect())
 }
 
 /// Thread (and, with `with_tissue`, tissue) from `frame` with the context's reconstructor, on
@@ -76,4 +96,18 @@ pub(crate) async fn observe(ctx: &SkillContext, robot: &reel_robot::SafeRobot, f
 /// The reconstructor of a context, made on first use.
 pub(crate) fn make(config: &reel_perception::ReconstructConfig) -> Result<Arc<Reconstructor>, String> {
     Reconstructor::new(config.clone()).map(Arc::new).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::waypoints;
+
+    #[test]
+    fn waypoints_are_pairs_of_finite_pixels() {
+        assert_eq!(waypoints(&[1.0, 2.0, 3.0, 4.5]).unwrap(), vec![(1.0, 2.0), (3.0, 4.5)]);
+        for (bad, says) in [(vec![1.0, 2.0, 3.0], "3 values"), (vec![1.0, 2.0], "2 values"), (vec![], "0 values"), (vec![1.0, 2.0, f64::NAN, 4.0], "value 3 (NaN)"), (vec![1.0, f64::INFINITY, 3.0, 4.0], "value 2 (inf)")] {
+            let e = waypoints(&bad).unwrap_err();
+            assert!(e.contains(says), "{bad:?}: {e}");
+        }
+    }
 }

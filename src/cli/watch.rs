@@ -178,6 +178,38 @@ impl Observer for EventLines {
             return;
         }
         let arm = e.data.get("arm").and_then(|a| a.as_str()).unwrap_or("");
-        outln!("{:>9.3}s  {:<8} {} {arm}", e.time_s, e.source, e.kind);
+        outln!("{:>9.3}s  {:<8} {} {arm}{}", e.time_s, e.source, e.kind, event_detail(&e.kind, &e.data));
+    }
+}
+
+/// What a simulator event adds to its line: where a jaw that closed on nothing left the thread
+/// (gripper frame: x across the gap, y past the tips, z across the blades), how deep a pinch
+/// went.
+fn event_detail(kind: &str, data: &serde_json::Value) -> String {
+    let mm = |v: &serde_json::Value| v.as_f64().map(|x| x * 1e3);
+    match kind {
+        "empty_close" => match (data.get("thread_distance_m").and_then(mm), data.get("thread_jaw_local_m").and_then(|l| l.as_array())) {
+            (Some(d), Some(l)) if l.len() == 3 => {
+                let c: Vec<f64> = l.iter().filter_map(mm).collect();
+                if c.len() == 3 { format!(" — the thread {d:.1} mm from the tips (x {:+.1} across the gap, y {:+.1} past the tips, z {:+.1} across the blades)", c[0], c[1], c[2]) } else { String::new() }
+            }
+            _ => String::new(),
+        },
+        "pinch" => data.get("depth_m").and_then(mm).map(|d| format!(" — {d:.1} mm of tissue between the blades")).unwrap_or_default(),
+        _ => String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::event_detail;
+
+    #[test]
+    fn a_close_on_nothing_says_where_the_thread_was_and_a_pinch_how_deep() {
+        let e = serde_json::json!({"arm": "psm2", "thread_distance_m": 0.0077, "thread_jaw_local_m": [-0.0023, 0.0056, 0.0048]});
+        assert_eq!(event_detail("empty_close", &e), " — the thread 7.7 mm from the tips (x -2.3 across the gap, y +5.6 past the tips, z +4.8 across the blades)");
+        assert_eq!(event_detail("empty_close", &serde_json::json!({"arm": "psm2", "thread_distance_m": null, "thread_jaw_local_m": null})), "");
+        assert_eq!(event_detail("pinch", &serde_json::json!({"depth_m": 0.0012})), " — 1.2 mm of tissue between the blades");
+        assert_eq!(event_detail("capture", &serde_json::json!({"strands": 1})), "");
     }
 }

@@ -186,16 +186,17 @@ impl Observer for EventLines {
 /// (gripper frame: x across the gap, y past the tips, z across the blades), how deep a pinch
 /// went.
 fn event_detail(kind: &str, data: &serde_json::Value) -> String {
-    let mm = |v: &serde_json::Value| v.as_f64().map(|x| x * 1e3);
+    let mm = |key: &str| data.get(key).and_then(|v| v.as_f64()).map(|x| x * 1e3);
+    let local_mm = || -> Option<Vec<f64>> {
+        let l: Vec<f64> = data.get("thread_jaw_local_m")?.as_array()?.iter().filter_map(|v| v.as_f64()).map(|x| x * 1e3).collect();
+        (l.len() == 3).then_some(l)
+    };
     match kind {
-        "empty_close" => match (data.get("thread_distance_m").and_then(mm), data.get("thread_jaw_local_m").and_then(|l| l.as_array())) {
-            (Some(d), Some(l)) if l.len() == 3 => {
-                let c: Vec<f64> = l.iter().filter_map(mm).collect();
-                if c.len() == 3 { format!(" — the thread {d:.1} mm from the tips (x {:+.1} across the gap, y {:+.1} past the tips, z {:+.1} across the blades)", c[0], c[1], c[2]) } else { String::new() }
-            }
+        "empty_close" => match (mm("thread_distance_m"), local_mm()) {
+            (Some(d), Some(c)) => format!(" — the thread {d:.1} mm from the tips (x {:+.1} across the gap, y {:+.1} past the tips, z {:+.1} across the blades)", c[0], c[1], c[2]),
             _ => String::new(),
         },
-        "pinch" => data.get("depth_m").and_then(mm).map(|d| format!(" — {d:.1} mm of tissue between the blades")).unwrap_or_default(),
+        "pinch" => mm("depth_m").map(|d| format!(" — {d:.1} mm of tissue between the blades")).unwrap_or_default(),
         _ => String::new(),
     }
 }

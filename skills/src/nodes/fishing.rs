@@ -105,12 +105,14 @@ fn params(p: &Ports) -> Result<Params, ActionError> {
         }
         _ => return Err(ActionError::fatal(format!("{}: give both `jaw_half_opening` and `cone_half_angle` (s = w / tan θ), or neither", p.node_path()))),
     };
-    for name in ["max_lateral_error", "tissue_clearance", "bite"] {
+    let non_negative = |name: &str| -> Result<f64, ActionError> {
         let v: f64 = p.get(name)?;
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(ActionError::failure(format!("{}: `{name}` must be a non-negative length, got {v}", p.node_path())).with_code(reasons::INVALID_PARAMETER));
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(ActionError::failure(format!("{}: `{name}` must be a non-negative length, got {v}", p.node_path())).with_code(reasons::INVALID_PARAMETER))
         }
-    }
+    };
     Ok(Params {
         stream: StreamParams::from_ports(p)?,
         step_m,
@@ -129,9 +131,9 @@ fn params(p: &Ports) -> Result<Params, ActionError> {
         look: p.get("look")?,
         min_arc_m: p.get("min_arc")?,
         min_reliability: p.get("min_reliability")?,
-        max_lateral_error_m: p.get("max_lateral_error")?,
-        tissue_clearance_m: p.get("tissue_clearance")?,
-        bite_m: p.get("bite")?,
+        max_lateral_error_m: non_negative("max_lateral_error")?,
+        tissue_clearance_m: non_negative("tissue_clearance")?,
+        bite_m: non_negative("bite")?,
     })
 }
 
@@ -142,7 +144,6 @@ fn above_tissue(tissue: &TissueEstimate, p: Vector3<f64>, n: Vector3<f64>, clear
 }
 
 /// One streamed move of `arm` to `goal` (pose path), through the safety filter.
-
 async fn go(robot: &SafeRobot, arm: &SafeArm, goal: Pose, s: &StreamParams, moving: &MovingArm) -> Result<(), ActionError> {
     let start = arm.setpoint_cp().map_err(failure)?;
     let path = pose_path(&start, &goal, s.step_m(), ANGULAR_SPEED_RAD_S / s.rate_hz);

@@ -10,22 +10,29 @@
 #   different point, not the same one again;
 # - the hanging thread off the plan's line (the thread leaving the cone): before each handoff
 #   fishing looks again (`look`, the check `thread_in_cone` makes as a node) and closes on the
-#   thread where it is, with the thread 3 mm inside the jaws (`bite`);
-#   each look also locates the needle, which decides when the holder is within 10 mm of it;
+#   thread where it is, with the thread 3 mm inside the jaws (`bite`), after bringing the
+#   holder and the point under it into the camera's view (`into_view`: after lengthening the
+#   holder is often above the image); each look also locates the needle, which decides when
+#   the holder is within 10 mm of it;
 # - a handoff missed the hanging thread (`handoff_missed`): the free gripper has reopened and
 #   backed off, the holder still holds; fish on from the holder, 5 mm lower on the thread;
 # - then, beyond the paper, the free jaw takes the needle on its body (`grasp_needle`,
 #   docs/method.md §10): the free arm steps back out of the view, the holder shows the needle
-#   to the camera; a close on nothing (`empty_grasp`) opens, backs off and looks again (the
-#   close moved the needle).
+#   to the camera with its wrist straight (the shaft up towards the arm, not in front of the
+#   needle); a close on nothing (`empty_grasp`) opens, backs off and looks again (the close
+#   moved the needle); the needle not found there (`needle_not_found`: fishing stopped on a
+#   thread length that fell short of the needle) fishes on, looking before each handoff, and
+#   takes it again.
 #
 # - no point whose depth bound k̄ is δs clear of the tissue (`no_candidate`): grasp under the
-#   thread instead (tips δs above the tissue, below the thread as estimated: `capture_margin`).
+#   thread instead (tips δs above the tissue, below the thread as estimated: `capture_margin`),
+#   and where the thread is lower than that too, with the tips 1.5 mm above the tissue
+#   (`safety_margin_flat`).
 #
 # Not answered yet: two strands caught (the `thread_in_jaw` check exists, not used here yet:
 # docs/perception.md, "Thread in the jaw"), and a thread lying too flat even for the grasp
-# under it (needs a skill that changes the scene, e.g. lifting the thread with the other
-# tool); those failures end the run with their reason.
+# under it with the tips 1.5 mm up (needs a skill that changes the scene, e.g. lifting the
+# thread with the other tool); those failures end the run with their reason.
 #
 # run: --scene scenes/easy-7.yaml
 # expect: success
@@ -45,6 +52,13 @@ blackboard:
   # of the tissue everywhere is still `no_candidate`; `--set capture_margin=1m` turns the
   # grasp under the thread off.
   capture_margin: 1mm
+  # Where even that finds nothing (the thread 2–3.5 mm above the tissue at its highest, as on
+  # most Hard and Occlusion scenes that ended `no_candidate`), grasp under the thread with the
+  # tips this near the tissue, still with the open jaw's footprint clear of it. 1.5 mm, not the
+  # paper's 1 mm: at 1 mm two trials of 100 pinched (0.4 mm of tissue between the blades, the
+  # arm's calibration error plus the tissue estimate's), at 1.5 mm none of 200 did; pickups
+  # 44 → 49 and 48 → 50 (docs/trials.md).
+  safety_margin_flat: 1.5mm
   lift: circular
   # The jaw opens 30° for the grasp, not 60°: every pinch of a grasp in the simulator was at an
   # open blade tip's corner, 4.5 mm aside at 60° (2.3 mm at 30°, still wider than where the
@@ -66,6 +80,9 @@ blackboard:
   look: true
   # After the pickup, the free jaw takes the needle on its body (docs/method.md §10).
   grasp_needle: true
+  # How much more thread fishing reels in, at most, when the needle is not at the holder after
+  # the first fishing (the `fish_on` branch).
+  fish_on: 60mm
 main: needle_pickup
 trees:
   needle_pickup:
@@ -83,7 +100,7 @@ trees:
         - arm_pose: {name: psm2_start, arm: psm2, pose: "{psm2_park}"}
         # Perceive once; no candidate on this image ends the run (re-imaging an unchanged
         # scene would give the same answer).
-        - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", grasp_opening: "{grasp_opening}"}}
+        - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", safety_margin_flat: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", grasp_opening: "{grasp_opening}"}}
         - retry:
             name: grasp_attempts
             max_attempts: 3
@@ -95,7 +112,7 @@ trees:
                   # After a failed attempt: re-image, and select outside the exclusions.
                   - fallback:
                       - check: {key: "{attempt}", value: 1}
-                      - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", grasp_opening: "{grasp_opening}"}}
+                      - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", safety_margin_flat: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", grasp_opening: "{grasp_opening}"}}
                   - subtree: {tree: grasp_and_lift, ports: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", lift: "{lift}", grasp_opening: "{grasp_opening}", psm1_park: "{psm1_park}", psm2_park: "{psm2_park}"}}
         - subtree:
             name: fish
@@ -106,7 +123,25 @@ trees:
         # ends at the paper's pickup, the holder within reach of the needle).
         - fallback:
             - check: {key: "{grasp_needle}", value: false}
-            - subtree: {name: grasp_needle, tree: grasp_needle, ports: {holder: "{holder}", tissue: "{tissue}", arc_from_swage: "{needle_arc}", psm1_park: "{psm1_park}", psm2_park: "{psm2_park}"}}
+            - failure_reason:
+                code: "{needle_why}"
+                child:
+                  subtree: {name: grasp_needle, tree: grasp_needle, ports: {holder: "{holder}", tissue: "{tissue}", arc_from_swage: "{needle_arc}", psm1_park: "{psm1_park}", psm2_park: "{psm2_park}"}}
+            # The needle not at the holder (`needle_not_found`): fishing stopped on the thread's
+            # bookkeeping where no look located the needle, and that thread was short of it
+            # (the reconstruction's needle end was not the needle: the thread ran out of the
+            # view or under the gauze). Fish on — looking before each handoff, so it stops as
+            # soon as the needle is seen within reach — and take the needle again, only if at
+            # least one handoff reeled thread in (otherwise the same view of the same scene).
+            - sequence:
+                name: fish_on
+                children:
+                  - reason_is: {code: "{needle_why}", codes: [needle_not_found]}
+                  - fishing: {name: fishing_on, arm: "{holder}", tissue: "{tissue}", thread_length: "{fish_on}", h_workspace: 60mm, reach: "{reach}", look: "{look}", into_view: true, bite: 3mm, cone_escapes: "{cone_escapes_on}", holder: "{holder}", needle_distance: "{needle_distance}", steps: "{steps_on}"}
+                  - inverter:
+                      child:
+                        check: {key: "{steps_on}", value: 0}
+                  - subtree: {name: grasp_needle_again, tree: grasp_needle, ports: {holder: "{holder}", tissue: "{tissue}", arc_from_swage: "{needle_arc}", psm1_park: "{psm1_park}", psm2_park: "{psm2_park}"}}
 
   # The thread and tissue from a fresh stereo pair, the best grasp outside the exclusions and
   # the arm that reaches it.
@@ -127,6 +162,9 @@ trees:
               # the tissue too. A thread lower than estimated is missed (an empty grasp, which
               # the attempts answer), not pinched with the tissue.
               - select_grasp: {name: under_the_thread, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", jaw_margin: 0mm, open_angle: "{grasp_opening}"}
+              # The thread lower still: the same with the tips `safety_margin_flat` above the
+              # tissue.
+              - select_grasp: {name: under_the_thread_low, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", jaw_margin: 0mm, open_angle: "{grasp_opening}"}
         - closest_arm: {pose: "{grasp}", arm: "{arm}"}
 
   # Grasp, lift on the arc, lengthen. A grasp that holds nothing (now or after the lift) is
@@ -185,12 +223,12 @@ trees:
             - failure_reason:
                 code: "{why}"
                 child:
-                  fishing: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", h_workspace: 60mm, reach: "{reach}", look: "{look}", bite: 3mm, cone_escapes: "{cone_escapes}", holder: "{holder}", needle_distance: "{needle_distance}"}
+                  fishing: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", h_workspace: 60mm, reach: "{reach}", look: "{look}", into_view: true, bite: 3mm, cone_escapes: "{cone_escapes}", holder: "{holder}", needle_distance: "{needle_distance}"}
             - sequence:
                 name: re_approach_lower
                 children:
                   - reason_is: {code: "{why}", codes: [handoff_missed]}
-                  - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: "{reach}", look: "{look}", bite: 3mm, lower: 5mm, cone_escapes: "{cone_escapes_lower}", holder: "{holder}", needle_distance: "{needle_distance}"}
+                  - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: "{reach}", look: "{look}", into_view: true, bite: 3mm, lower: 5mm, cone_escapes: "{cone_escapes_lower}", holder: "{holder}", needle_distance: "{needle_distance}"}
 
   # The needle in the free jaw (docs/method.md §10, "Grasping the needle"): on its body, 0.4 of
   # the arc from the swage, its plane perpendicular to the jaw, as a needle driver holds it for
@@ -230,7 +268,7 @@ trees:
                       # the holder shows the needle to the camera: its tips on the optical
                       # axis 45 mm above the tissue (after fishing they are at the top of the
                       # workspace, often out of the view); the needle hangs below them
-                      - view_pose: {arm: "{holder}", tissue: "{tissue}", height: 45mm, pose: "{holder_tips}"}
+                      - view_pose: {arm: "{holder}", tissue: "{tissue}", height: 45mm, straighten_wrist: true, pose: "{holder_tips}"}
                       - move_arm: {name: show_the_needle, arm: "{holder}", goal: "{holder_tips}"}
                       # the needle swings after the move: looked at once it hangs still
                       - wait: {name: needle_settles, duration: 2s}

@@ -59,7 +59,6 @@ pub mod world;
 pub mod yaml_out;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
@@ -96,7 +95,6 @@ struct Shared {
     renderer: render::Renderer,
     seed: u64,
     time_scale: Mutex<Option<f64>>,
-    frames: AtomicU64,
     safety: SafetyConfig,
 }
 
@@ -343,15 +341,19 @@ impl SimCamera {
         Ok(GroundTruth::of(&w, Some((&l, &r))))
     }
 
-    /// The next camera frame (its noise drawn from the seed and the frame's index) and its
-    /// ground truth.
+    /// The camera frame of the current instant (its noise drawn from the seed and the
+    /// simulated time, so a frame taken only to record a picture, `reel run --record`, does not
+    /// change the noise of the frames after it: a recorded run is the run without recording)
+    /// and its ground truth.
     fn render(&self) -> RobotResult<(StereoFrame, GroundTruth)> {
         let w = self.snapshot()?;
         let (mut l, mut r) = self.shared.renderer.render_stereo(&w, &[]);
         let truth = GroundTruth::of(&w, Some((&l, &r)));
-        let n = self.shared.frames.fetch_add(1, Ordering::SeqCst);
         let cam = &w.scene.camera;
-        let s = self.shared.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ n.wrapping_mul(2);
+        // the instant in microseconds (physics steps are far longer): two frames of one instant
+        // are the same frame
+        let instant_us = (w.time_s * 1e6).round() as u64;
+        let s = self.shared.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ instant_us.wrapping_mul(2);
         render::degrade(&mut l, cam.blur_px, cam.noise_std, s);
         render::degrade(&mut r, cam.blur_px, cam.noise_std, s ^ 1);
         Ok((StereoFrame { left: l.to_image(), right: r.to_image(), stamp_s: w.time_s }, truth))
@@ -408,7 +410,7 @@ impl SimRobot {
         let renderer = render::Renderer::new(&world);
         let safety = world.scene.safety.clone().unwrap_or_else(|| world.default_safety());
         let time_scale = world.scene.sim.time_scale;
-        let shared = Arc::new(Shared { world: Mutex::new(world), renderer, seed, time_scale: Mutex::new(time_scale), frames: AtomicU64::new(0), safety });
+        let shared = Arc::new(Shared { world: Mutex::new(world), renderer, seed, time_scale: Mutex::new(time_scale), safety });
         SimRobot {
             arms: [Arc::new(SimArmHandle { id: ArmId::Psm1, shared: shared.clone() }), Arc::new(SimArmHandle { id: ArmId::Psm2, shared: shared.clone() })],
             camera: Arc::new(SimCamera { shared: shared.clone() }),

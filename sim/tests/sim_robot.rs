@@ -223,7 +223,28 @@ async fn reading_the_ground_truth_leaves_the_camera_noise_of_the_next_frames_alo
         let (fa, fb) = (a.camera().latest().await.unwrap(), b.camera().latest().await.unwrap());
         assert!(fa.left == fb.left && fa.right == fb.right, "a frame changed by reading the truth");
     }
-    // The noise itself differs from frame to frame.
-    let (f1, f2) = (a.camera().latest().await.unwrap(), a.camera().latest().await.unwrap());
+    // The noise itself differs from instant to instant.
+    let f1 = a.camera().latest().await.unwrap();
+    a.with_world_mut(|w| w.run_for(0.05)).unwrap();
+    let f2 = a.camera().latest().await.unwrap();
     assert!(f1.left != f2.left);
+}
+
+#[tokio::test]
+async fn an_extra_frame_leaves_the_later_frames_alone() {
+    // Two robots from the same scene and seed; one takes an extra frame at each instant (as
+    // `reel run --record` does to draw a picture): two frames of one instant are the same
+    // frame, and the frames after it are those of the run without the extra ones.
+    let mut scene = small_scene();
+    scene.camera.noise_std = 4.0;
+    let (a, b) = (SimRobot::from_scene(scene.clone(), 5), SimRobot::from_scene(scene, 5));
+    for _ in 0..3 {
+        let extra = b.camera().latest().await.unwrap();
+        let (fa, fb) = (a.camera().latest().await.unwrap(), b.camera().latest().await.unwrap());
+        assert!(extra.left == fb.left && extra.right == fb.right, "two frames of one instant differ");
+        assert!(fa.left == fb.left && fa.right == fb.right, "a frame changed by an extra frame before it");
+        for r in [&a, &b] {
+            r.with_world_mut(|w| w.run_for(0.05)).unwrap();
+        }
+    }
 }

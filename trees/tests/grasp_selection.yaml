@@ -14,7 +14,7 @@ cases:
         - next_grasp: {ranked: "{ranked}", exclude: "{ex}", grasp: "{grasp2}", index: "{second}", arc_length: "{l2}"}
     expect:
       status: success
-      blackboard: {first: 36, second: 39, n: 8, ranked: RankedGrasps, ex: GraspExclusions}
+      blackboard: {first: 33, second: 36, n: 9, ranked: RankedGrasps, ex: GraspExclusions}
 
   - name: next_grasp fails with no_candidate when every candidate is excluded
     node:

@@ -10,10 +10,11 @@ cases:
     backend: {scene: ../../scenes/easy-7.yaml, seed: 0}
     expect:
       status: success
-      blackboard: {attempt: 1, holder: psm2, grasp_index: 47}
+      blackboard: {attempt: 1, holder: psm2, grasp_index: 36}
       # the thread grasped, handed over once; then the free jaw takes the needle on its body
-      # (grasp_needle)
-      events: {capture: 2, needle_grasp: 1, pinch: 0, empty_close: 0}
+      # (grasp_needle): its first close pushes the needle aside (the one close on nothing),
+      # the second, from a fresh look, takes it
+      events: {capture: 2, needle_grasp: 1, pinch: 0, empty_close: 1}
 
   # (the thread hanging outside the cone, and the handoff closing on it there, is
   # skills/src/manipulation/hanging_thread.rs's unit tests; on this scene it hangs inside)
@@ -28,11 +29,11 @@ cases:
 
   - name: on the Medium scene the thread left decides the reach where the needle under the jaw looks farther, and the free jaw takes the needle
     backend: {scene: ../../scenes/medium-7.yaml, seed: 0}
-    # the holder ends 2.5 mm from the swage; the needle as located there is 10.8 mm away, the
-    # thread left 3 mm (docs/method.md §7)
+    # the holder ends 5.8 mm from the swage; the needle as located there is 13.7 mm away, the
+    # thread left 3.4 mm (docs/method.md §7)
     expect:
       status: success
-      blackboard: {attempt: 1, holder: psm2, cone_escapes: 1}
+      blackboard: {attempt: 1, holder: psm2, cone_escapes: 0}
       events: {capture: 2, needle_grasp: 1, pinch: 0, empty_close: 0}
 
   - name: an empty grasp is released and excluded, and the next attempt grasps elsewhere
@@ -40,7 +41,7 @@ cases:
     inputs: {look: false, grasp_needle: false}
     expect:
       status: success
-      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 50}
+      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 32}
       commands:
         - {arm: psm1, jaw_move: 30deg}
         - {arm: psm1, jaw_move: -20deg}
@@ -55,7 +56,7 @@ cases:
     inputs: {look: false, grasp_needle: false}
     expect:
       status: success
-      blackboard: {attempt: 2, grasp_index: 50}
+      blackboard: {attempt: 2, grasp_index: 32}
       commands:
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, servo_cp: ~}
@@ -68,7 +69,7 @@ cases:
     inputs: {look: false, grasp_needle: false}
     expect:
       status: success
-      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 50}
+      blackboard: {attempt: 2, exclude: GraspExclusions, grasp_index: 32}
       commands:
         - {arm: psm1, jaw_move: 30deg}
         - {arm: psm1, jaw_move: -20deg}
@@ -103,8 +104,9 @@ cases:
         code: no_candidate
     expect:
       status: success
-      # nearer the needle than the depth bound's choice (sample 50, the cases below): there the
-      # thread is within δs + k̄'s depth of the tissue but 1 mm clear of the tips at δs
+      # nearer the needle than the depth bound's choice (sample 36; the cases above take 32 the
+      # same way once that point is excluded): there the thread is within δs + k̄'s depth of
+      # the tissue but 1 mm clear of the tips at δs
       blackboard: {attempt: 1, holder: psm2, grasp_index: 32}
       commands:
         - {arm: psm1, jaw_move: 30deg}
@@ -113,7 +115,7 @@ cases:
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, servo_cp: ~}
 
-  - name: no grasp candidate on the first image, nor under the thread, ends the run without retrying it
+  - name: no grasp candidate on the first image, nor under the thread at either height, ends the run without retrying it
     backend: {mock: mocks/no_camera.yaml}
     substitute:
       - match: reconstruct
@@ -123,6 +125,10 @@ cases:
         reason: no safe grasp point
         code: no_candidate
       - match: under_the_thread
+        status: failure
+        reason: no safe grasp point
+        code: no_candidate
+      - match: under_the_thread_low
         status: failure
         reason: no safe grasp point
         code: no_candidate

@@ -8,7 +8,7 @@ cases:
     backend: {scene: ../../scenes/easy-7.yaml, seed: 0}
     expect:
       status: success
-      blackboard: {arm: psm1, holder: psm2, handoffs: 1, height: {value: 51.2mm, tolerance: 0.1mm}}
+      blackboard: {arm: psm1, holder: psm2, handoffs: 1, height: {value: 50.7mm, tolerance: 0.1mm}}
       # the handoff's jaw closes on the needle's swage end rather than the thread beside it
       events: {capture: 1, needle_grasp: 1, pinch: 0, empty_close: 0}
 

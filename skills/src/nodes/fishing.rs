@@ -49,6 +49,7 @@ use super::convert::from_isometry;
 use super::stream::{StreamParams, stream_path};
 use super::fishing_picture::FishingPicture;
 use super::{ARM, MovingArm, SkillContext, arm_id, failure, reasons};
+use crate::manipulation::camera_view::shift_into_view;
 use crate::manipulation::fishing::{FishingPlan, bi_grasp_rotation, fishing_step, pose, pose_path};
 use crate::manipulation::hanging_thread::{HandoffPoint, SeenThread};
 use crate::manipulation::lift::straight_path;
@@ -69,6 +70,10 @@ const PICTURE_W_M: f64 = 0.004;
 /// each other rather than on thread between them. With less thread left (by the estimate), no
 /// further handoff is tried and the distance to the needle decides the outcome.
 const MIN_HANDOFF_DEPTH_M: f64 = 0.005;
+
+/// With `into_view`: the shift towards the optical axis is tried in this many equal parts, the
+/// first that brings the goal into view taken.
+const INTO_VIEW_STEPS: usize = 20;
 
 struct Params {
     stream: StreamParams,
@@ -91,6 +96,8 @@ struct Params {
     max_lateral_error_m: f64,
     tissue_clearance_m: f64,
     bite_m: f64,
+    into_view: bool,
+    view_margin_px: f64,
 }
 
 fn params(p: &Ports) -> Result<Params, ActionError> {
@@ -134,6 +141,14 @@ fn params(p: &Ports) -> Result<Params, ActionError> {
         max_lateral_error_m: non_negative("max_lateral_error")?,
         tissue_clearance_m: non_negative("tissue_clearance")?,
         bite_m: non_negative("bite")?,
+        into_view: p.get("into_view")?,
+        view_margin_px: {
+            let v: f64 = p.get("view_margin")?;
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ActionError::failure(format!("{}: `view_margin` must be a non-negative number of pixels, got {v}", p.node_path())).with_code(reasons::INVALID_PARAMETER));
+            }
+            v
+        },
     })
 }
 
@@ -224,7 +239,13 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
     let mut holder = robot.arm(first);
     let mut free = robot.arm(first.other());
     let slot = |id: ArmId| &moving[id as usize];
-    let mut plan = FishingPlan::new(prm.thread_length_m, prm.h_workspace_m, prm.step_m).map_err(|e| ActionError::failure(e).with_code(reasons::INVALID_PARAMETER))?;
+    let p_hold = position(&holder)?;
+    // Algorithm 2's h_workspace is where the holder is: a holder below it (fishing on from
+    // where it showed the camera the needle, docs/method.md §10) takes a thread longer than
+    // its height in steps, not in one reach under the tissue.
+    let held_height_m = tissue.surface.clearance(&p_hold);
+    let h_workspace_m = if held_height_m.is_finite() && held_height_m > 0.0 { prm.h_workspace_m.min(held_height_m) } else { prm.h_workspace_m };
+    let mut plan = FishingPlan::new(prm.thread_length_m, h_workspace_m, prm.step_m).map_err(|e| ActionError::failure(e).with_code(reasons::INVALID_PARAMETER))?;
     if !(prm.lower_m.is_finite() && prm.lower_m >= 0.0) {
         return Err(ActionError::failure(format!("{}: `lower` must be a non-negative length, got {}", p.node_path(), prm.lower_m)).with_code(reasons::INVALID_PARAMETER));
     }
@@ -233,7 +254,6 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
         *d = (*d + prm.lower_m).min(prm.thread_length_m);
     }
     plan.depths_m.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-    let p_hold = position(&holder)?;
     let goals: Vec<reel_engine::Pose> = (1..=plan.depths_m.len()).map(|i| from_isometry(&pose(plan.goal(p_hold, n, i), Default::default()))).collect();
     p.set("goals", goals)?;
     // The thread left between the holder and the needle: l_thread less what the lifts reeled
@@ -258,23 +278,53 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
     // Looking may take less thread per handoff than planned: a few handoffs more are allowed.
     let max_handoffs = plan.depths_m.len() + if prm.look { 2 } else { 0 };
     for i in 1..=max_handoffs {
-        let hold_at = position(&holder)?;
+        let mut hold_at = position(&holder)?;
         let planned = if i <= plan.depths_m.len() {
-            plan.approach_point(hold_at, n, i, prm.thread_length_m - thread_left)
+            let at = plan.approach_point(hold_at, n, i, prm.thread_length_m - thread_left);
+            // After handoffs at observed points the thread taken is not the plan's steps: the
+            // schedule can put the next goal a few millimetres under the holder with thread
+            // still left, so a goal of a stepped plan is never nearer than a step (or the
+            // thread left) below it.
+            let least = if plan.depths_m.len() > 1 { prm.step_m.min(thread_left) } else { 0.0 };
+            if (hold_at - at).dot(&n) < least { hold_at - least * n } else { at }
         } else {
             hold_at - prm.step_m.min(thread_left) * n
         };
         // Handoffs happen in the air: a goal nearer the tissue than `tissue_clearance` (the
         // thread there lies on it) is raised along n to it, so that the free jaw's blades do
         // not close on the tissue.
-        let planned = above_tissue(&tissue, planned, n, prm.tissue_clearance_m);
+        let mut planned = above_tissue(&tissue, planned, n, prm.tissue_clearance_m);
+        // With `into_view`: a holder or goal out of the camera's view is brought into it first,
+        // the holder moving parallel to the tissue towards the optical axis (docs/method.md §7,
+        // "Into the view"), so that the look can see the thread hanging between them.
+        if prm.look && prm.into_view {
+            let calib = robot.calibration();
+            if let Some(axis) = super::view_pose::point_on_axis(tissue.surface.points(), &n, 0.0) {
+                if let Some(shift) = shift_into_view(&calib, &[hold_at, planned], &n, &axis, prm.view_margin_px, INTO_VIEW_STEPS) {
+                    tracing::info!("{}: handoff {i}: {} or the goal {:.1} mm below it is out of the camera's view; the holder moves {:.1} mm towards the optical axis first", p.node_path(), holder.id(), (hold_at - planned).dot(&n) * 1e3, shift.norm() * 1e3);
+                    go_by(&robot, &holder, shift, &prm.stream, slot(holder.id())).await?;
+                    let moved = position(&holder)? - hold_at;
+                    hold_at += moved;
+                    planned += moved;
+                }
+            }
+        }
         let seen = if prm.look { look(&ctx, &robot, &p, &prm, hold_at, thread_left, n, (hold_at - planned).dot(&n)).await? } else { Seen::default() };
         needle_seen = seen.needle;
         looked = prm.look;
         if needle_distance(&holder, thread_left, needle_seen)? <= prm.reach_m {
             break;
         }
-        let observed = seen.point;
+        let mut observed = seen.point;
+        // A crossing seen less than a handoff's depth under the holder (the thread by its own
+        // jaw, or above it) is no handoff point where the plan has one lower down.
+        if let Some(o) = observed {
+            let depth_of = |q: Vector3<f64>| (hold_at - above_tissue(&tissue, q, n, prm.tissue_clearance_m)).dot(&n);
+            if depth_of(o.point_m) < MIN_HANDOFF_DEPTH_M && depth_of(planned) >= MIN_HANDOFF_DEPTH_M {
+                tracing::info!("{}: handoff {i}: the thread seen {:.1} mm below {} is too near it to hand off; on the plan", p.node_path(), depth_of(o.point_m) * 1e3, holder.id());
+                observed = None;
+            }
+        }
         let goal = above_tissue(&tissue, observed.map(|o| o.point_m).unwrap_or(planned), n, prm.tissue_clearance_m);
         // (checked before the observation counts: a handoff not tried escapes no cone)
         let depth = (hold_at - goal).dot(&n);
@@ -387,9 +437,11 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("step", Direction::In, PortType::Length).default("15mm").doc("s, when jaw_half_opening and cone_half_angle are not given"))
         .port(PortSpec::typed("jaw_half_opening", Direction::In, PortType::Length).optional().doc("w: half the jaw opening at the thread (s = w / tan θ)"))
         .port(PortSpec::typed("cone_half_angle", Direction::In, PortType::Angle).optional().doc("θ: half-angle of the cone the hanging thread may occupy"))
-        .port(PortSpec::typed("h_workspace", Direction::In, PortType::Length).default("60mm").doc("above this l_thread is taken in steps of s, else in one"))
+        .port(PortSpec::typed("h_workspace", Direction::In, PortType::Length).default("60mm").doc("above this (or the holder's height above the tissue, when lower) l_thread is taken in steps of s, else in one"))
         .port(PortSpec::typed("needle_end", Direction::In, PortType::Pose).optional().doc("the needle's position from a locator (else estimated from the thread left)"))
         .port(PortSpec::typed("lower", Direction::In, PortType::Length).default("0").doc("take every goal this much further down the thread (a re-approach after a missed handoff)"))
+        .port(PortSpec::typed("into_view", Direction::In, PortType::Bool).default("false").doc("with look: a holder or goal out of the camera's view is brought into it before the look, the holder moving parallel to the tissue towards the optical axis"))
+        .port(PortSpec::typed("view_margin", Direction::In, PortType::Float).default("40").doc("with into_view: pixels the holder and the goal must keep from the borders of both images"))
         .port(PortSpec::typed("look", Direction::In, PortType::Bool).default("false").doc("before each handoff, reconstruct the hanging thread and close on it where it is, not where the plan puts it"))
         .port(PortSpec::typed("min_arc", Direction::In, PortType::Length).default("3mm").doc("with look: close on the thread at least this far from the needle end"))
         .port(PortSpec::typed("min_reliability", Direction::In, PortType::Float).default("0.4").doc("with look: trust the thread seen where its reliability is at least this"))

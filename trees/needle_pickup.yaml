@@ -10,7 +10,7 @@
 #   different point, not the same one again;
 # - the hanging thread off the plan's line (the thread leaving the cone): before each handoff
 #   fishing looks again (`look`, the check `thread_in_cone` makes as a node) and closes on the
-#   thread where it is, with the thread 3 mm inside the jaws (`bite`), after bringing the
+#   thread where it is, with the thread 7 mm inside the 9 mm jaws (`bite`), after bringing the
 #   holder and the point under it into the camera's view (`into_view`: after lengthening the
 #   holder is often above the image); each look also locates the needle, which decides when
 #   the holder is within 10 mm of it;
@@ -75,6 +75,10 @@ blackboard:
   # but where the thread left by the estimate runs out first (over ROS on easy-7, the needle as
   # seen still 7–10 mm away) the run then ends `needle_not_reached` (docs/trials.md).
   reach: 10mm
+  # The free gripper's tips go this far past the hanging thread at a handoff, so the thread lies
+  # deep in the 9 mm jaws (a closing jaw squeezes a thread at its tips out): against 3 mm,
+  # pickups 52 → 61 and 54 → 61, tree successes 41 → 51 and 46 → 52 (docs/method.md §7).
+  handoff_bite: 7mm
   # fishing looks at the hanging thread and the needle before each handoff (`--set look=false`:
   # the plan alone, as on a mock whose camera shows the scene as it started)
   look: true
@@ -117,7 +121,7 @@ trees:
         - subtree:
             name: fish
             tree: fish
-            ports: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", holder: "{holder}", needle_distance: "{needle_distance}", cone_escapes: "{cone_escapes}", look: "{look}", reach: "{reach}"}
+            ports: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", holder: "{holder}", needle_distance: "{needle_distance}", cone_escapes: "{cone_escapes}", look: "{look}", reach: "{reach}", bite: "{handoff_bite}"}
         - log: {message: "needle reached: the holder's distance to the needle as last seen (or the thread left, when shorter at the end)", value: "{needle_distance}"}
         # Beyond the paper: take the needle itself in the free jaw (`--set grasp_needle=false`
         # ends at the paper's pickup, the holder within reach of the needle).
@@ -137,7 +141,7 @@ trees:
                 name: fish_on
                 children:
                   - reason_is: {code: "{needle_why}", codes: [needle_not_found]}
-                  - fishing: {name: fishing_on, arm: "{holder}", tissue: "{tissue}", thread_length: "{fish_on}", h_workspace: 60mm, reach: "{reach}", look: "{look}", into_view: true, bite: 3mm, cone_escapes: "{cone_escapes_on}", holder: "{holder}", needle_distance: "{needle_distance}", steps: "{steps_on}"}
+                  - fishing: {name: fishing_on, arm: "{holder}", tissue: "{tissue}", thread_length: "{fish_on}", h_workspace: 60mm, reach: "{reach}", look: "{look}", into_view: true, bite: "{handoff_bite}", cone_escapes: "{cone_escapes_on}", holder: "{holder}", needle_distance: "{needle_distance}", steps: "{steps_on}"}
                   - inverter:
                       child:
                         check: {key: "{steps_on}", value: 0}
@@ -223,12 +227,12 @@ trees:
             - failure_reason:
                 code: "{why}"
                 child:
-                  fishing: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", h_workspace: 60mm, reach: "{reach}", look: "{look}", into_view: true, bite: 3mm, cone_escapes: "{cone_escapes}", holder: "{holder}", needle_distance: "{needle_distance}"}
+                  fishing: {arm: "{arm}", tissue: "{tissue}", thread_length: "{thread_length}", h_workspace: 60mm, reach: "{reach}", look: "{look}", into_view: true, bite: "{bite}", cone_escapes: "{cone_escapes}", holder: "{holder}", needle_distance: "{needle_distance}"}
             - sequence:
                 name: re_approach_lower
                 children:
                   - reason_is: {code: "{why}", codes: [handoff_missed]}
-                  - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: "{reach}", look: "{look}", into_view: true, bite: 3mm, lower: 5mm, cone_escapes: "{cone_escapes_lower}", holder: "{holder}", needle_distance: "{needle_distance}"}
+                  - fishing: {name: fishing_lower, arm: "{holder}", tissue: "{tissue}", thread_length: "{needle_distance}", h_workspace: 60mm, reach: "{reach}", look: "{look}", into_view: true, bite: "{bite}", lower: 5mm, cone_escapes: "{cone_escapes_lower}", holder: "{holder}", needle_distance: "{needle_distance}"}
 
   # The needle in the free jaw (docs/method.md §10, "Grasping the needle"): on its body, 0.4 of
   # the arc from the swage, its plane perpendicular to the jaw, as a needle driver holds it for

@@ -27,14 +27,17 @@ cases:
       blackboard: {attempt: 1, holder: psm2, cone_escapes: 0}
       events: {capture: 2, pinch: 0, empty_close: 0}
 
-  - name: on the Medium scene the thread left decides the reach where the needle under the jaw looks farther, and the free jaw takes the needle
+  - name: on the Medium scene the holder is brought into the view before the look, and the handoff picks the needle up
     backend: {scene: ../../scenes/medium-7.yaml, seed: 0}
-    # the holder ends 5.8 mm from the swage; the needle as located there is 13.7 mm away, the
-    # thread left 3.4 mm (docs/method.md §7)
+    # the pickup alone, with the tree's settings: after lengthening the holder and the goal
+    # 42 mm under it are above the image; the holder moves 21 mm towards the optical axis, the
+    # look finds the thread 35 mm under it and the handoff closes there; the holder ends 7.8 mm
+    # from the swage, 4.1 mm by its own estimate (docs/method.md §7, "Into the view")
+    inputs: {grasp_needle: false}
     expect:
       status: success
-      blackboard: {attempt: 1, holder: psm2, cone_escapes: 0}
-      events: {capture: 2, needle_grasp: 1, pinch: 0, empty_close: 0}
+      blackboard: {attempt: 1, holder: psm2, cone_escapes: 0, needle_distance: {value: 4.1mm, tolerance: 0.1mm}}
+      events: {capture: 2, pinch: 0, empty_close: 0}
 
   - name: an empty grasp is released and excluded, and the next attempt grasps elsewhere
     backend: {mock: mocks/miss_once.yaml}

@@ -210,13 +210,18 @@ async fn registration_and_kinematic_errors_move_the_true_tip_off_the_goal() {
     }
 }
 
+/// Two robots from the small scene with camera noise σ = 4 and the same seed.
+fn noisy_twins(seed: u64) -> (SimRobot, SimRobot) {
+    let mut scene = small_scene();
+    scene.camera.noise_std = 4.0;
+    (SimRobot::from_scene(scene.clone(), seed), SimRobot::from_scene(scene, seed))
+}
+
 #[tokio::test]
 async fn reading_the_ground_truth_leaves_the_camera_noise_of_the_next_frames_alone() {
     // Two robots from the same scene and seed; one has its ground truth read before every frame
     // (as a test or a trial does): the frames the skills see are the same, pixel for pixel.
-    let mut scene = small_scene();
-    scene.camera.noise_std = 4.0;
-    let (a, b) = (SimRobot::from_scene(scene.clone(), 3), SimRobot::from_scene(scene, 3));
+    let (a, b) = noisy_twins(3);
     for _ in 0..2 {
         let truth = b.ground_truth().unwrap();
         assert!(!truth.centerline_camera_m.is_empty());
@@ -235,9 +240,7 @@ async fn an_extra_frame_leaves_the_later_frames_alone() {
     // Two robots from the same scene and seed; one takes an extra frame at each instant (as
     // `reel run --record` does to draw a picture): two frames of one instant are the same
     // frame, and the frames after it are those of the run without the extra ones.
-    let mut scene = small_scene();
-    scene.camera.noise_std = 4.0;
-    let (a, b) = (SimRobot::from_scene(scene.clone(), 5), SimRobot::from_scene(scene, 5));
+    let (a, b) = noisy_twins(5);
     for _ in 0..3 {
         let extra = b.camera().latest().await.unwrap();
         let (fa, fb) = (a.camera().latest().await.unwrap(), b.camera().latest().await.unwrap());

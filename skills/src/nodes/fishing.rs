@@ -316,16 +316,15 @@ async fn run(ctx: SkillContext, robot: SafeRobot, p: Ports, moving: [MovingArm; 
             break;
         }
         let mut observed = seen.point;
+        let planned_goal = above_tissue(&tissue, planned, n, prm.tissue_clearance_m);
+        let mut goal = observed.map_or(planned_goal, |o| above_tissue(&tissue, o.point_m, n, prm.tissue_clearance_m));
         // A crossing seen less than a handoff's depth under the holder (the thread by its own
         // jaw, or above it) is no handoff point where the plan has one lower down.
-        if let Some(o) = observed {
-            let depth_of = |q: Vector3<f64>| (hold_at - above_tissue(&tissue, q, n, prm.tissue_clearance_m)).dot(&n);
-            if depth_of(o.point_m) < MIN_HANDOFF_DEPTH_M && depth_of(planned) >= MIN_HANDOFF_DEPTH_M {
-                tracing::info!("{}: handoff {i}: the thread seen {:.1} mm below {} is too near it to hand off; on the plan", p.node_path(), depth_of(o.point_m) * 1e3, holder.id());
-                observed = None;
-            }
+        if observed.is_some() && (hold_at - goal).dot(&n) < MIN_HANDOFF_DEPTH_M && (hold_at - planned_goal).dot(&n) >= MIN_HANDOFF_DEPTH_M {
+            tracing::info!("{}: handoff {i}: the thread seen {:.1} mm below {} is too near it to hand off; on the plan", p.node_path(), (hold_at - goal).dot(&n) * 1e3, holder.id());
+            observed = None;
+            goal = planned_goal;
         }
-        let goal = above_tissue(&tissue, observed.map(|o| o.point_m).unwrap_or(planned), n, prm.tissue_clearance_m);
         // (checked before the observation counts: a handoff not tried escapes no cone)
         let depth = (hold_at - goal).dot(&n);
         if depth < MIN_HANDOFF_DEPTH_M {

@@ -27,7 +27,8 @@
 # - no point whose depth bound k̄ is δs clear of the tissue (`no_candidate`): grasp under the
 #   thread instead (tips δs above the tissue, below the thread as estimated: `capture_margin`),
 #   and where the thread is lower than that too, with the tips 1.5 mm above the tissue
-#   (`safety_margin_flat`).
+#   (`safety_margin_flat`); each first away from the thread's other strands
+#   (`crossing_clearance`), then near them.
 #
 # Not answered yet: two strands caught (the `thread_in_jaw` check exists, not used here yet:
 # docs/perception.md, "Thread in the jaw"), and a thread lying too flat even for the grasp
@@ -59,6 +60,11 @@ blackboard:
   # arm's calibration error plus the tissue estimate's), at 1.5 mm none of 200 did; pickups
   # 44 → 49 and 48 → 50 (docs/trials.md).
   safety_margin_flat: 1.5mm
+  # Beyond the paper: the grasp point is first looked for away from the other strands of the
+  # thread, none within this distance across the tissue normal (a crossing, a strand
+  # alongside), where the closing jaw takes the other strand or both; only where none is left
+  # near them (docs/method.md §3, "Crossings").
+  crossing_clearance: 4mm
   lift: circular
   # The jaw opens 30° for the grasp, not 60°: every pinch of a grasp in the simulator was at an
   # open blade tip's corner, 4.5 mm aside at 60° (2.3 mm at 30°, still wider than where the
@@ -104,7 +110,7 @@ trees:
         - arm_pose: {name: psm2_start, arm: psm2, pose: "{psm2_park}"}
         # Perceive once; no candidate on this image ends the run (re-imaging an unchanged
         # scene would give the same answer).
-        - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", safety_margin_flat: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", grasp_opening: "{grasp_opening}"}}
+        - subtree: {name: perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", safety_margin_flat: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: "{crossing_clearance}", grasp_opening: "{grasp_opening}"}}
         - retry:
             name: grasp_attempts
             max_attempts: 3
@@ -116,7 +122,7 @@ trees:
                   # After a failed attempt: re-image, and select outside the exclusions.
                   - fallback:
                       - check: {key: "{attempt}", value: 1}
-                      - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", safety_margin_flat: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", grasp_opening: "{grasp_opening}"}}
+                      - subtree: {name: re_perceive, tree: perceive, ports: {arm: "{arm}", frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", safety_margin_flat: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: "{crossing_clearance}", grasp_opening: "{grasp_opening}"}}
                   - subtree: {tree: grasp_and_lift, ports: {arm: "{arm}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", lift: "{lift}", grasp_opening: "{grasp_opening}", psm1_park: "{psm1_park}", psm2_park: "{psm2_park}"}}
         - subtree:
             name: fish
@@ -158,17 +164,23 @@ trees:
         - fallback:
             name: grasp_point
             children:
-              - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}"}
+              - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", crossing_clearance: "{crossing_clearance}"}
               # No point whose depth bound is δs clear of the tissue (the thread lies within a
               # few millimetres of it): grasp under the thread instead, the tips δs above the
               # tissue and below the thread as estimated, where that is `capture_margin` higher
               # (docs/method.md §3, "Grasping under the thread"); the open blades must clear
               # the tissue too. A thread lower than estimated is missed (an empty grasp, which
               # the attempts answer), not pinched with the tissue.
-              - select_grasp: {name: under_the_thread, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", jaw_margin: 0mm, open_angle: "{grasp_opening}"}
+              - select_grasp: {name: under_the_thread, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: "{crossing_clearance}", jaw_margin: 0mm, open_angle: "{grasp_opening}"}
               # The thread lower still: the same with the tips `safety_margin_flat` above the
               # tissue.
-              - select_grasp: {name: under_the_thread_low, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", jaw_margin: 0mm, open_angle: "{grasp_opening}"}
+              - select_grasp: {name: under_the_thread_low, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: "{crossing_clearance}", jaw_margin: 0mm, open_angle: "{grasp_opening}"}
+              # Where every candidate is near another strand (often the only points high
+              # enough are where one strand lies over another): the same three, crossings
+              # allowed.
+              - select_grasp: {name: crossings_allowed, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", crossing_clearance: 0mm}
+              - select_grasp: {name: under_the_thread_crossings_allowed, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: 0mm, jaw_margin: 0mm, open_angle: "{grasp_opening}"}
+              - select_grasp: {name: under_the_thread_low_crossings_allowed, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: 0mm, jaw_margin: 0mm, open_angle: "{grasp_opening}"}
         - closest_arm: {pose: "{grasp}", arm: "{arm}"}
 
   # Grasp, lift on the arc, lengthen. A grasp that holds nothing (now or after the lift) is

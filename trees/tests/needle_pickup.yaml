@@ -118,7 +118,7 @@ cases:
         - {arm: psm1, jaw_move: -20deg}
         - {arm: psm1, servo_cp: ~}
 
-  - name: no grasp candidate on the first image, nor under the thread at either height, ends the run without retrying it
+  - name: no grasp candidate on the first image, nor under the thread at either height, away from crossings or not, ends the run without retrying it
     backend: {mock: mocks/no_camera.yaml}
     substitute:
       - match: reconstruct
@@ -132,6 +132,11 @@ cases:
         reason: no safe grasp point
         code: no_candidate
       - match: under_the_thread_low
+        status: failure
+        reason: no safe grasp point
+        code: no_candidate
+      # the same three with crossings allowed
+      - match: "**/*crossings_allowed"
         status: failure
         reason: no safe grasp point
         code: no_candidate

@@ -18,7 +18,12 @@
 //!   of depth per mm of arc), so the limit does not change with the thread's length or the
 //!   number of samples (docs/method.md §3);
 //! - not excluded: outside every arc-length range and away from every point a recovery branch
-//!   excluded ([`GraspExclusions`]).
+//!   excluded ([`GraspExclusions`]);
+//! - beyond the paper, off by default: not near another strand
+//!   ([`GraspParams::crossing_clearance_m`]): no sample of the thread that is more than
+//!   [`CROSSING_ARC_FACTOR`] times that clearance away along the curve lies within it, measured
+//!   across the tissue normal (a strand passing over or under, or lying alongside). The jaw
+//!   closing there may take the other strand, or both (docs/method.md §3, "Crossings").
 //!
 //! Positions are in metres (the camera frame: z is depth). The result ranks every candidate,
 //! best first, so a later node can take the next-best one. No candidate left is the typed
@@ -27,6 +32,12 @@
 
 use nalgebra::Vector3;
 use reel_geometry::TissueSurface;
+
+/// With [`GraspParams::crossing_clearance_m`] c: samples nearer than c across the tissue normal
+/// count as another strand when they are more than this times c apart along the thread (a
+/// strand's own neighbours within c of a point are at most a few c away along it, unless it
+/// turns back within a circle of that size, a hairpin, which is another strand for the jaw).
+pub const CROSSING_ARC_FACTOR: f64 = 3.0;
 
 /// One thread sample as grasp selection needs it (metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,11 +81,14 @@ pub struct GraspParams {
     /// between δs and k̄ is still between the blades when they close, and one that lies lower
     /// is missed (an empty grasp), not pinched with the tissue (m).
     pub capture_margin_m: Option<f64>,
+    /// Beyond the paper: a sample with another strand of the thread within this distance across
+    /// the tissue normal is no candidate (module doc); 0 turns it off (m).
+    pub crossing_clearance_m: f64,
 }
 
 impl Default for GraspParams {
     fn default() -> Self {
-        GraspParams { alpha: 0.7, beta: 1.0, safety_margin_m: 1e-3, min_reliability: 0.4, max_depth_slope: 0.6, use_depth_bound: true, height_along_normal: false, capture_margin_m: None }
+        GraspParams { alpha: 0.7, beta: 1.0, safety_margin_m: 1e-3, min_reliability: 0.4, max_depth_slope: 0.6, use_depth_bound: true, height_along_normal: false, capture_margin_m: None, crossing_clearance_m: 0.0 }
     }
 }
 
@@ -132,6 +146,8 @@ pub struct Rejections {
     pub relaxed_fit: usize,
     pub steep: usize,
     pub excluded: usize,
+    /// Near another strand ([`GraspParams::crossing_clearance_m`]).
+    pub crossing: usize,
     /// Where the open jaw at the grasp pose would reach into the tissue
     /// ([`super::jaw_footprint`], checked by the caller that knows the pose).
     pub open_jaw: usize,
@@ -178,8 +194,8 @@ pub enum GraspSelectionError {
     #[error("no thread samples")]
     NoThread,
     #[error(
-        "no safe grasp point: of {samples} samples {} are too close to the tissue, {} unreliable (r <= {min_reliability}), {} off their region in a relaxed fit, {} on steep segments, {} excluded, {} with the open jaw in the tissue",
-        rejected.below_tissue, rejected.unreliable, rejected.relaxed_fit, rejected.steep, rejected.excluded, rejected.open_jaw
+        "no safe grasp point: of {samples} samples {} are too close to the tissue, {} unreliable (r <= {min_reliability}), {} off their region in a relaxed fit, {} on steep segments, {} excluded, {} near another strand, {} with the open jaw in the tissue",
+        rejected.below_tissue, rejected.unreliable, rejected.relaxed_fit, rejected.steep, rejected.excluded, rejected.crossing, rejected.open_jaw
     )]
     NoSafeGraspPoint { samples: usize, rejected: Rejections, min_reliability: f64 },
     #[error("invalid parameter {name} = {value}")]
@@ -194,6 +210,8 @@ pub struct Verdict {
     pub relaxed_fit: bool,
     pub steep: bool,
     pub excluded: bool,
+    /// Another strand within the crossing clearance.
+    pub crossing: bool,
     /// The open jaw at this sample's grasp pose would reach into the tissue.
     pub open_jaw: bool,
     /// d(p_i, Q), the distance to the nearest tissue point (m).
@@ -203,12 +221,12 @@ pub struct Verdict {
 impl Verdict {
     /// The sample meets every constraint.
     pub fn ok(&self) -> bool {
-        !(self.below_tissue || self.unreliable || self.relaxed_fit || self.steep || self.excluded || self.open_jaw)
+        !(self.below_tissue || self.unreliable || self.relaxed_fit || self.steep || self.excluded || self.crossing || self.open_jaw)
     }
 }
 
 fn check_params(params: &GraspParams) -> Result<(), GraspSelectionError> {
-    for (name, value) in [("alpha", params.alpha), ("beta", params.beta), ("safety_margin_m", params.safety_margin_m), ("max_depth_slope", params.max_depth_slope), ("capture_margin_m", params.capture_margin_m.unwrap_or(0.0))] {
+    for (name, value) in [("alpha", params.alpha), ("beta", params.beta), ("safety_margin_m", params.safety_margin_m), ("max_depth_slope", params.max_depth_slope), ("capture_margin_m", params.capture_margin_m.unwrap_or(0.0)), ("crossing_clearance_m", params.crossing_clearance_m)] {
         if !value.is_finite() || value < 0.0 {
             return Err(GraspSelectionError::InvalidParameter { name, value });
         }
@@ -216,8 +234,24 @@ fn check_params(params: &GraspParams) -> Result<(), GraspSelectionError> {
     Ok(())
 }
 
+/// Whether another strand of the thread passes within `clearance_m` of each sample across the
+/// unit normal `n` (more than [`CROSSING_ARC_FACTOR`]·clearance away along the thread); all
+/// false for a clearance of 0.
+pub fn near_another_strand(samples: &[SampleM], n: &Vector3<f64>, clearance_m: f64) -> Vec<bool> {
+    if !(clearance_m > 0.0) {
+        return vec![false; samples.len()];
+    }
+    let across = |d: Vector3<f64>| (d - n * d.dot(n)).norm();
+    let min_arc = CROSSING_ARC_FACTOR * clearance_m;
+    samples
+        .iter()
+        .map(|a| samples.iter().any(|b| (a.arc_length - b.arc_length).abs() > min_arc && across(b.position - a.position) < clearance_m))
+        .collect()
+}
+
 /// Every sample's verdict under eqs. 10–12 and the exclusions.
 pub fn classify(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParams, exclude: &GraspExclusions) -> Vec<Verdict> {
+    let crossing = near_another_strand(samples, &tissue.normal(), params.crossing_clearance_m);
     let steep = |a: &SampleM, b: &SampleM| (a.position.z - b.position.z).abs() > params.max_depth_slope * (a.arc_length - b.arc_length).abs() + 1e-12;
     samples
         .iter()
@@ -245,6 +279,7 @@ pub fn classify(samples: &[SampleM], tissue: &TissueSurface, params: &GraspParam
                 relaxed_fit: !s.region_ok,
                 steep: (i > 0 && steep(&samples[i - 1], s)) || (i + 1 < samples.len() && steep(&samples[i + 1], s)),
                 excluded: exclude.excludes(&s.position, s.arc_length),
+                crossing: crossing[i],
                 open_jaw: false,
                 tissue_distance_m: nn.distance_m,
             }
@@ -267,6 +302,7 @@ pub fn select_grasp(samples: &[SampleM], tissue: &TissueSurface, params: &GraspP
         rejected.relaxed_fit += v.relaxed_fit as usize;
         rejected.steep += v.steep as usize;
         rejected.excluded += v.excluded as usize;
+        rejected.crossing += v.crossing as usize;
         if v.ok() {
             candidates.push(GraspCandidate {
                 index: i,
@@ -303,6 +339,43 @@ mod tests {
             }
         }
         TissueSurface::new(v, vec![], Vector3::new(0.0, 0.0, -1.0)).unwrap()
+    }
+
+    #[test]
+    fn a_point_near_another_strand_is_no_candidate_when_asked() {
+        // a thread along x at depth 0.1 m (samples 0..=40, 1 mm apart), then back across
+        // itself at the same depth: from (20, -20) to (20, 20) mm along y (samples 41..=81)
+        let mut t = thread(41);
+        for k in 0..41 {
+            let arc = 0.040 + 0.001 + k as f64 * 1e-3;
+            t.push(SampleM { position: Vector3::new(0.020, -0.020 + k as f64 * 1e-3, 0.1), arc_length: arc, reliability: 0.9, depth_upper: 0.1005, region_ok: true });
+        }
+        let n = Vector3::new(0.0, 0.0, -1.0);
+        let near = near_another_strand(&t, &n, 0.004);
+        // on the first strand: x within 4 mm of 20 mm (17..=23, strictly nearer than 4 mm)
+        let first: Vec<usize> = (0..41).filter(|&i| near[i]).collect();
+        assert_eq!(first, (17..=23).collect::<Vec<_>>());
+        // on the second: y within 4 mm of 0 (samples 41 + 17..=23)
+        let second: Vec<usize> = (41..82).filter(|&i| near[i]).collect();
+        assert_eq!(second, (58..=64).collect::<Vec<_>>());
+        // a strand's own neighbours never count, and 0 turns it off
+        assert!(near_another_strand(&thread(41), &n, 0.004).iter().all(|x| !x));
+        assert!(near_another_strand(&t, &n, 0.0).iter().all(|x| !x));
+        // selection: the best is no longer at the crossing when the crossing is all that is
+        // high; without the clearance it is
+        for s in t.iter_mut() {
+            s.depth_upper = 0.1095;
+        }
+        for i in [20, 61] {
+            t[i].depth_upper = 0.1005;
+        }
+        t[5].depth_upper = 0.1005;
+        let off = select_grasp(&t, &plane(0.11), &GraspParams::default(), &GraspExclusions::default()).unwrap();
+        assert_eq!(off.candidates.iter().map(|c| c.index).collect::<Vec<_>>(), vec![5, 20, 61]);
+        let on = select_grasp(&t, &plane(0.11), &GraspParams { crossing_clearance_m: 0.004, ..Default::default() }, &GraspExclusions::default()).unwrap();
+        assert_eq!((on.best.index, on.candidates.len(), on.rejected.crossing), (5, 1, 14));
+        let bad = select_grasp(&t, &plane(0.11), &GraspParams { crossing_clearance_m: -1e-3, ..Default::default() }, &GraspExclusions::default());
+        assert!(matches!(bad, Err(GraspSelectionError::InvalidParameter { name: "crossing_clearance_m", .. })), "{bad:?}");
     }
 
     #[test]

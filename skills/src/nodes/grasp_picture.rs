@@ -6,8 +6,8 @@
 //!   figure of ranked grasp points;
 //! - every other sample coloured by the first constraint that removed it: too close to the
 //!   tissue (eq. 10) blue, unreliable (eq. 11) grey, off its region in a relaxed fit purple,
-//!   steep (eq. 12) orange, the open jaw at its pose in the tissue pink, excluded by a recovery
-//!   branch white;
+//!   steep (eq. 12) orange, near another strand cyan, the open jaw at its pose in the tissue
+//!   pink, excluded by a recovery branch white;
 //! - the chosen point ringed, with its gripper frame (eq. 13) drawn 8 mm long: x red, y green
 //!   (the approach), z blue (along the thread), and the pre-grasp point;
 //! - a caption with how many samples each constraint removed.
@@ -46,6 +46,8 @@ const STEEP: (f64, f64, f64) = (0.0, 140.0, 255.0);
 const EXCLUDED: (f64, f64, f64) = (255.0, 255.0, 255.0);
 /// BGR: the open jaw would reach into the tissue (pink).
 const OPEN_JAW: (f64, f64, f64) = (180.0, 105.0, 255.0);
+/// Near another strand: cyan.
+const CROSSING: (f64, f64, f64) = (255.0, 255.0, 0.0);
 const CAPTION_PX: i32 = 56;
 const MARGIN_PX: f64 = 25.0;
 const AXIS_M: f64 = 0.008;
@@ -134,6 +136,8 @@ impl GraspPicture<'_> {
                 RELAXED
             } else if v.steep {
                 STEEP
+            } else if v.crossing {
+                CROSSING
             } else if v.open_jaw {
                 OPEN_JAW
             } else {
@@ -167,12 +171,13 @@ impl GraspPicture<'_> {
                 self.chosen.map(|(i, _)| format!("; chosen: sample {i} (ringed), gripper x red, y green, z blue; pre-grasp: green circle")).unwrap_or_default()
             ),
             format!(
-                "removed of {}: too close to tissue {} (blue), unreliable {} (grey), relaxed fit {} (purple), steep {} (orange), open jaw in tissue {} (pink), excluded {} (white)",
+                "removed of {}: too close to tissue {} (blue), unreliable {} (grey), relaxed fit {} (purple), steep {} (orange), near another strand {} (cyan), open jaw in tissue {} (pink), excluded {} (white)",
                 self.samples.len(),
                 r.below_tissue,
                 r.unreliable,
                 r.relaxed_fit,
                 r.steep,
+                r.crossing,
                 r.open_jaw,
                 r.excluded
             ),

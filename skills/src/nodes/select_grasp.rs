@@ -175,6 +175,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
         .port(PortSpec::typed("open_angle", Direction::In, PortType::Angle).default("60deg").doc("the opening the jaw approaches with (open_jaw's angle)"))
         .port(PortSpec::typed("use_depth_bound", Direction::In, PortType::Bool).default("true").doc("eq. 10 with the upper depth bound k̄; false takes the estimate (the reliability ablation, with min_reliability 0)"))
         .port(PortSpec::typed("capture_margin", Direction::In, PortType::Length).optional().doc("grasping under the thread: eq. 10 asks the estimate to be δs + this above the tissue along its normal (not k̄ δs above it), and the tips go to k̄ but never nearer the tissue than δs (docs/method.md §3)"))
+        .port(PortSpec::typed("crossing_clearance", Direction::In, PortType::Length).default("0mm").doc("beyond the paper: no candidate with another strand of the thread within this distance across the tissue normal (a crossing, or a strand alongside: the jaw may take it, or both); 0 (the default) turns it off (docs/method.md §3, \"Crossings\")"))
         .port(PortSpec::typed("height_along_normal", Direction::In, PortType::Bool).default("false").doc("eq. 10 as the deepest point's height above the tissue along its normal alone (as the safety filter measures it), without the paper's depth comparison with the nearest tissue point"));
     let spec = outputs(spec)
         .port(PortSpec::typed("ranked", Direction::Out, Shared::<RankedGrasps>::port_type()).doc("every candidate, best first, with its poses (for next_grasp)"))
@@ -195,6 +196,7 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
                 use_depth_bound: p.get("use_depth_bound")?,
                 height_along_normal: p.get("height_along_normal")?,
                 capture_margin_m: p.get_opt("capture_margin")?,
+                crossing_clearance_m: p.get("crossing_clearance")?,
             };
             let approach = Approach {
                 along_normal: p.get::<String>("approach")? == "normal",

@@ -45,8 +45,9 @@ pub enum EventKind {
     Slip { particles: usize, cause: SlipCause },
     /// The jaw closed on nothing. Where the thread was left: the distance from the jaw's tips
     /// to the nearest thread particle and that particle in the gripper frame (as for `pinch`),
-    /// which says how a grasp missed (beside the blades, beyond the tips, above them).
-    EmptyClose { thread_distance_m: Option<f64>, thread_jaw_local_m: Option<[f64; 3]> },
+    /// which says how a grasp missed (beside the blades, beyond the tips, above them); the
+    /// same for the needle's wire (its nearest point), for a needle grasp that missed.
+    EmptyClose { thread_distance_m: Option<f64>, thread_jaw_local_m: Option<[f64; 3]>, needle_distance_m: Option<f64>, needle_jaw_local_m: Option<[f64; 3]> },
     /// A tool pressed more than 1 mm into the tissue (the deepest point of the contact).
     ToolTissue { part: ToolPart, depth_m: f64, point_m: [f64; 3] },
     /// A tool pressed into a prop.
@@ -99,7 +100,7 @@ mod tests {
             EventKind::Pinch { depth_m: 0.0, point_m: [0.0; 3], jaw_local_m: [0.0; 3] },
             EventKind::Release { particles: 0, needle: false },
             EventKind::Slip { particles: 0, cause: SlipCause::Pulled },
-            EventKind::EmptyClose { thread_distance_m: None, thread_jaw_local_m: None },
+            EventKind::EmptyClose { thread_distance_m: None, thread_jaw_local_m: None, needle_distance_m: None, needle_jaw_local_m: None },
             EventKind::ToolTissue { part: ToolPart::Blade, depth_m: 0.0, point_m: [0.0; 3] },
             EventKind::ToolProp { part: ToolPart::Shaft, prop: 0, depth_m: 0.0 },
             EventKind::ToolCollision { depth_m: 0.0 },

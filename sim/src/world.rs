@@ -330,7 +330,17 @@ impl World {
                     }
                     None => (None, None),
                 };
-                self.events.push(SimEvent { t_s: now, arm: id, kind: EventKind::EmptyClose { thread_distance_m, thread_jaw_local_m } });
+                // and the needle's wire: its nearest point, on the polyline through its samples
+                let wire = self.needle.points();
+                let nearest_wire = wire.windows(2).map(|s| s[0] + (s[1] - s[0]) * contact::closest_params(&tip, &tip, &s[0], &s[1]).1).min_by(|p, q| (*p - tip).norm_squared().total_cmp(&(*q - tip).norm_squared()));
+                let (needle_distance_m, needle_jaw_local_m) = match nearest_wire {
+                    Some(p) => {
+                        let l = shape.local(&p);
+                        (Some((p - tip).norm()), Some([l.x, l.y, l.z]))
+                    }
+                    None => (None, None),
+                };
+                self.events.push(SimEvent { t_s: now, arm: id, kind: EventKind::EmptyClose { thread_distance_m, thread_jaw_local_m, needle_distance_m, needle_jaw_local_m } });
             }
         }
         // Grips pulled harder than friction holds slide, and may leave the jaw.

@@ -399,9 +399,19 @@ fn narrowing_an_open_jaw_is_no_close_on_nothing() {
     // the event says where the thread was left: the jaw at (0.05, 0.05, 0.03), the thread
     // along the x axis on the tissue, some 58 mm away
     let missed = w.events[before..].iter().find_map(|e| match e.kind {
-        EventKind::EmptyClose { thread_distance_m, thread_jaw_local_m } => Some((thread_distance_m, thread_jaw_local_m)),
+        EventKind::EmptyClose { thread_distance_m, thread_jaw_local_m, .. } => Some((thread_distance_m, thread_jaw_local_m)),
         _ => None,
     });
+    // and the needle's wire: no farther than its nearest sample, as far as its local point
+    let wire = w.events[before..].iter().find_map(|e| match e.kind {
+        EventKind::EmptyClose { needle_distance_m, needle_jaw_local_m, .. } => Some((needle_distance_m, needle_jaw_local_m)),
+        _ => None,
+    });
+    let (Some(dn), Some(ln)) = wire.expect("closed on nothing") else { panic!("no needle position in the event: {wire:?}") };
+    let tip_now = w.arms[0].tip.translation.vector;
+    let nearest_sample = w.needle.points().iter().map(|p| (p - tip_now).norm()).fold(f64::INFINITY, f64::min);
+    assert!(dn <= nearest_sample + 1e-9 && dn > 0.0, "{dn} against the nearest sample's {nearest_sample}");
+    assert!((Vector3::from(ln).norm() - dn).abs() < 1e-9, "the needle's local point is as far from the tips: {ln:?}");
     let (Some(d), Some(local)) = missed.expect("closed on nothing") else { panic!("no thread position in the event: {missed:?}") };
     let tip = w.arms[0].tip.translation.vector;
     let nearest = w.thread.rod.x.iter().map(|p| (p - tip).norm()).fold(f64::INFINITY, f64::min);

@@ -183,19 +183,23 @@ impl Observer for EventLines {
 }
 
 /// What a simulator event adds to its line: where a jaw that closed on nothing left the thread
-/// (gripper frame: x across the gap, y past the tips, z across the blades), how deep a pinch
-/// went.
+/// and the needle's wire (gripper frame: x across the gap, y past the tips, z across the
+/// blades), how deep a pinch went.
 fn event_detail(kind: &str, data: &serde_json::Value) -> String {
     let mm = |key: &str| data.get(key).and_then(|v| v.as_f64()).map(|x| x * 1e3);
-    let local_mm = || -> Option<Vec<f64>> {
-        let l: Vec<f64> = data.get("thread_jaw_local_m")?.as_array()?.iter().filter_map(|v| v.as_f64()).map(|x| x * 1e3).collect();
+    let local_mm = |key: &str| -> Option<Vec<f64>> {
+        let l: Vec<f64> = data.get(key)?.as_array()?.iter().filter_map(|v| v.as_f64()).map(|x| x * 1e3).collect();
         (l.len() == 3).then_some(l)
     };
+    let at = |what: &str, d: f64, c: &[f64]| format!("the {what} {d:.1} mm from the tips (x {:+.1} across the gap, y {:+.1} past the tips, z {:+.1} across the blades)", c[0], c[1], c[2]);
     match kind {
-        "empty_close" => match (mm("thread_distance_m"), local_mm()) {
-            (Some(d), Some(c)) => format!(" — the thread {d:.1} mm from the tips (x {:+.1} across the gap, y {:+.1} past the tips, z {:+.1} across the blades)", c[0], c[1], c[2]),
-            _ => String::new(),
-        },
+        "empty_close" => {
+            let parts: Vec<String> = [("thread", "thread_distance_m", "thread_jaw_local_m"), ("needle", "needle_distance_m", "needle_jaw_local_m")]
+                .iter()
+                .filter_map(|(what, d, l)| Some(at(what, mm(d)?, &local_mm(l)?)))
+                .collect();
+            if parts.is_empty() { String::new() } else { format!(" — {}", parts.join("; ")) }
+        }
         "pinch" => mm("depth_m").map(|d| format!(" — {d:.1} mm of tissue between the blades")).unwrap_or_default(),
         _ => String::new(),
     }
@@ -210,6 +214,12 @@ mod tests {
         let e = serde_json::json!({"arm": "psm2", "thread_distance_m": 0.0077, "thread_jaw_local_m": [-0.0023, 0.0056, 0.0048]});
         assert_eq!(event_detail("empty_close", &e), " — the thread 7.7 mm from the tips (x -2.3 across the gap, y +5.6 past the tips, z +4.8 across the blades)");
         assert_eq!(event_detail("empty_close", &serde_json::json!({"arm": "psm2", "thread_distance_m": null, "thread_jaw_local_m": null})), "");
+        // a needle grasp that missed says where the wire was too
+        let e = serde_json::json!({"thread_distance_m": 0.0151, "thread_jaw_local_m": [0.0, -0.011, -0.0108], "needle_distance_m": 0.0042, "needle_jaw_local_m": [0.001, 0.004, -0.0009]});
+        assert_eq!(
+            event_detail("empty_close", &e),
+            " — the thread 15.1 mm from the tips (x +0.0 across the gap, y -11.0 past the tips, z -10.8 across the blades); the needle 4.2 mm from the tips (x +1.0 across the gap, y +4.0 past the tips, z -0.9 across the blades)"
+        );
         assert_eq!(event_detail("pinch", &serde_json::json!({"depth_m": 0.0012})), " — 1.2 mm of tissue between the blades");
         assert_eq!(event_detail("capture", &serde_json::json!({"strands": 1})), "");
     }

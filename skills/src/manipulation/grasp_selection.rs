@@ -238,7 +238,7 @@ fn check_params(params: &GraspParams) -> Result<(), GraspSelectionError> {
 /// unit normal `n` (more than [`CROSSING_ARC_FACTOR`]·clearance away along the thread); all
 /// false for a clearance of 0.
 pub fn near_another_strand(samples: &[SampleM], n: &Vector3<f64>, clearance_m: f64) -> Vec<bool> {
-    if !(clearance_m > 0.0) {
+    if clearance_m.is_nan() || clearance_m <= 0.0 {
         return vec![false; samples.len()];
     }
     let across = |d: Vector3<f64>| (d - n * d.dot(n)).norm();

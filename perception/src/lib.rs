@@ -54,5 +54,5 @@ pub use needle::{IgnoreMasks, NeedleConfig, NeedleError, NeedleEstimate};
 pub use ordering::NeedleEnd;
 pub use pair::StereoPair;
 pub use reconstructor::{ReconstructConfig, Reconstructor, ThreadHints};
-pub use thread_estimate::{Skipped, StageTimes, ThreadEstimate, ThreadSample};
+pub use thread_estimate::{NearestPoint, Skipped, StageTimes, ThreadEstimate, ThreadSample};
 pub use tissue::{SgbmMode, TissueConfig, TissueEstimate};

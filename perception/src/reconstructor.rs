@@ -12,7 +12,7 @@ use opencv::core::Mat;
 use opencv::prelude::*;
 
 use super::calibration::{Calibration, RectifiedCamera, Rectifier};
-use super::error::{CvContext, PerceptionError};
+use super::error::PerceptionError;
 use super::needle::{self, NeedleConfig, NeedleError, NeedleEstimate};
 use super::ordering::{self, NeedleEnd, OrderingConfig};
 use super::pair::StereoPair;
@@ -175,23 +175,7 @@ impl Reconstructor {
         let seg_l = self.segmenter.segment(&rect.left)?;
         let seg_r = self.segmenter.segment(&rect.right)?;
         times.segmentation_ms = ms(t);
-        let est = self.thread_from_segmentation(&seg_l, &seg_r, rect.camera, calib.unit_to_m, hints, times)?;
-        // a pair that is not quite rectified (when asked): shift the right image onto the
-        // left's rows and match again; the estimate keeps the offset measured on the pair
-        let limit = self.config.stereo.correct_vertical_offset_px;
-        match est.vertical_offset_px {
-            Some(dv) if limit > 0.0 && dv.abs() > limit && dv.abs() <= MAX_VERTICAL_CORRECTION_PX => {
-                let t = Instant::now();
-                let seg_r = self.segmenter.segment(&shift_down(&rect.right, dv)?)?;
-                let mut times = est.times;
-                times.segmentation_ms += ms(t);
-                let mut again = self.thread_from_segmentation(&seg_l, &seg_r, rect.camera, calib.unit_to_m, hints, times)?;
-                again.vertical_offset_px = Some(dv);
-                again.vertical_offset_corrected_px = Some(dv);
-                Ok(again)
-            }
-            _ => Ok(est),
-        }
+        self.thread_from_segmentation(&seg_l, &seg_r, rect.camera, calib.unit_to_m, hints, times)
     }
 
     /// The thread pipeline after segmentation (for callers with their own masks).
@@ -239,13 +223,52 @@ impl Reconstructor {
         let kps = stereo::match_along_path(seg_l, seg_r, (&profiles.0, &profiles.1), &path, &cfg.stereo)?;
         times.matching_ms = ms(t);
         let t = Instant::now();
-        let regions = reliability::regions(&kps, &cam, &cfg.reliability)?;
+        let mut regions = reliability::regions(&kps, &cam, &cfg.reliability)?;
         let depths: Vec<f64> = regions.iter().map(|r| r.z).collect();
         let vertical_offset_px = stereo::vertical_offset(&kps, &depths, &profiles.0, &profiles.1, &cam);
         if let Some(dv) = vertical_offset_px.filter(|d| d.abs() > 0.5) {
             tracing::warn!(offset_px = dv, "rectification: where the thread runs along the rows it is {:.2} px {} in the right image than in the left; row matching is biased by about that × cot(angle to the rows)", dv.abs(), if dv > 0.0 { "higher" } else { "lower" });
         }
         times.regions_ms = ms(t);
+        // the views' vertical offset as a field over the image, measured at the bends; where
+        // the views are measurably apart the right view is moved onto the left's rows and
+        // matched again, and what is left of the offset (the field's σ) goes into every
+        // disparity's σ. A field indistinguishable from zero is taken as zero: on exactly
+        // rectified pairs its σ is the windows' noise, and carrying it cost the simulated
+        // images accuracy (docs/perception.md)
+        let mut offset_field = None;
+        let mut vertical_offset_corrected_px = None;
+        if cfg.stereo.offset_field {
+            let t = Instant::now();
+            let rows = stereo::ColumnProfiles::rows_of(seg_r)?;
+            let measured = stereo::measure_offsets(&kps, &depths, &stereo::RightProfiles { columns: &profiles.1, rows: &rows }, &cam);
+            if let Some(field) = stereo::fit_field(&measured) {
+                let largest = kps.iter().map(|k| field.at(k.u, k.v).abs()).fold(0.0, f64::max);
+                let limit = cfg.stereo.correct_vertical_offset_px;
+                // corrected where the views are measurably apart: two windows at least that
+                // measure more than twice their σ and the field's, and the field more than the
+                // limit and twice its σ somewhere along the thread
+                let apart = field.measurements.iter().filter(|m| m.offset_px.abs() > 2.0 * m.sigma_px.max(field.sigma_px)).count();
+                let significant = apart >= MIN_CORRECTION_MEASUREMENTS && largest > limit.max(2.0 * field.sigma_px);
+                if limit > 0.0 && significant && largest <= MAX_VERTICAL_CORRECTION_PX {
+                    let mut ds: Vec<f64> = kps.iter().filter_map(|k| k.disparity).collect();
+                    ds.sort_by(f64::total_cmp);
+                    let typical = ds.get(ds.len() / 2).copied().unwrap_or(0.0);
+                    let shifted = stereo::shift_onto_left_rows(seg_r, &field, typical)?;
+                    let right = stereo::ColumnProfiles::of(&shifted)?;
+                    let mut again = stereo::match_along_path(seg_l, &shifted, (&profiles.0, &right), &path, &cfg.stereo)?;
+                    stereo::carry_offset_sigma(&mut again, |_, _| field.sigma_px);
+                    // the corrected match, unless it leaves too little to reconstruct from
+                    // (then the uncorrected one stands, and the field is still reported)
+                    if let Ok(r) = reliability::regions(&again, &cam, &cfg.reliability) {
+                        vertical_offset_corrected_px = again.get(again.len() / 2).map(|m| field.at(m.u, m.v));
+                        regions = r;
+                    }
+                }
+                offset_field = Some(field);
+            }
+            times.matching_ms += ms(t);
+        }
         let t = Instant::now();
         let fit = spline_fit::fit_spline(&regions, &cam, &cfg.spline)?;
         times.fit_ms = ms(t);
@@ -265,7 +288,8 @@ impl Reconstructor {
             left_mask: seg_l.mask.clone(),
             right_mask: seg_r.mask.clone(),
             vertical_offset_px,
-            vertical_offset_corrected_px: None,
+            vertical_offset_corrected_px,
+            offset_field,
             fit_status: fit.status,
             skipped,
             times,
@@ -284,19 +308,12 @@ impl Reconstructor {
     }
 }
 
-/// Largest vertical offset (px) corrected by shifting the right image: more than that is a
+/// Fewest window measurements of the offset field for a correction.
+const MIN_CORRECTION_MEASUREMENTS: usize = 2;
+
+/// Largest vertical offset (px) corrected by moving the right view: more than that is a
 /// wrong calibration, not a residual.
 const MAX_VERTICAL_CORRECTION_PX: f64 = 3.0;
-
-/// The image moved down by `dv` pixels (sub-pixel, linear interpolation; rows entering at an
-/// edge repeat the border).
-fn shift_down(img: &Mat, dv: f64) -> Result<Mat, PerceptionError> {
-    use opencv::core::{BORDER_REPLICATE, Scalar};
-    let m = Mat::from_slice_2d(&[[1.0f64, 0.0, 0.0], [0.0, 1.0, dv]]).stage("vertical shift")?;
-    let mut out = Mat::default();
-    opencv::imgproc::warp_affine(img, &mut out, &m, img.size().stage("vertical shift")?, opencv::imgproc::INTER_LINEAR, BORDER_REPLICATE, Scalar::default()).stage("vertical shift")?;
-    Ok(out)
-}
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
@@ -433,5 +450,13 @@ pub(crate) mod tests {
             assert!(s.reliability > 0.0 && s.reliability <= 1.0);
         }
         assert!(est.samples.windows(2).all(|w| w[1].arc_length > w[0].arc_length));
+        // the depth read back at a left pixel of the thread is the thread's depth there
+        let (cam, _) = c.rectification().unwrap();
+        for t in [0.2, 0.5, 0.8] {
+            let p = curve(t);
+            let (u, v) = cam.project_left(&p);
+            let near = est.nearest_to_left_pixel(u, v).expect("a point");
+            assert!(near.distance_px < 1.5 && (near.position.z - p.z).abs() < 0.002, "t {t}: {near:?} against z {}", p.z);
+        }
     }
 }

@@ -95,6 +95,13 @@ fn line_at(pts: &[(f64, f64, f64)], s0: f64) -> Option<(f64, f64)> {
     Some((mz + b * (s0 - ms), b))
 }
 
+/// Whether most of a keypoint's disparity variance is the views' vertical offset
+/// ([`Keypoint2::offset_sigma_px`]) rather than its own match.
+fn offset_dominated(k: &Keypoint2) -> bool {
+    let own2 = (k.disparity_sigma * k.disparity_sigma - k.offset_sigma_px * k.offset_sigma_px).max(0.0);
+    k.offset_sigma_px * k.offset_sigma_px > own2
+}
+
 /// Regions for ordered keypoints.
 pub fn regions(kps: &[Keypoint2], cam: &RectifiedCamera, cfg: &ReliabilityConfig) -> Result<Vec<Region>, PerceptionError> {
     let measured: Vec<usize> = kps.iter().enumerate().filter(|(_, k)| k.disparity.is_some_and(|d| cam.depth_from_disparity(d) > 0.0)).map(|(i, _)| i).collect();
@@ -166,8 +173,12 @@ pub fn regions(kps: &[Keypoint2], cam: &RectifiedCamera, cfg: &ReliabilityConfig
                     // hidden from stereo keeps the trend of its arms), kept within the growth
                     // of the bound
                     let span = rb.path_pos - ra.path_pos;
+                    // a side whose keypoint the views' vertical offset made uncertain (its
+                    // disparity leans on the offset's correction) gives no slope: linear there
+                    let secant = if span > 0.0 { (rb.z - ra.z) / span } else { 0.0 };
+                    let slope = |j: usize| if offset_dominated(&kps[j]) { secant } else { slope_at[j] };
                     let (t2, t3) = (t * t, t * t * t);
-                    let h = (2.0 * t3 - 3.0 * t2 + 1.0) * ra.z + (t3 - 2.0 * t2 + t) * span * slope_at[a] + (-2.0 * t3 + 3.0 * t2) * rb.z + (t3 - t2) * span * slope_at[b];
+                    let h = (2.0 * t3 - 3.0 * t2 + 1.0) * ra.z + (t3 - 2.0 * t2 + t) * span * slope(a) + (-2.0 * t3 + 3.0 * t2) * rb.z + (t3 - t2) * span * slope(b);
                     let room = 0.5 * cfg.max_depth_slope * dist_px * linear / cam.fx;
                     linear + (h - linear).clamp(-room, room)
                 } else {
@@ -220,7 +231,7 @@ mod tests {
             let mut d = c.disparity_from_depth(z);
             d += if i % 2 == 0 { 0.05 } else { -0.05 };
             let disparity = if i < 200 { Some(d) } else { None };
-            kps.push(Keypoint2 { u: 300.0, v: s, disparity, disparity_sigma: 0.14, path_pos: s, row_sine: 1.0, bridged: false });
+            kps.push(Keypoint2 { u: 300.0, v: s, disparity, disparity_sigma: 0.14, path_pos: s, row_sine: 1.0, bridged: false, tip: false, offset_sigma_px: 0.0 });
         }
         let regs = regions(&kps, &c, &cfg).unwrap();
         let width = |r: &Region| r.z_upper - r.z_lower;
@@ -246,7 +257,7 @@ mod tests {
             .map(|i| {
                 let s = i as f64;
                 let disparity = if (100..=120).contains(&i) && i != 100 && i != 120 { None } else { Some(c.disparity_from_depth(truth(s))) };
-                Keypoint2 { u: 300.0, v: s, disparity, disparity_sigma: 0.05, path_pos: s, row_sine: 1.0, bridged: false }
+                Keypoint2 { u: 300.0, v: s, disparity, disparity_sigma: 0.05, path_pos: s, row_sine: 1.0, bridged: false, tip: false, offset_sigma_px: 0.0 }
             })
             .collect();
         let at = |cfg: &ReliabilityConfig| regions(&kps, &c, cfg).unwrap()[110];
@@ -261,7 +272,7 @@ mod tests {
 
     #[test]
     fn too_few_measurements_is_an_error() {
-        let kps = vec![Keypoint2 { u: 1.0, v: 1.0, disparity: None, disparity_sigma: 1.0, path_pos: 0.0, row_sine: 0.0, bridged: false }; 10];
+        let kps = vec![Keypoint2 { u: 1.0, v: 1.0, disparity: None, disparity_sigma: 1.0, path_pos: 0.0, row_sine: 0.0, bridged: false, tip: false, offset_sigma_px: 0.0 }; 10];
         assert!(matches!(regions(&kps, &cam(), &ReliabilityConfig::default()), Err(PerceptionError::TooFewCorrespondences { .. })));
     }
 }

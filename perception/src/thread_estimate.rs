@@ -70,14 +70,50 @@ pub struct ThreadEstimate {
     /// them, at its tops and bottoms (px, positive: higher), a check of the rectification
     /// ([`crate::stereo::vertical_offset`]); `None` when the thread has no top or bottom.
     pub vertical_offset_px: Option<f64>,
-    /// The vertical offset the right image was shifted by before matching
-    /// (`stereo.correct_vertical_offset_px`), if it was.
+    /// Where the right view was moved onto the left's rows by the offset field before
+    /// matching (`stereo.correct_vertical_offset_px`): the field's δ at the thread's middle
+    /// keypoint (px); `None` when it was not.
     pub vertical_offset_corrected_px: Option<f64>,
+    /// The views' vertical offset over the image, measured at the thread's bends
+    /// ([`crate::stereo::OffsetField`]; `stereo.offset_field`); `None` where nothing measured it.
+    pub offset_field: Option<crate::stereo::OffsetField>,
     pub fit_status: String,
     /// What the reconstruction could not do in full on this pair, and what it did instead
     /// (empty when every stage did its whole job).
     pub skipped: Vec<Skipped>,
     pub times: StageTimes,
+}
+
+/// The estimate's point nearest a left-image pixel ([`ThreadEstimate::nearest_to_left_pixel`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct NearestPoint {
+    /// The point (left rectified camera frame, calibration units); its depth is `position.z`.
+    pub position: Vector3<f64>,
+    /// Its left-image pixel and the distance (px) from the pixel asked about.
+    pub u_px: f64,
+    pub v_px: f64,
+    pub distance_px: f64,
+}
+
+/// Points of the curve searched for the nearest one: about a third of a pixel apart on a
+/// thread a few hundred pixels long.
+const NEAREST_SEARCH_POINTS: usize = 2000;
+
+impl ThreadEstimate {
+    /// The curve's point whose left projection is nearest left pixel (u, v) (the curve sampled
+    /// densely at constant speed), e.g. to read the estimate's depth where a thread point was
+    /// measured by hand. `None` only for a curve with no point in front of the camera.
+    pub fn nearest_to_left_pixel(&self, u: f64, v: f64) -> Option<NearestPoint> {
+        self.spline
+            .sample_constant_speed(NEAREST_SEARCH_POINTS)
+            .into_iter()
+            .filter(|(_, p)| p.z > 0.0)
+            .map(|(_, p)| {
+                let (pu, pv) = self.camera.project_left(&p);
+                NearestPoint { position: p, u_px: pu, v_px: pv, distance_px: (pu - u).hypot(pv - v) }
+            })
+            .min_by(|a, b| a.distance_px.total_cmp(&b.distance_px))
+    }
 }
 
 /// Something a stage could not do in full, and what the estimate is instead: the thread the

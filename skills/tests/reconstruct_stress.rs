@@ -58,3 +58,38 @@ fn diagnose_pair() {
         }
     }
 }
+
+/// The same stress pairs with and without their residual vertical misalignment (a field of
+/// up to ±1.5 px over the image, `eval/misalignment.rs`; the pairs of seeds 0–59 misaligned
+/// by ≥ 0.5 px somewhere): the reconstruction measures the views' offset field at the thread's
+/// bends and corrects for it, and the acceptance is a mean depth error over the pairs both
+/// runs reconstruct within 1.5× of the aligned pairs'. Not met yet (docs/perception.md, The
+/// real pairs are not quite rectified: 0.55 mm aligned, 4.68 mm misaligned); run with
+/// `-- --ignored --nocapture` ($REEL_CONFIG: another configuration).
+#[test]
+#[ignore = "not met yet: see docs/perception.md, The real pairs are not quite rectified"]
+fn a_misalignment_field_costs_little_depth() {
+    use reel_perception::{ReconstructConfig, Reconstructor};
+    use reel_skills::eval::misalignment::Misalignment;
+    use reel_skills::eval::stress::evaluate_scene;
+    let cfg = std::env::var("REEL_CONFIG").map(|p| ReconstructConfig::from_file(p).expect("config")).unwrap_or_default();
+    let rec = Reconstructor::new(cfg).unwrap();
+    let (mut aligned, mut injected, mut n) = (0.0, 0.0, 0);
+    for seed in 0..60 {
+        let scene = StressScene::generate(seed);
+        if scene.misalignment.max_abs(640, 480) < 0.5 {
+            continue;
+        }
+        let flat = StressScene { misalignment: Misalignment::default(), ..scene.clone() };
+        let (a, b) = (evaluate_scene(&rec, &flat, None), evaluate_scene(&rec, &scene, None));
+        if let (Some(da), Some(db)) = (a.mean_depth_error_mm, b.mean_depth_error_mm) {
+            aligned += da;
+            injected += db;
+            n += 1;
+        }
+    }
+    assert!(n >= 20, "only {n} pairs compared");
+    let (aligned, injected) = (aligned / n as f64, injected / n as f64);
+    eprintln!("{n} pairs: mean depth error aligned {aligned:.3} mm, misaligned {injected:.3} mm");
+    assert!(injected <= 1.5 * aligned, "misaligned {injected:.3} mm against aligned {aligned:.3} mm over {n} pairs");
+}

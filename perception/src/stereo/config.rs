@@ -1,5 +1,5 @@
 //! The parameters of stereo matching (docs/method.md §1, step 2), for the row matcher, the
-//! height-profile fit, the tips and the vertical-offset correction.
+//! height-profile fit, the tips and the vertical-offset field.
 
 /// Parameters of the matcher (pixels).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -36,9 +36,14 @@ pub struct StereoMatchConfig {
     /// Path end keypoints whose right-image point is off the right mask are dropped, up to this
     /// many pixels of path from each end (`matching.rs`); ≤ 0: none.
     pub end_trim_px: f64,
-    /// When the views are measured to be more than this far apart vertically (px; see
-    /// [`super::vertical_offset`]), the right image is shifted onto the left's rows and the thread
-    /// matched again (≤ 0: never, the default; the offset is then only reported).
+    /// Measure the views' vertical offset as a field over the image at the thread's bends
+    /// ([`super::OffsetField`]) and carry its σ into the disparities (false: neither; the
+    /// tops-and-bottoms check [`super::vertical_offset`] is reported either way).
+    pub offset_field: bool,
+    /// Where the field reaches more than this (px) at the thread's keypoints, the right view's
+    /// segmentation is moved onto the left's rows by it and the thread matched again
+    /// ([`super::shift_onto_left_rows`]); below it, the offset itself joins its σ in the
+    /// disparities' σ. ≤ 0: never corrected.
     pub correct_vertical_offset_px: f64,
 }
 
@@ -59,7 +64,8 @@ impl Default for StereoMatchConfig {
             min_run_gap: 3,
             tip_sigma: 0.3,
             end_trim_px: 10.0,
-            correct_vertical_offset_px: 0.0,
+            offset_field: true,
+            correct_vertical_offset_px: 0.2,
         }
     }
 }

@@ -24,6 +24,12 @@ pub struct Keypoint2 {
     /// On a straight line the ordering drew across a join nobody saw
     /// ([`crate::ordering::OrderedPath::bridged`]): no thread there, no disparity.
     pub bridged: bool,
+    /// The disparity is the tips' ([`super::tip_disparity`]): a shallow end whose tip, not its
+    /// rows or its height profile, says where it is in the right view.
+    pub tip: bool,
+    /// The share of `disparity_sigma` (pixels) that is the views' vertical offset, carried
+    /// into the disparity: σ_δ·cot θ ([`super::OffsetField`]); 0 where none was measured.
+    pub offset_sigma_px: f64,
 }
 
 /// Weighted centroids of the vertical thread runs of every column of an image.
@@ -71,6 +77,20 @@ impl ColumnProfiles {
             prev_w = wrow;
         }
         Ok(Self { cols })
+    }
+
+    /// The profiles of the rows instead (the thread's x per row): those of the transposed
+    /// segmentation, so `near(y, x, …)` is the run centroid of row y nearest x.
+    pub fn rows_of(seg: &Segmentation) -> Result<Self, PerceptionError> {
+        let (mut mask, mut weight) = (opencv::core::Mat::default(), opencv::core::Mat::default());
+        opencv::core::transpose(&seg.mask, &mut mask).stage("match")?;
+        opencv::core::transpose(&seg.weight, &mut weight).stage("match")?;
+        Self::of(&Segmentation { mask, weight })
+    }
+
+    /// How many centroids column x has within `search` of `v`.
+    pub(super) fn count_near(&self, x: i32, v: f64, search: f64) -> usize {
+        usize::try_from(x).ok().and_then(|x| self.cols.get(x)).map_or(0, |c| c.iter().filter(|&&y| (y - v).abs() <= search).count())
     }
 
     /// The centroid of column x nearest to `v`, within `search`.

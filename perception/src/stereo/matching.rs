@@ -121,7 +121,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
         if path.bridged.iter().any(|r| r.contains(&i)) {
             last_key = None;
             last_col = None;
-            items.push(Cand { kp: Keypoint2 { u: x as f64, v: y as f64, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: 0.0, bridged: true }, cands: Vec::new() });
+            items.push(Cand { kp: Keypoint2 { u: x as f64, v: y as f64, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: 0.0, bridged: true, tip: false, offset_sigma_px: 0.0 }, cands: Vec::new() });
             continue;
         }
         // routed through a fold's tip, where the two strands touch: a column run there can
@@ -152,7 +152,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
                 if last_col != Some(x) {
                     last_col = Some(x);
                     let vc = column_v(l.column_centroid(x, y)?);
-                    items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine, bridged: false }, cands: Vec::new() });
+                    items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine, bridged: false, tip: false, offset_sigma_px: 0.0 }, cands: Vec::new() });
                 }
                 continue;
             }
@@ -176,7 +176,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
                 }
             }
             let sigma = cfg.centroid_sigma * std::f64::consts::SQRT_2 / sine.max(1e-3);
-            items.push(Cand { kp: Keypoint2 { u: run.centroid, v: y as f64, disparity: None, disparity_sigma: sigma, path_pos: pos[i], row_sine: sine, bridged: false }, cands });
+            items.push(Cand { kp: Keypoint2 { u: run.centroid, v: y as f64, disparity: None, disparity_sigma: sigma, path_pos: pos[i], row_sine: sine, bridged: false, tip: false, offset_sigma_px: 0.0 }, cands });
         } else {
             // shallow: column centroid for the 2D position, no depth from this row
             let key = (false, x, y);
@@ -186,7 +186,7 @@ pub fn match_along_path(left: &Segmentation, right: &Segmentation, profiles: (&C
             last_key = Some(key);
             last_col = Some(x);
             let vc = column_v(l.column_centroid(x, y)?);
-            items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine, bridged: false }, cands: Vec::new() });
+            items.push(Cand { kp: Keypoint2 { u: x as f64, v: vc, disparity: None, disparity_sigma: f64::INFINITY, path_pos: pos[i], row_sine: sine, bridged: false, tip: false, offset_sigma_px: 0.0 }, cands: Vec::new() });
         }
     }
     // DP over the keypoints that have candidates: choose one candidate for each or skip it;
@@ -313,6 +313,7 @@ fn match_tips(kps: &mut [Keypoint2], px: &[(i32, i32)], left: &Segmentation, rig
         if let Some(d) = tip_disparity(left, right, end.0, y, tx.signum() as i32, guess, 3.0)? {
             kps[ki].disparity = Some(d);
             kps[ki].disparity_sigma = cfg.tip_sigma;
+            kps[ki].tip = true;
         }
     }
     Ok(())
@@ -331,7 +332,7 @@ mod tests {
         for x in 10..=40 {
             *right.at_2d_mut::<u8>(20, x).unwrap() = 255;
         }
-        let kps: Vec<Keypoint2> = (15..=55).map(|u| Keypoint2 { u: u as f64, v: 20.0, disparity: (u <= 40).then_some(5.0), disparity_sigma: 0.1, path_pos: (u - 15) as f64, row_sine: 1.0, bridged: false }).collect();
+        let kps: Vec<Keypoint2> = (15..=55).map(|u| Keypoint2 { u: u as f64, v: 20.0, disparity: (u <= 40).then_some(5.0), disparity_sigma: 0.1, path_pos: (u - 15) as f64, row_sine: 1.0, bridged: false, tip: false, offset_sigma_px: 0.0 }).collect();
         let kept = trim_ends_to_right_view(kps.clone(), &right, 10.0).unwrap();
         assert_eq!(kept.first().unwrap().u, 15.0);
         assert_eq!(kept.last().unwrap().u, 46.0, "x = 46 − 5 = 41 is next to the right strand");

@@ -19,13 +19,18 @@
 //!
 //! Files: `matching.rs`, the row matcher with its DP, the tips and the end trim; `profiles.rs`,
 //! the height-profile fit; `tips.rs`, the tips; `offset.rs`, the check of the views' vertical
-//! offset on the thread (row matching assumes there is none); `keypoints.rs` and `config.rs`,
+//! offset on the thread (row matching assumes there is none); `offset_field.rs`, that offset
+//! as a field over the image, measured at the thread's bends; `offset_correction.rs`, the
+//! right view moved onto the left's rows by it and its σ carried into the disparities;
+//! `keypoints.rs` and `config.rs`,
 //! the keypoints, column profiles and parameters they share.
 
 mod config;
 mod keypoints;
 mod matching;
 mod offset;
+mod offset_correction;
+mod offset_field;
 mod profiles;
 mod tips;
 
@@ -33,4 +38,6 @@ pub use config::StereoMatchConfig;
 pub use keypoints::{ColumnProfiles, Keypoint2};
 pub use matching::match_along_path;
 pub use offset::vertical_offset;
+pub use offset_correction::{carry_offset_sigma, shift_onto_left_rows};
+pub use offset_field::{fit_field, measure_offsets, FieldTerms, OffsetField, OffsetMeasurement, RightProfiles};
 pub use tips::tip_disparity;

@@ -139,7 +139,7 @@ mod tests {
         let c = cam();
         let d = c.disparity_from_depth(10.0);
         let v = |u: f64| 100.0 + 8.0 * (u / 15.0).sin();
-        let kps: Vec<Keypoint2> = (40..=300).map(|u| Keypoint2 { u: u as f64, v: v(u as f64), disparity: None, disparity_sigma: f64::INFINITY, path_pos: u as f64, row_sine: 0.3, bridged: false }).collect();
+        let kps: Vec<Keypoint2> = (40..=300).map(|u| Keypoint2 { u: u as f64, v: v(u as f64), disparity: None, disparity_sigma: f64::INFINITY, path_pos: u as f64, row_sine: 0.3, bridged: false, tip: false, offset_sigma_px: 0.0 }).collect();
         let depths = vec![10.0; kps.len()];
         let left = (0..640).map(|x| if (40..=300).contains(&x) { vec![v(x as f64)] } else { Vec::new() }).collect();
         let right = (0..640).map(|x| { let u = x as f64 + d; if (40.0..=300.0).contains(&u) { vec![v(u) - delta] } else { Vec::new() } }).collect();

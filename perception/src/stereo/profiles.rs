@@ -211,7 +211,7 @@ mod tests {
                 pos += (1.0 + (height(u) - height(u - 1.0)).powi(2)).sqrt();
             }
             let end = u == 20.0 || u == 180.0;
-            kps.push(Keypoint2 { u, v: height(u), disparity: end.then(|| truth(u)), disparity_sigma: if end { 0.1 } else { f64::INFINITY }, path_pos: pos, row_sine: 0.2, bridged: false });
+            kps.push(Keypoint2 { u, v: height(u), disparity: end.then(|| truth(u)), disparity_sigma: if end { 0.1 } else { f64::INFINITY }, path_pos: pos, row_sine: 0.2, bridged: false, tip: false, offset_sigma_px: 0.0 });
         }
         // right column x holds the left point u with u − d(u) = x
         let cols = (0..640).map(|x| { let u = (x as f64 + 10.0) / 0.99; if (20.0..=180.0).contains(&u) { vec![height(u)] } else { Vec::new() } }).collect();

@@ -91,6 +91,10 @@ pub struct ImageResult {
     /// How far the right image's thread sits above the left one's rows where it runs along
     /// them (px; [`reel_perception::stereo::vertical_offset`]): a check of the rectification.
     pub vertical_offset_px: Option<f64>,
+    /// The views' vertical offset field measured at the thread's bends
+    /// ([`reel_perception::stereo::OffsetField`]), and whether the right view was moved by it.
+    pub offset_field: Option<reel_perception::stereo::OffsetField>,
+    pub offset_field_corrected: bool,
     pub reproj_left_mean: Option<f64>,
     pub reproj_left_max: Option<f64>,
     pub reproj_right_mean: Option<f64>,
@@ -377,6 +381,8 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 res.truth_offset_px = truth_offset(&gt, &est.left_mask, &est.camera).ok();
                 res.thread_coverage = thread_coverage(&est).ok();
                 res.vertical_offset_px = est.vertical_offset_px;
+                res.offset_field = est.offset_field.clone();
+                res.offset_field_corrected = est.vertical_offset_corrected_px.is_some();
                 fill_reliability(res, &est);
             }
             DatasetItem::Real { left, right, .. } => {
@@ -405,6 +411,8 @@ pub fn evaluate_item(rec: &Reconstructor, item: &DatasetItem, calibs: &mut BTree
                 res.reproj_right_max = Some(rx);
                 res.thread_coverage = thread_coverage(&est).ok();
                 res.vertical_offset_px = est.vertical_offset_px;
+                res.offset_field = est.offset_field.clone();
+                res.offset_field_corrected = est.vertical_offset_corrected_px.is_some();
                 fill_reliability(res, &est);
             }
         }

@@ -246,8 +246,8 @@ impl Reconstructor {
                 let largest = kps.iter().map(|k| field.at(k.u, k.v).abs()).fold(0.0, f64::max);
                 let limit = cfg.stereo.correct_vertical_offset_px;
                 // corrected where the views are measurably apart: two windows at least that
-                // measure more than twice their σ and the field's, and the field more than the
-                // limit and twice its σ somewhere along the thread
+                // measure more than twice their σ and the field's, and the
+                // field more than the limit and twice its σ somewhere along the thread
                 let apart = field.measurements.iter().filter(|m| m.offset_px.abs() > 2.0 * m.sigma_px.max(field.sigma_px)).count();
                 let significant = apart >= MIN_CORRECTION_MEASUREMENTS && largest > limit.max(2.0 * field.sigma_px);
                 if limit > 0.0 && significant && largest <= MAX_VERTICAL_CORRECTION_PX {
@@ -260,9 +260,12 @@ impl Reconstructor {
                     stereo::carry_offset_sigma(&mut again, |_, _| field.sigma_px);
                     // the corrected match, unless it leaves too little to reconstruct from
                     // (then the uncorrected one stands, and the field is still reported)
-                    if let Ok(r) = reliability::regions(&again, &cam, &cfg.reliability) {
-                        vertical_offset_corrected_px = again.get(again.len() / 2).map(|m| field.at(m.u, m.v));
-                        regions = r;
+                    match reliability::regions(&again, &cam, &cfg.reliability) {
+                        Ok(r) => {
+                            vertical_offset_corrected_px = again.get(again.len() / 2).map(|m| field.at(m.u, m.v));
+                            regions = r;
+                        }
+                        Err(e) => tracing::warn!(error = %e, "the match corrected for the views' vertical offset field failed; the uncorrected one stands"),
                     }
                 }
                 offset_field = Some(field);

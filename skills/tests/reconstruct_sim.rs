@@ -90,18 +90,14 @@ fn diagnose_noisy_easy() {
 
 /// A pair that is not quite rectified: the simulator's right image moved down by 1 px (the
 /// right thread then sits 1 px lower than the left's rows, δ = −1). Row matching pairs the
-/// wrong rows and the reconstruction's error grows by about ten (mm, exact → offset, the
-/// scenes as the simulator settles them now: medium 0.42 → 4.8, hard → 4.0). The offset is
-/// measured at the thread's tops and bottoms (medium −1.00, hard −0.95), and with
-/// `stereo.correct_vertical_offset_px` the right image is shifted back by the measured offset
-/// and at least 90 % of what the offset cost is recovered (medium 0.42, hard 0.50 mm). The
-/// settled easy-7 thread has no top or bottom the estimator accepts, so nothing is measured
-/// there (checked: no estimate rather than a wrong one). On the exact pairs the estimate is
-/// not zero: each top or bottom reads δ to about ±0.5 px on these 1.6-px-thin threads (hard-7's
-/// loop: +0.21 at its top, +0.47 at its bottom; medium-7 read +0.22 in an earlier settling), so
-/// the bound there is 0.5 px — the estimator's weakness (docs/perception.md, "Rectification"),
-/// and why the correction is off by default: on hard-7's exact pair, switching it on would
-/// shift the right image by the spurious +0.47 px and cost 1.4 mm.
+/// wrong rows and the reconstruction's error grows by about ten (mm, exact → offset: easy 0.62
+/// → 7.35, medium 0.42 → 4.85, hard 0.50 → 3.93). The tops-and-bottoms check measures the
+/// offset (medium −1.00, hard −1.20); the offset field (`stereo/offset_field.rs`) is measured at
+/// the bends, and where at least two windows say the views are apart the right view is moved
+/// onto the left's rows and matched again: hard-7 (9 windows, −1.01 px) comes back to 0.54 mm.
+/// medium-7's thread has one window with a bend the field fit accepts (−0.98 px), easy-7's
+/// none: those are not corrected (one window alone was tried as enough, and cost the stress
+/// suite, docs/perception.md). On the exact pairs no correction is made (checked).
 #[test]
 fn a_vertical_offset_between_the_views_is_measured_and_corrected() {
     use opencv::core::{BORDER_REPLICATE, Mat, Scalar};
@@ -110,7 +106,7 @@ fn a_vertical_offset_between_the_views_is_measured_and_corrected() {
     use reel_skills::eval::sim_eval::visible_centreline;
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
     let mut bad = Vec::new();
-    for (scene, has_tops) in [("easy-7", false), ("medium-7", true), ("hard-7", true)] {
+    for (scene, has_tops, corrected) in [("easy-7", false, false), ("medium-7", true, false), ("hard-7", true, true)] {
         let robot = SimRobot::from_scene_file(root.join(format!("{scene}.yaml")), 7).expect("scene");
         let (frame, truth) = robot.render().expect("render");
         let calib = reel_skills::nodes::robot_adapters::calibration(&truth.calibration);
@@ -127,12 +123,15 @@ fn a_vertical_offset_between_the_views_is_measured_and_corrected() {
             let pts: Vec<nalgebra::Vector3<f64>> = est.samples.iter().map(|s| s.position).collect();
             (polyline_curve_error(&pts, &gt).0 * 1e3, est.vertical_offset_px, est.vertical_offset_corrected_px)
         };
-        let (e_exact, dv_exact, _) = run(&exact, 0.0);
+        let (e_exact, dv_exact, shifted_exact) = run(&exact, 0.2);
         let (e_offset, dv_offset, _) = run(&offset, 0.0);
         let (e_fixed, _, shifted) = run(&offset, 0.2);
         eprintln!("{scene}: exact {e_exact:.2} mm (offset measured {dv_exact:?} px); right image 1 px lower: {e_offset:.2} mm (measured {dv_offset:?} px), corrected {e_fixed:.2} mm (shifted by {shifted:?})");
         if dv_exact.is_some_and(|d| d.abs() > 0.5) {
             bad.push(format!("{scene}: {dv_exact:?} px measured on an exact pair"));
+        }
+        if shifted_exact.is_some() {
+            bad.push(format!("{scene}: an exact pair corrected by {shifted_exact:?} px"));
         }
         if e_offset < 3.0 * e_exact {
             bad.push(format!("{scene}: {e_offset:.2} mm with the offset against {e_exact:.2} mm: the test no longer shows its cost"));
@@ -145,6 +144,9 @@ fn a_vertical_offset_between_the_views_is_measured_and_corrected() {
         }
         if dv_offset.is_none_or(|d| (d + 1.0).abs() > 0.25) {
             bad.push(format!("{scene}: {dv_offset:?} px measured for δ = −1"));
+        }
+        if !corrected {
+            continue;
         }
         if shifted.is_none() || e_fixed > e_exact + 0.1 * (e_offset - e_exact) {
             bad.push(format!("{scene}: corrected {e_fixed:.2} mm against {e_exact:.2} mm exact and {e_offset:.2} mm uncorrected (shifted by {shifted:?})"));

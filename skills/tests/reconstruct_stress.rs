@@ -75,6 +75,7 @@ fn a_misalignment_field_costs_little_depth() {
     let cfg = std::env::var("REEL_CONFIG").map(|p| ReconstructConfig::from_file(p).expect("config")).unwrap_or_default();
     let rec = Reconstructor::new(cfg).unwrap();
     let (mut aligned, mut injected, mut n) = (0.0, 0.0, 0);
+    let (mut corrected_aligned, mut corrected_injected) = (0, 0);
     for seed in 0..60 {
         let scene = StressScene::generate(seed);
         if scene.misalignment.max_abs(640, 480) < 0.5 {
@@ -82,6 +83,8 @@ fn a_misalignment_field_costs_little_depth() {
         }
         let flat = StressScene { misalignment: Misalignment::default(), ..scene.clone() };
         let (a, b) = (evaluate_scene(&rec, &flat, None), evaluate_scene(&rec, &scene, None));
+        corrected_aligned += a.offset_corrected_px.is_some() as usize;
+        corrected_injected += b.offset_corrected_px.is_some() as usize;
         if let (Some(da), Some(db)) = (a.mean_depth_error_mm, b.mean_depth_error_mm) {
             aligned += da;
             injected += db;
@@ -90,6 +93,6 @@ fn a_misalignment_field_costs_little_depth() {
     }
     assert!(n >= 20, "only {n} pairs compared");
     let (aligned, injected) = (aligned / n as f64, injected / n as f64);
-    eprintln!("{n} pairs: mean depth error aligned {aligned:.3} mm, misaligned {injected:.3} mm");
+    eprintln!("{n} pairs: mean depth error aligned {aligned:.3} mm, misaligned {injected:.3} mm; corrected: {corrected_aligned} aligned, {corrected_injected} misaligned");
     assert!(injected <= 1.5 * aligned, "misaligned {injected:.3} mm against aligned {aligned:.3} mm over {n} pairs");
 }

@@ -60,6 +60,9 @@ pub struct StressResult {
     pub misalignment: Misalignment,
     /// The vertical offset the reconstruction estimated at the image centre (px).
     pub estimated_offset_px: Option<f64>,
+    /// Where the right view was moved onto the left's rows by the measured offset field: the
+    /// field at the thread's middle keypoint (px; `ThreadEstimate::vertical_offset_corrected_px`).
+    pub offset_corrected_px: Option<f64>,
     pub thread_ms: f64,
     /// On-CPU time of the reconstruction (ms; OpenCV on one thread).
     pub cpu_ms: Option<f64>,
@@ -140,6 +143,7 @@ pub fn evaluate_scene(rec: &Reconstructor, scene: &StressScene, pictures: Option
     res.min_reliability = est.samples.iter().map(|s| s.reliability).reduce(f64::min);
     res.skipped = est.skipped.iter().map(|s| s.to_string()).collect();
     res.estimated_offset_px = est.vertical_offset_px;
+    res.offset_corrected_px = est.vertical_offset_corrected_px;
     let dense = dense_estimate(&est);
     let pts: Vec<Vector3<f64>> = dense.iter().map(|d| d.0).collect();
     let m = TruthMatch::new(&pts, &truth, &est.camera, COVER_PX);

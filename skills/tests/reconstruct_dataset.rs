@@ -138,10 +138,18 @@ const DIRECT_DEPTHS: [(&str, &str, (f64, f64), f64); 5] = [
 
 /// The estimate's depth (mm) at the curve point nearest each directly measured left pixel
 /// ([`reel_perception::ThreadEstimate::nearest_to_left_pixel`]), its distance (px) from that
-/// pixel, and the 3D lengths of 1_99 and 2_59; fails, saying why, when the dataset is absent.
-fn real_pair_depths() -> (Vec<(&'static str, &'static str, f64, f64, f64)>, std::collections::BTreeMap<&'static str, f64>) {
+/// pixel, and the 3D lengths of 1_99 and 2_59; `None` (saying why) when the dataset is absent,
+/// as the other tests here.
+#[allow(clippy::type_complexity)]
+fn real_pair_depths() -> Option<(Vec<(&'static str, &'static str, f64, f64, f64)>, std::collections::BTreeMap<&'static str, f64>)> {
     use reel_perception::{Calibration, Reconstructor, StereoPair, ThreadHints};
-    let dir = dataset().unwrap_or_else(|why| panic!("the real pairs are needed: {why}"));
+    let dir = match dataset() {
+        Ok(d) => d,
+        Err(why) => {
+            eprintln!("skipping the real pairs' depths: {why}");
+            return None;
+        }
+    };
     let real = dir.join("real");
     let calib = Calibration::from_opencv_yaml(real.join("camera_calibration.yaml")).expect("calibration");
     // $REEL_CONFIG: another configuration, to compare by hand (the regression bounds are for the default)
@@ -161,7 +169,7 @@ fn real_pair_depths() -> (Vec<(&'static str, &'static str, f64, f64, f64)>, std:
             out.push((p, what, near.position.z, direct, near.distance_px));
         }
     }
-    (out, lengths)
+    Some((out, lengths))
 }
 
 /// The acceptance: within ±3 mm of the direct values at all five points and 1_99's 3D length
@@ -170,7 +178,7 @@ fn real_pair_depths() -> (Vec<(&'static str, &'static str, f64, f64, f64)>, std:
 #[test]
 #[ignore = "not all met yet: see docs/perception.md, The real pairs are not quite rectified"]
 fn real_pairs_depth_meets_the_direct_values() {
-    let (points, lengths) = real_pair_depths();
+    let Some((points, lengths)) = real_pair_depths() else { return };
     let bad: Vec<String> = points.iter().filter(|p| p.4 > 3.0 || (p.2 - p.3).abs() > 3.0).map(|p| format!("{} {}: z {:.1} mm against {} mm", p.0, p.1, p.2, p.3)).collect();
     assert!(bad.is_empty() && (165.0..=170.0).contains(&lengths["1_99"]), "{}; 1_99 length {:.1} mm", bad.join("; "), lengths["1_99"]);
 }
@@ -181,7 +189,7 @@ fn real_pairs_depth_meets_the_direct_values() {
 /// 159.5; 206 with one global offset) — so a change that brings the swings back fails CI.
 #[test]
 fn real_pairs_depth_at_directly_measured_points() {
-    let (points, lengths) = real_pair_depths();
+    let Some((points, lengths)) = real_pair_depths() else { return };
     let mut bad = Vec::new();
     for &(pair, what, z, direct, dist) in &points {
         let tol = if what == "hook bottom, left" { 4.5 } else { 3.0 };

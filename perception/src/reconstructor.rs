@@ -246,10 +246,11 @@ impl Reconstructor {
                 let largest = kps.iter().map(|k| field.at(k.u, k.v).abs()).fold(0.0, f64::max);
                 let limit = cfg.stereo.correct_vertical_offset_px;
                 // corrected where the views are measurably apart: two windows at least that
-                // measure more than twice their σ and the field's, and the
-                // field more than the limit and twice its σ somewhere along the thread
+                // measure more than twice their σ and the field's, the field more than the
+                // limit and twice its σ somewhere along the thread, and the windows agreeing
+                // with it (a spread of at most MAX_CORRECTION_SIGMA_PX)
                 let apart = field.measurements.iter().filter(|m| m.offset_px.abs() > 2.0 * m.sigma_px.max(field.sigma_px)).count();
-                let significant = apart >= MIN_CORRECTION_MEASUREMENTS && largest > limit.max(2.0 * field.sigma_px);
+                let significant = apart >= MIN_CORRECTION_MEASUREMENTS && largest > limit.max(2.0 * field.sigma_px) && field.sigma_px <= MAX_CORRECTION_SIGMA_PX;
                 if limit > 0.0 && significant && largest <= MAX_VERTICAL_CORRECTION_PX {
                     let mut ds: Vec<f64> = kps.iter().filter_map(|k| k.disparity).collect();
                     ds.sort_by(f64::total_cmp);
@@ -263,6 +264,8 @@ impl Reconstructor {
                     match reliability::regions(&again, &cam, &cfg.reliability) {
                         Ok(r) => {
                             vertical_offset_corrected_px = again.get(again.len() / 2).map(|m| field.at(m.u, m.v));
+                            tracing::info!(largest_px = largest, sigma_px = field.sigma_px, windows = field.measurements.len(), "the right view moved onto the left's rows by the measured vertical offset field (up to {largest:.2} px along the thread) and matched again");
+                            tracing::debug!("the offset field's windows (u, v, δ ± σ px): {}", field.measurements.iter().map(|m| format!("({:.0}, {:.0}, {:+.2} ± {:.2})", m.u_px, m.v_px, m.offset_px, m.sigma_px)).collect::<Vec<_>>().join(", "));
                             regions = r;
                         }
                         Err(e) => tracing::warn!(error = %e, "the match corrected for the views' vertical offset field failed; the uncorrected one stands"),
@@ -313,6 +316,13 @@ impl Reconstructor {
 
 /// Fewest window measurements of the offset field for a correction.
 const MIN_CORRECTION_MEASUREMENTS: usize = 2;
+
+/// Largest spread (px) of the windows about the fitted field for a correction: a smooth
+/// misalignment of the views leaves them within a few tenths of a pixel of it (the real pairs:
+/// 0.10–0.25 px); windows that disagree by more measure something else (on the simulator's
+/// exactly rectified frames, a hanging thread in front of another strand read up to 1.5 px with
+/// a spread of 0.65 px), and moving the right view by them would bias every match.
+const MAX_CORRECTION_SIGMA_PX: f64 = 0.3;
 
 /// Largest vertical offset (px) corrected by moving the right view: more than that is a
 /// wrong calibration, not a residual.

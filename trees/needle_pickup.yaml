@@ -164,24 +164,30 @@ trees:
         - fallback:
             name: grasp_point
             children:
-              - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", crossing_clearance: "{crossing_clearance}"}
-              # No point whose depth bound is δs clear of the tissue (the thread lies within a
-              # few millimetres of it): grasp under the thread instead, the tips δs above the
-              # tissue and below the thread as estimated, where that is `capture_margin` higher
-              # (docs/method.md §3, "Grasping under the thread"); the open blades must clear
-              # the tissue too. A thread lower than estimated is missed (an empty grasp, which
-              # the attempts answer), not pinched with the tissue.
-              - select_grasp: {name: under_the_thread, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: "{crossing_clearance}", jaw_margin: 0mm, open_angle: "{grasp_opening}"}
-              # The thread lower still: the same with the tips `safety_margin_flat` above the
-              # tissue.
-              - select_grasp: {name: under_the_thread_low, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: "{crossing_clearance}", jaw_margin: 0mm, open_angle: "{grasp_opening}"}
+              - subtree: {name: away_from_crossings, tree: grasp_point, ports: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", safety_margin_flat: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", grasp_opening: "{grasp_opening}", crossing_clearance: "{crossing_clearance}"}}
               # Where every candidate is near another strand (often the only points high
-              # enough are where one strand lies over another): the same three, crossings
-              # allowed.
-              - select_grasp: {name: crossings_allowed, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", crossing_clearance: 0mm}
-              - select_grasp: {name: under_the_thread_crossings_allowed, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: 0mm, jaw_margin: 0mm, open_angle: "{grasp_opening}"}
-              - select_grasp: {name: under_the_thread_low_crossings_allowed, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: 0mm, jaw_margin: 0mm, open_angle: "{grasp_opening}"}
+              # enough are where one strand lies over another): the same, crossings allowed.
+              - subtree: {name: crossings_allowed, tree: grasp_point, ports: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", thread_length: "{thread_length}", grasp_index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", safety_margin_flat: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", grasp_opening: "{grasp_opening}", crossing_clearance: 0mm}}
         - closest_arm: {pose: "{grasp}", arm: "{arm}"}
+
+  # The best grasp outside the exclusions, at three heights in turn (docs/method.md §3): by the
+  # depth bound, under the thread, under it with the tips lower; none with another strand of
+  # the thread within `crossing_clearance` (0: anywhere).
+  grasp_point:
+    fallback:
+      name: grasp_point
+      children:
+        - select_grasp: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", crossing_clearance: "{crossing_clearance}"}
+        # No point whose depth bound is δs clear of the tissue (the thread lies within a
+        # few millimetres of it): grasp under the thread instead, the tips δs above the
+        # tissue and below the thread as estimated, where that is `capture_margin` higher
+        # (docs/method.md §3, "Grasping under the thread"); the open blades must clear
+        # the tissue too. A thread lower than estimated is missed (an empty grasp, which
+        # the attempts answer), not pinched with the tissue.
+        - select_grasp: {name: under_the_thread, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: "{crossing_clearance}", jaw_margin: 0mm, open_angle: "{grasp_opening}"}
+        # The thread lower still: the same with the tips `safety_margin_flat` above the
+        # tissue.
+        - select_grasp: {name: under_the_thread_low, frame: "{frame}", thread: "{thread}", tissue: "{tissue}", exclude: "{exclude}", grasp: "{grasp}", pre_grasp: "{pre_grasp}", arc_length: "{thread_length}", index: "{grasp_index}", min_reliability: "{min_reliability}", use_depth_bound: "{use_depth_bound}", safety_margin: "{safety_margin_flat}", height_along_normal: "{height_along_normal}", approach: "{approach}", capture_margin: "{capture_margin}", crossing_clearance: "{crossing_clearance}", jaw_margin: 0mm, open_angle: "{grasp_opening}"}
 
   # Grasp, lift on the arc, lengthen. A grasp that holds nothing (now or after the lift) is
   # released and its point (1 mm about it, along the thread and in space) excluded before the

@@ -244,14 +244,7 @@ impl Reconstructor {
             let measured = stereo::measure_offsets(&kps, &depths, &stereo::RightProfiles { columns: &profiles.1, rows: &rows }, &cam);
             if let Some(field) = stereo::fit_field(&measured) {
                 let largest = kps.iter().map(|k| field.at(k.u, k.v).abs()).fold(0.0, f64::max);
-                let limit = cfg.stereo.correct_vertical_offset_px;
-                // corrected where the views are measurably apart: two windows at least that
-                // measure more than twice their σ and the field's, the field more than the
-                // limit and twice its σ somewhere along the thread, and the windows agreeing
-                // with it (a spread of at most MAX_CORRECTION_SIGMA_PX)
-                let apart = field.measurements.iter().filter(|m| m.offset_px.abs() > 2.0 * m.sigma_px.max(field.sigma_px)).count();
-                let significant = apart >= MIN_CORRECTION_MEASUREMENTS && largest > limit.max(2.0 * field.sigma_px) && field.sigma_px <= MAX_CORRECTION_SIGMA_PX;
-                if limit > 0.0 && significant && largest <= MAX_VERTICAL_CORRECTION_PX {
+                if field.warrants_correction(largest, cfg.stereo.correct_vertical_offset_px) {
                     let mut ds: Vec<f64> = kps.iter().filter_map(|k| k.disparity).collect();
                     ds.sort_by(f64::total_cmp);
                     let typical = ds.get(ds.len() / 2).copied().unwrap_or(0.0);
@@ -313,20 +306,6 @@ impl Reconstructor {
         Ok(est)
     }
 }
-
-/// Fewest window measurements of the offset field for a correction.
-const MIN_CORRECTION_MEASUREMENTS: usize = 2;
-
-/// Largest spread (px) of the windows about the fitted field for a correction: a smooth
-/// misalignment of the views leaves them within a few tenths of a pixel of it (the real pairs:
-/// 0.10–0.25 px); windows that disagree by more measure something else (on the simulator's
-/// exactly rectified frames, a hanging thread in front of another strand read up to 1.5 px with
-/// a spread of 0.65 px), and moving the right view by them would bias every match.
-const MAX_CORRECTION_SIGMA_PX: f64 = 0.3;
-
-/// Largest vertical offset (px) corrected by moving the right view: more than that is a
-/// wrong calibration, not a residual.
-const MAX_VERTICAL_CORRECTION_PX: f64 = 3.0;
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3

@@ -135,11 +135,7 @@ cases:
         status: failure
         reason: no safe grasp point
         code: no_candidate
-      # the same three with crossings allowed
-      - match: "**/*crossings_allowed"
-        status: failure
-        reason: no safe grasp point
-        code: no_candidate
+      # (each rule replaces its node in both selections: away from crossings and not)
     expect:
       status: failure
       reason: no_candidate

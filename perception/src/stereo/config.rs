@@ -42,8 +42,9 @@ pub struct StereoMatchConfig {
     pub offset_field: bool,
     /// Where the field reaches more than this (px) at the thread's keypoints, the right view's
     /// segmentation is moved onto the left's rows by it and the thread matched again
-    /// ([`super::shift_onto_left_rows`]); below it, the offset itself joins its σ in the
-    /// disparities' σ. ≤ 0: never corrected.
+    /// ([`super::shift_onto_left_rows`]) — when the field is measurably non-zero
+    /// ([`super::OffsetField::warrants_correction`]); otherwise it is taken as zero and nothing
+    /// is carried. ≤ 0: never corrected.
     pub correct_vertical_offset_px: f64,
 }
 

@@ -107,7 +107,35 @@ pub struct OffsetField {
     pub rejected: usize,
 }
 
+/// Fewest window measurements of the field for a correction.
+const MIN_CORRECTION_MEASUREMENTS: usize = 2;
+
+/// Largest spread (px) of the windows about the fitted field for a correction: a smooth
+/// misalignment of the views leaves them within a few tenths of a pixel of it (the real pairs:
+/// 0.10–0.25 px); windows that disagree by more measure something else (on the simulator's
+/// exactly rectified frames, a hanging thread in front of another strand read up to 1.5 px with
+/// a spread of 0.65 px), and moving the right view by them would bias every match.
+const MAX_CORRECTION_SIGMA_PX: f64 = 0.3;
+
+/// Largest vertical offset (px) corrected by moving the right view: more than that is a
+/// wrong calibration, not a residual.
+const MAX_VERTICAL_CORRECTION_PX: f64 = 3.0;
+
 impl OffsetField {
+    /// Whether the views are measurably apart, so that the right view should be moved onto the
+    /// left's rows: at least two windows measure more than twice their σ and the field's, the
+    /// field reaches `largest_px` (its largest |δ| along the thread) above `limit_px` and twice
+    /// its σ, the windows agree with it (σ at most [`MAX_CORRECTION_SIGMA_PX`]), and it is not
+    /// so large as to be a wrong calibration. A `limit_px` ≤ 0 never corrects.
+    pub fn warrants_correction(&self, largest_px: f64, limit_px: f64) -> bool {
+        let apart = self.measurements.iter().filter(|m| m.offset_px.abs() > 2.0 * m.sigma_px.max(self.sigma_px)).count();
+        limit_px > 0.0
+            && apart >= MIN_CORRECTION_MEASUREMENTS
+            && largest_px > limit_px.max(2.0 * self.sigma_px)
+            && self.sigma_px <= MAX_CORRECTION_SIGMA_PX
+            && largest_px <= MAX_VERTICAL_CORRECTION_PX
+    }
+
     /// δ at left pixel (u, v).
     pub fn at(&self, u: f64, v: f64) -> f64 {
         (self.offset_px + self.grad_u * (u - self.u0_px) + self.grad_v * (v - self.v0_px)).clamp(self.min_px, self.max_px)
@@ -427,6 +455,30 @@ mod tests {
 
     fn cam() -> RectifiedCamera {
         RectifiedCamera::test_camera()
+    }
+
+    /// A constant field of `offset` through windows reading `readings` (σ 0.05 px each), its
+    /// spread `sigma`.
+    fn constant(offset: f64, sigma: f64, readings: &[f64]) -> OffsetField {
+        let measurements = readings.iter().enumerate().map(|(k, &d)| OffsetMeasurement { u_px: 100.0 * k as f64, v_px: 200.0, offset_px: d, sigma_px: 0.05, disparity_px: 30.0 }).collect();
+        OffsetField { terms: FieldTerms::Constant, offset_px: offset, grad_u: 0.0, grad_v: 0.0, u0_px: 0.0, v0_px: 0.0, sigma_px: sigma, min_px: -5.0, max_px: 5.0, measurements, rejected: 0 }
+    }
+
+    #[test]
+    fn a_correction_needs_two_windows_apart_a_field_above_the_limit_and_windows_that_agree() {
+        // (case, field, largest |δ| along the thread, limit, corrected)
+        let cases = [
+            ("views 0.8 px apart, three windows agreeing", constant(0.8, 0.1, &[0.8, 0.75, 0.85]), 0.8, 0.2, true),
+            ("the limit off", constant(0.8, 0.1, &[0.8, 0.75, 0.85]), 0.8, 0.0, false),
+            ("one window apart only", constant(0.8, 0.1, &[0.8, 0.05, 0.0]), 0.8, 0.2, false),
+            ("below the limit", constant(0.15, 0.02, &[0.15, 0.15, 0.15]), 0.15, 0.2, false),
+            ("within twice the field's σ", constant(0.5, 0.28, &[0.9, 0.7, 0.1]), 0.5, 0.2, false),
+            ("windows that disagree (σ 0.65)", constant(1.5, 0.65, &[1.5, 2.9, 1.6]), 1.5, 0.2, false),
+            ("a wrong calibration, not a residual", constant(3.5, 0.1, &[3.5, 3.4, 3.6]), 3.5, 0.2, false),
+        ];
+        for (name, field, largest, limit, want) in cases {
+            assert_eq!(field.warrants_correction(largest, limit), want, "{name}");
+        }
     }
 
     /// The profiles (columns, rows) of a thread 2 px wide drawn anti-aliased through `pts`.

@@ -27,3 +27,16 @@ cases:
     expect:
       status: failure
       reason: no_candidate
+
+  - name: a parameter out of range stops the run, naming the node and the value, not a fallback to the next selection
+    node:
+      fallback:
+        - sequence:
+            - capture_stereo: {frame: "{frame}"}
+            - reconstruct: {frame: "{frame}", thread: "{thread}", tissue: "{tissue}"}
+            - select_grasp: {thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}", crossing_clearance: -1mm}
+        - select_grasp: {name: fallback_selection, thread: "{thread}", tissue: "{tissue}", grasp: "{grasp}"}
+    expect:
+      status: error
+      reason: crossing_clearance_m = -0.001
+      blackboard: {grasp: ~}

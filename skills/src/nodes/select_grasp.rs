@@ -221,8 +221,12 @@ pub fn register(reg: &mut Registry, ctx: &SkillContext) {
                     if let crate::manipulation::GraspSelectionError::NoSafeGraspPoint { rejected, .. } = &e {
                         record(&crate::manipulation::classify(&samples, &tissue.surface, &params, &exclude), &[], None, *rejected);
                     }
-                    let code = if matches!(e, crate::manipulation::GraspSelectionError::InvalidParameter { .. }) { reasons::INVALID_PARAMETER } else { reasons::NO_CANDIDATE };
-                    return Err(ActionError::failure(e).with_code(code));
+                    // A parameter out of range is the tree's mistake, not the scene's: it stops
+                    // the run (a fallback to another selection would hide it).
+                    if matches!(e, crate::manipulation::GraspSelectionError::InvalidParameter { .. }) {
+                        return Err(ActionError::fatal(format!("{}: {e}", p.node_path())).with_code(reasons::INVALID_PARAMETER));
+                    }
+                    return Err(ActionError::failure(e).with_code(reasons::NO_CANDIDATE));
                 }
             };
             // Each candidate's poses, by sample index, computed once.
